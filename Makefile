@@ -1,0 +1,32 @@
+# The README's two commands: `make demo` (the main job) and `make test`.
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+
+.PHONY: demo test lint bench clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	# CPU build of torch: the wheel lies on this machine's disk; a plain `torch` pulls CUDA.
+	$(PY) -m pip install --quiet torch==2.13.0
+	$(PY) -m pip install --quiet -e '.[dev]'
+	@command -v dot >/dev/null || (apt-get update -qq && apt-get install -y -qq graphviz >/dev/null)
+	touch $(STAMP)
+
+demo: $(STAMP)
+	MUJOCO_GL=egl $(VENV)/bin/crux run trees/demo.yaml
+
+test: $(STAMP)
+	MUJOCO_GL=egl $(PY) -m pytest -q
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+
+bench: $(STAMP)
+	MUJOCO_GL=egl $(PY) bench/tick_overhead.py
+
+clean:
+	rm -rf $(VENV)

@@ -1,0 +1,1 @@
+"""py_trees leaves and decorators: thin wrappers that read params, call a skill, map its result."""

@@ -1,0 +1,1 @@
+"""Crux: the executive layer (CLI, tree language, registry, runner, trace, viewer, evaluation)."""
