@@ -1,1 +1,1 @@
-"""MuJoCo backend of the Robot protocol: robot model, scenes, sensors, ground truth for evaluation."""
+"""MuJoCo backend of the Robot protocol: robot model, scenes, sensors, ground truth."""
