@@ -1,0 +1,1 @@
+"""Task scenes: objects, randomisation and ground truth added to the cell."""
