@@ -67,6 +67,7 @@ class Scene(ABC):
     config_type: ClassVar[type[SceneConfig]] = SceneConfig
     pick_object: ClassVar[str]  # the object the robot grasps (free joint)
     target_object: ClassVar[str]  # the object it is inserted into / stacked on
+    yaw_symmetry: ClassVar[float]  # rad: the pick object looks the same rotated by this about z
 
     def __init__(self, config: SceneConfig | None = None, **overrides: object) -> None:
         base = config if config is not None else self.config_type()
@@ -97,6 +98,16 @@ class Scene(ABC):
     def objects(self) -> tuple[str, ...]:
         """Names of the scene's object bodies."""
         return (self.pick_object, self.target_object)
+
+    def goal_yaw_nearest(self, goal: Pose, yaw: float) -> float:
+        """The goal yaw equivalent under the part's symmetry that is nearest to `yaw`."""
+        k = np.round((yaw - goal.yaw) / self.yaw_symmetry)
+        return float(goal.yaw + k * self.yaw_symmetry)
+
+    def yaw_error(self, a: Pose, b: Pose) -> float:
+        """|yaw(a) - yaw(b)| modulo the part's symmetry, in [0, symmetry / 2]."""
+        d = (a.yaw - b.yaw) % self.yaw_symmetry
+        return float(min(d, self.yaw_symmetry - d))
 
     def pick_rest_height(self) -> float:
         """z of the pick object's frame when it rests on the table."""

@@ -1,0 +1,226 @@
+"""LEGO 2x4 stacking: pick a red brick and press it onto a blue brick fixed on a green plate.
+
+Real LEGO dimensions (8 mm pitch, 9.6 mm body, 4.8 x 1.7 mm studs, 0.1 mm play per side,
+three 6.51 mm tubes), built from primitives after dm_control's Duplo model: a solid body box
+carries brick-on-brick, table and finger contacts; studs collide only with the other brick's
+tubes and walls (contype/conaffinity channels), so studs pass into the brick above.
+Clutch comes from radial interference between studs and tubes: the tube radius is grown by
+`interference` so each stud overlaps its tubes by that much when seated.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import trimesh
+from pydantic import Field
+
+from sim.scenes.base import Outcome, Scene, SceneConfig
+from sim.scenes.parts import BOX, CYLINDER, add_part_geom, box_mesh, cylinder_mesh
+from skills.robot import Pose
+
+PITCH = 0.008
+PLAY = 0.0001  # per side: a 2x4 brick is 31.8 x 15.8 mm
+LENGTH = 4 * PITCH - 2 * PLAY
+WIDTH = 2 * PITCH - 2 * PLAY
+HEIGHT = 0.0096
+TOP = 0.001  # top plate thickness
+WALL = 0.0012
+STUD_R = 0.0024
+STUD_H = 0.0017
+LEAD_H = 0.0004  # stud tip: a narrower cylinder that guides the tube onto the stud
+LEAD_IN = 0.0001  # radius reduction of the tip
+PLATE = (0.024, 0.024, 0.0016)  # base plate half sizes
+STUDS = [(PITCH * (i - 1.5), PITCH * (j - 0.5)) for i in range(4) for j in range(2)]
+TUBES = [(PITCH * (i - 1), 0.0) for i in range(3)]
+
+# Collision channels: bit 1 world/fingers, bit 2 brick bodies, bit 8 studs against tubes/walls.
+BODY_CHANNEL = (3, 3)
+STUD_CHANNEL = (8, 0)
+SOCKET_CHANNEL = (0, 8)
+
+RED = (0.85, 0.08, 0.06, 1.0)
+BLUE = (0.08, 0.25, 0.85, 1.0)
+GREEN = (0.1, 0.6, 0.2, 1.0)
+
+
+class LegoStackConfig(SceneConfig):
+    """Clutch, tolerances and placement of the LEGO stacking scene (SI units)."""
+
+    interference: float = Field(20e-6, ge=0.0, le=60e-6, description="radial, stud vs tube, m")
+    friction: float = Field(0.3, gt=0.0, description="ABS on ABS")
+    brick_mass: float = Field(0.0023, gt=0.0, description="kg, a real 2x4 brick")
+    base_pose: tuple[float, float, float] = (0.5, 0.08, 0.0)
+    grasp_height: float = Field(0.0075, description="TCP z in the brick frame, m")
+    click_tol: float = Field(0.001, description="stud/hole site distance for success (dm_control)")
+    seat_tol: float = Field(0.0003, description="gap between the bricks for 'seated', m")
+
+
+def tube_radius(interference: float) -> float:
+    """Outer tube radius that overlaps each neighbouring stud by `interference`."""
+    return math.hypot(PITCH / 2, PITCH / 2) - STUD_R + interference
+
+
+class LegoStack(Scene):
+    """Stack a 2x4 brick onto a 2x4 brick fixed on a base plate."""
+
+    name = "lego_stack"
+    config_type = LegoStackConfig
+    pick_object = "brick"
+    target_object = "base_brick"
+    yaw_symmetry = math.pi
+    config: LegoStackConfig
+
+    @property
+    def objects(self) -> tuple[str, ...]:
+        return ("brick", "base_brick", "base_plate")
+
+    def build(self, spec: mujoco.MjSpec) -> None:
+        c = self.config
+        bx, by, byaw = c.base_pose
+        plate = spec.worldbody.add_body(name="base_plate", pos=[bx, by, 0.0], quat=_yaw_q(byaw))
+        add_part_geom(plate, "base_plate", BOX, PLATE, (0, 0, PLATE[2]), GREEN, friction=c.friction)
+        base = spec.worldbody.add_body(
+            name="base_brick", pos=[bx, by, 2 * PLATE[2]], quat=_yaw_q(byaw)
+        )
+        self._add_brick(base, "base_brick", BLUE)
+        for k, (x, y) in enumerate(STUDS):
+            base.add_site(name=f"base_brick_stud{k}", pos=[x, y, HEIGHT + STUD_H], size=[5e-4])
+        fx, fy, fyaw = c.fixture_pose
+        brick = spec.worldbody.add_body(name="brick", pos=[fx, fy, 0.0], quat=_yaw_q(fyaw))
+        brick.add_freejoint(name="brick_free")
+        self._add_brick(brick, "brick", RED)
+        for k, (x, y) in enumerate(STUDS):
+            brick.add_site(name=f"brick_hole{k}", pos=[x, y, STUD_H], size=[5e-4])
+
+    def _add_brick(self, body: mujoco.MjsBody, prefix: str, rgba: tuple[float, ...]) -> None:
+        c = self.config
+        f = c.friction
+        stud_mass = 0.02 * c.brick_mass / len(STUDS)
+        add_part_geom(
+            body,
+            f"{prefix}_body",
+            BOX,
+            (LENGTH / 2, WIDTH / 2, HEIGHT / 2),
+            (0, 0, HEIGHT / 2),
+            rgba,
+            contype=BODY_CHANNEL[0],
+            conaffinity=BODY_CHANNEL[1],
+            friction=f,
+            mass=0.98 * c.brick_mass,
+        )
+        for k, (x, y) in enumerate(STUDS):
+            shaft = (STUD_H - LEAD_H) / 2
+            add_part_geom(
+                body,
+                f"{prefix}_stud{k}",
+                CYLINDER,
+                (STUD_R, shaft),
+                (x, y, HEIGHT + shaft),
+                rgba,
+                contype=STUD_CHANNEL[0],
+                conaffinity=STUD_CHANNEL[1],
+                friction=f,
+                mass=stud_mass,
+            )
+            add_part_geom(
+                body,
+                f"{prefix}_stud{k}_tip",
+                CYLINDER,
+                (STUD_R - LEAD_IN, LEAD_H / 2),
+                (x, y, HEIGHT + STUD_H - LEAD_H / 2),
+                rgba,
+                contype=STUD_CHANNEL[0],
+                conaffinity=STUD_CHANNEL[1],
+                friction=f,
+                mass=0.0,
+            )
+        hz = (HEIGHT - TOP) / 2
+        sockets = [
+            ((LENGTH / 2, WALL / 2, hz), (0, WIDTH / 2 - WALL / 2, hz)),
+            ((LENGTH / 2, WALL / 2, hz), (0, -WIDTH / 2 + WALL / 2, hz)),
+            ((WALL / 2, WIDTH / 2 - WALL, hz), (LENGTH / 2 - WALL / 2, 0, hz)),
+            ((WALL / 2, WIDTH / 2 - WALL, hz), (-LENGTH / 2 + WALL / 2, 0, hz)),
+        ]
+        for k, (half, pos) in enumerate(sockets):
+            add_part_geom(
+                body,
+                f"{prefix}_wall{k}",
+                BOX,
+                half,
+                pos,
+                rgba,
+                contype=SOCKET_CHANNEL[0],
+                conaffinity=SOCKET_CHANNEL[1],
+                friction=f,
+                mass=0.0,
+                group=3,
+            )
+        r = tube_radius(c.interference)
+        for k, (x, y) in enumerate(TUBES):
+            add_part_geom(
+                body,
+                f"{prefix}_tube{k}",
+                CYLINDER,
+                (r, hz),
+                (x, y, hz),
+                rgba,
+                contype=SOCKET_CHANNEL[0],
+                conaffinity=SOCKET_CHANNEL[1],
+                friction=f,
+                mass=0.0,
+                group=3,
+            )
+
+    def goal_pose(self, model: mujoco.MjModel, data: mujoco.MjData) -> Pose:
+        base = self.object_pose(model, data, "base_brick")
+        return Pose(base.apply(np.array([0.0, 0.0, HEIGHT])), base.q)
+
+    def grasp_pose(self) -> Pose:
+        return Pose((0.0, 0.0, self.config.grasp_height), (0.0, 1.0, 0.0, 0.0))
+
+    def outcome(self, model: mujoco.MjModel, data: mujoco.MjData) -> Outcome:
+        c = self.config
+        brick = self.object_pose(model, data, "brick")
+        goal = self.goal_pose(model, data)
+        holes = np.array([data.site(f"brick_hole{k}").xpos for k in range(len(STUDS))])
+        studs = np.array([data.site(f"base_brick_stud{k}").xpos for k in range(len(STUDS))])
+        # The brick is symmetric under a half turn: hole k may sit on stud k or on stud 7 - k.
+        click = min(
+            float(np.max(np.linalg.norm(holes - studs, axis=1))),
+            float(np.max(np.linalg.norm(holes - studs[::-1], axis=1))),
+        )
+        gap = float(goal.inv().apply(brick.p)[2])
+        xy = float(np.linalg.norm((brick.p - goal.p)[:2]))
+        yaw = self.yaw_error(brick, goal)
+        tilt = _tilt(brick, goal)
+        success = bool(click < c.click_tol and gap < c.seat_tol)
+        on_top = xy < PITCH / 2 and yaw < 0.25 and -c.seat_tol < gap < STUD_H + 0.001
+        return Outcome(
+            success=success,
+            partial=bool(on_top and not success),
+            depth_residual=max(gap, 0.0),
+            xy_error=xy,
+            yaw_error=yaw,
+            tilt=tilt,
+        )
+
+    def object_mesh(self, name: str) -> trimesh.Trimesh:
+        if name == "base_plate":
+            return box_mesh(PLATE, (0, 0, PLATE[2]))
+        if name not in ("brick", "base_brick"):
+            raise KeyError(f"lego_stack has no object {name!r}; objects: {self.objects}")
+        parts = [box_mesh((LENGTH / 2, WIDTH / 2, HEIGHT / 2), (0, 0, HEIGHT / 2))]
+        parts += [cylinder_mesh(STUD_R, STUD_H / 2, (x, y, HEIGHT + STUD_H / 2)) for x, y in STUDS]
+        return trimesh.util.concatenate(parts)
+
+
+def _yaw_q(yaw: float) -> list[float]:
+    return [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
+
+
+def _tilt(a: Pose, b: Pose) -> float:
+    """Angle between the z axes of two frames."""
+    return float(np.arccos(np.clip(a.rotation[:, 2] @ b.rotation[:, 2], -1.0, 1.0)))

@@ -1,0 +1,157 @@
+"""Square peg-in-hole: pick a 20 mm square peg and insert it into a hole built from boxes.
+
+The hole is a frame of four boxes on a bottom plate (box-box contacts are analytic and
+fast); the clearance per side is configurable (0.1 mm default) and an optional 45 degree
+chamfer is built from four boxes turned 45 degrees about the rim edges.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import trimesh
+from pydantic import Field
+
+from sim.scenes.base import Outcome, Scene, SceneConfig
+from sim.scenes.parts import BOX, add_part_geom, box_mesh
+from skills.robot import Pose
+
+ORANGE = (0.95, 0.5, 0.05, 1.0)
+GREY_BLUE = (0.2, 0.35, 0.6, 1.0)
+
+
+class PegInHoleConfig(SceneConfig):
+    """Peg and hole geometry and placement (SI units)."""
+
+    peg_side: float = Field(0.02, gt=0.0)
+    peg_length: float = Field(0.06, gt=0.0)
+    peg_density: float = Field(2700.0, gt=0.0, description="aluminium")
+    clearance: float = Field(1e-4, ge=0.0, description="per side, m")
+    chamfer: float = Field(0.0, ge=0.0, description="45 degree chamfer width at the rim, m")
+    hole_depth: float = Field(0.025, gt=0.0)
+    block_half: float = Field(0.04, gt=0.0, description="half side of the hole block")
+    floor: float = Field(0.005, gt=0.0, description="thickness of the hole's bottom plate")
+    friction: float = Field(0.5, gt=0.0)
+    hole_pose: tuple[float, float, float] = (0.5, 0.08, 0.0)
+    grasp_height: float = Field(0.045, description="TCP z in the peg frame, m")
+    depth_tol: float = Field(0.001, description="residual depth that still counts as inserted")
+
+
+class PegInHole(Scene):
+    """Insert a square peg into a square hole with tight clearance."""
+
+    name = "peg_in_hole"
+    config_type = PegInHoleConfig
+    pick_object = "peg"
+    target_object = "hole"
+    yaw_symmetry = math.pi / 2
+    config: PegInHoleConfig
+
+    def _hole_boxes(self) -> list[tuple[tuple[float, float, float], tuple[float, float, float]]]:
+        """(half sizes, centre) of the hole's bottom plate and walls, in the hole frame."""
+        c = self.config
+        a = c.peg_side / 2 + c.clearance
+        big = c.block_half
+        top = c.floor + c.hole_depth
+        cut = min(c.chamfer, big - a)
+        boxes = [((big, big, c.floor / 2), (0.0, 0.0, c.floor / 2))]
+        # Walls below the chamfer, and the rim part outside the chamfer.
+        for lo, hi, inner in ((c.floor, top - cut, a), (top - cut, top, a + cut)):
+            if hi - lo <= 0:
+                continue
+            hz, zc = (hi - lo) / 2, (hi + lo) / 2
+            hw = (big - inner) / 2
+            boxes += [
+                ((hw, big, hz), (inner + hw, 0.0, zc)),
+                ((hw, big, hz), (-inner - hw, 0.0, zc)),
+                ((inner, hw, hz), (0.0, inner + hw, zc)),
+                ((inner, hw, hz), (0.0, -inner - hw, zc)),
+            ]
+        return boxes
+
+    def _chamfer_boxes(self) -> list[tuple[tuple[float, float, float], tuple, tuple]]:
+        """(half sizes, centre, quat) of the 45 degree chamfer boxes (diamond cross-section)."""
+        c = self.config
+        if c.chamfer <= 0:
+            return []
+        a = c.peg_side / 2 + c.clearance
+        top = c.floor + c.hole_depth
+        h = c.chamfer / math.sqrt(2)  # half side of the square cross-section
+        s, q = math.sin(math.pi / 8), math.cos(math.pi / 8)
+        out = []
+        for sign in (1.0, -1.0):
+            # Centre of the square whose face runs from (a, top - cut) to (a + cut, top).
+            centre = a + c.chamfer
+            out.append(((h, a + c.chamfer, h), (sign * centre, 0.0, top - c.chamfer), (q, 0, s, 0)))
+            out.append(((a + c.chamfer, h, h), (0.0, sign * centre, top - c.chamfer), (q, s, 0, 0)))
+        return out
+
+    def build(self, spec: mujoco.MjSpec) -> None:
+        c = self.config
+        hx, hy, hyaw = c.hole_pose
+        hole = spec.worldbody.add_body(name="hole", pos=[hx, hy, 0.0], quat=_yaw_q(hyaw))
+        for k, (half, pos) in enumerate(self._hole_boxes()):
+            add_part_geom(hole, f"hole_box{k}", BOX, half, pos, GREY_BLUE, friction=c.friction)
+        for k, (half, pos, quat) in enumerate(self._chamfer_boxes()):
+            add_part_geom(
+                hole, f"hole_chamfer{k}", BOX, half, pos, GREY_BLUE, quat=quat, friction=c.friction
+            )
+        hole.add_site(name="hole_bottom", pos=[0.0, 0.0, c.floor], size=[5e-4])
+        fx, fy, fyaw = c.fixture_pose
+        peg = spec.worldbody.add_body(name="peg", pos=[fx, fy, 0.0], quat=_yaw_q(fyaw))
+        peg.add_freejoint(name="peg_free")
+        s, L = c.peg_side / 2, c.peg_length / 2
+        add_part_geom(
+            peg,
+            "peg",
+            BOX,
+            (s, s, L),
+            (0, 0, L),
+            ORANGE,
+            friction=c.friction,
+            density=c.peg_density,
+        )
+        peg.add_site(name="peg_tip", pos=[0.0, 0.0, 0.0], size=[5e-4])
+
+    def goal_pose(self, model: mujoco.MjModel, data: mujoco.MjData) -> Pose:
+        hole = self.object_pose(model, data, "hole")
+        return Pose(hole.apply(np.array([0.0, 0.0, self.config.floor])), hole.q)
+
+    def grasp_pose(self) -> Pose:
+        return Pose((0.0, 0.0, self.config.grasp_height), (0.0, 1.0, 0.0, 0.0))
+
+    def outcome(self, model: mujoco.MjModel, data: mujoco.MjData) -> Outcome:
+        c = self.config
+        peg = self.object_pose(model, data, "peg")
+        goal = self.goal_pose(model, data)
+        local = goal.inv().apply(peg.p)
+        depth = float(local[2])
+        xy = float(np.linalg.norm(local[:2]))
+        yaw = self.yaw_error(peg, goal)
+        success = bool(depth < c.depth_tol and xy < c.peg_side / 4)
+        # On or in the hole: the peg's axis over the opening and its tip at most 2 mm above the rim.
+        over = max(abs(local[0]), abs(local[1])) < c.peg_side / 2 + c.clearance + c.chamfer
+        near = depth < c.hole_depth + 0.002
+        return Outcome(
+            success=success,
+            partial=bool(over and near and not success),
+            depth_residual=max(depth, 0.0),
+            xy_error=xy,
+            yaw_error=yaw,
+            tilt=float(np.arccos(np.clip(peg.rotation[:, 2] @ goal.rotation[:, 2], -1.0, 1.0))),
+        )
+
+    def object_mesh(self, name: str) -> trimesh.Trimesh:
+        c = self.config
+        if name == "peg":
+            s, L = c.peg_side / 2, c.peg_length / 2
+            return box_mesh((s, s, L), (0, 0, L))
+        if name == "hole":
+            return trimesh.util.concatenate([box_mesh(h, p) for h, p in self._hole_boxes()])
+        raise KeyError(f"peg_in_hole has no object {name!r}; objects: {self.objects}")
+
+
+def _yaw_q(yaw: float) -> list[float]:
+    return [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
