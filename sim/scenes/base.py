@@ -70,9 +70,8 @@ class Scene(ABC):
     yaw_symmetry: ClassVar[float]  # rad: the pick object looks the same rotated by this about z
 
     def __init__(self, config: SceneConfig | None = None, **overrides: object) -> None:
-        base = config if config is not None else self.config_type()
-        self.config = base.model_copy(update=overrides) if overrides else base
-        self.config = self.config_type.model_validate(self.config.model_dump())
+        base = config.model_dump() if config is not None else {}
+        self.config = self.config_type.model_validate({**base, **overrides})
 
     @abstractmethod
     def build(self, spec: mujoco.MjSpec) -> None:

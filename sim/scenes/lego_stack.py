@@ -5,7 +5,14 @@ three 6.51 mm tubes), built from primitives after dm_control's Duplo model: a so
 carries brick-on-brick, table and finger contacts; studs collide only with the other brick's
 tubes and walls (contype/conaffinity channels), so studs pass into the brick above.
 Clutch comes from radial interference between studs and tubes: the tube radius is grown by
-`interference` so each stud overlaps its tubes by that much when seated.
+`interference` so each stud overlaps its tubes by that much when seated; a 0.4 mm stud tip
+0.1 mm narrower guides the tubes on (without it the tube rims catch the stud edges and the
+press force is erratic, 11-22 N).
+
+Measured in the standalone world (friction 0.3, upward force ramp 5 N/s until the brick rises
+1 mm; `tests/test_scene_objects.py`): separation 1.1 / 1.5 / 2.6 N at 10 / 20 / 50 um
+interference, documented range 1.0-2.5 N at the default 20 um; pressing a brick resting on the
+studs home takes 4-8 N at 10-20 um. The brick weighs 0.023 N.
 """
 
 from __future__ import annotations
