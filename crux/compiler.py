@@ -1,0 +1,693 @@
+"""Compile YAML tree files into py_trees trees; every problem is collected before failing.
+
+Grammar (documented for authors in docs/trees.md):
+
+    tree: NAME                 # optional, defaults to the file stem
+    description: TEXT          # optional
+    params: {P: {default: V, description: TEXT}, ...}   # no default = required
+    root: NODE
+
+    NODE := {TYPE: {name: N, PARAM: VALUE, ..., children: [NODE...] | child: NODE}}
+          | {COMPOSITE: [NODE...]}            # shorthand for children
+          | TYPE                              # a leaf without params
+
+Every node gets a path (`main/retry/grasp`), from its `name` or its type (numbered when
+siblings share a type); sibling paths must be unique. `compile_tree` raises `TreeInvalid`
+with all problems, or returns a `CompiledTree` whose nodes map back to file and line.
+"""
+
+from __future__ import annotations
+
+import os
+import uuid
+from collections import Counter
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+from py_trees.behaviour import Behaviour
+from pydantic import BaseModel, ValidationError
+
+from behaviours.context import RunContext
+from behaviours.leaf import Leaf
+from behaviours.registry import Registry, load_registry
+from crux.constructs import CONSTRUCTS, STRUCTURAL, SubtreeConfig, threshold
+from crux.problems import Problem, Problems, TreeInvalid, did_you_mean
+from crux.references import UNRESOLVED, Scope, resolve
+from crux.yaml_source import STR, compose_file, items, kind, to_python
+
+HEADER_KEYS = ("tree", "description", "params", "root")
+PARAM_KEYS = ("default", "description")
+
+
+@dataclass(frozen=True)
+class NodeInfo:
+    """Where a compiled node came from."""
+
+    path: str
+    type: str
+    file: str
+    line: int
+    col: int
+
+
+@dataclass
+class CompiledTree:
+    """A validated tree ready to tick, with the source of each node."""
+
+    name: str
+    root: Behaviour
+    context: RunContext
+    nodes: dict[uuid.UUID, NodeInfo]
+    files: list[str]
+
+    def info(self, node: Behaviour) -> NodeInfo:
+        return self.nodes[node.id]
+
+    def find(self, path: str) -> Behaviour:
+        """The node at `path`; KeyError (with the closest path) if there is none."""
+        for node in self.root.iterate():
+            if self.nodes[node.id].path == path:
+                return node
+        paths = [i.path for i in self.nodes.values()]
+        raise KeyError(f"no node at '{path}' ({did_you_mean(path, paths)})")
+
+    def leaves(self) -> list[Leaf]:
+        return [n for n in self.root.iterate() if isinstance(n, Leaf)]
+
+
+def compile_tree(
+    file: str | Path,
+    *,
+    registry: Registry | None = None,
+    task: Mapping[str, Any] | None = None,
+    task_file: str = "",
+    params: Mapping[str, Any] | None = None,
+    context: RunContext | None = None,
+) -> CompiledTree:
+    """Load, validate and build `file`; raises TreeInvalid listing every problem."""
+    context = context if context is not None else RunContext(task=task or {})
+    compiler = _Compiler(registry or load_registry(), context, task, task_file)
+    shown = str(file)
+    name, root = compiler.tree_file(Path(file).resolve(), shown, dict(params or {}), {}, None, "")
+    compiler.problems.raise_if_any()
+    assert root is not None and name is not None  # no problems means a root was built
+    return CompiledTree(name, root, context, compiler.nodes, compiler.files)
+
+
+def validate_tree(file: str | Path, **kwargs: Any) -> list[Problem]:
+    """Every problem in `file` (empty when valid); same arguments as `compile_tree`."""
+    try:
+        compile_tree(file, **kwargs)
+    except TreeInvalid as err:
+        return err.problems
+    return []
+
+
+Entry = tuple[yaml.Node | None, yaml.Node]  # (key node, value node) of one field
+
+
+class _Compiler:
+    def __init__(
+        self,
+        registry: Registry,
+        context: RunContext,
+        task: Mapping[str, Any] | None,
+        task_file: str,
+    ):
+        self.registry = registry
+        self.context = context
+        self.task = task
+        self.task_file = task_file
+        self.problems = Problems()
+        self.nodes: dict[uuid.UUID, NodeInfo] = {}
+        self.files: list[str] = []
+        self.stack: list[tuple[Path, str]] = []  # files being compiled (resolved, shown)
+        self.types = [*CONSTRUCTS, *registry.names()]
+
+    # -- files -----------------------------------------------------------------------------
+    def tree_file(
+        self,
+        real: Path,
+        shown: str,
+        given: dict[str, Any],
+        given_marks: dict[str, yaml.Mark],
+        ref: tuple[str, yaml.Mark, str] | None,
+        parent: str,
+    ) -> tuple[str | None, Behaviour | None]:
+        """Compile one tree file with parameter values `given` by the includer (or the user)."""
+        node = compose_file(real, shown, self.problems)
+        if node is None:
+            return None, None
+        self.files.append(shown)
+        header = self.header(node, shown)
+        if header is None:
+            return None, None
+        name, spec, root = header
+        params: dict[str, Any] = {}
+        task_scope = Scope(self.task, {}, self.task_file)
+        for pname, (knode, default) in spec.items():
+            if pname in given:
+                params[pname] = given[pname]
+            elif default is not None:
+                params[pname] = self.value(default, shown, task_scope, "")[0]
+            elif ref is not None:
+                rfile, rmark, rpath = ref
+                self.problems.at(rfile, rmark, f"subtree {shown} needs param '{pname}'", rpath)
+            else:
+                self.problems.at(
+                    shown,
+                    knode.start_mark,
+                    f"param '{pname}' has no default and no value was given",
+                    hint="give it a default",
+                )
+        for pname in given:
+            if pname not in spec:
+                where = ref[0] if ref else shown
+                self.problems.at(
+                    where,
+                    given_marks.get(pname),
+                    f"{shown} declares no param '{pname}'",
+                    ref[2] if ref else "",
+                    did_you_mean(pname, spec),
+                )
+        if root is None:
+            return name, None
+        self.stack.append((real, shown))
+        names = self.child_names([root], shown, parent)
+        behaviour = self.node(
+            root, shown, Scope(self.task, params, self.task_file), parent, names[0]
+        )
+        self.stack.pop()
+        return name or real.stem, behaviour
+
+    def header(
+        self, node: yaml.Node, file: str
+    ) -> tuple[str | None, dict[str, tuple[yaml.Node, yaml.Node | None]], yaml.Node | None] | None:
+        if not isinstance(node, yaml.MappingNode):
+            self.problems.at(
+                file, node.start_mark, f"a tree file is a mapping with `root:`, found {kind(node)}"
+            )
+            return None
+        fields = {key: (knode, vnode) for key, knode, vnode in items(node)}
+        for key, (knode, _v) in fields.items():
+            if key in HEADER_KEYS:
+                continue
+            if key in self.types:
+                self.problems.at(
+                    file,
+                    knode.start_mark,
+                    f"node '{key}' at the top level",
+                    hint="put it under root:",
+                )
+            else:
+                hint = did_you_mean(key, HEADER_KEYS)
+                self.problems.at(
+                    file, knode.start_mark, f"unknown top-level key '{key}'", hint=hint
+                )
+        name: str | None = None
+        for key in ("tree", "description"):
+            if key in fields:
+                vnode = fields[key][1]
+                if not (isinstance(vnode, yaml.ScalarNode) and vnode.tag == STR and vnode.value):
+                    self.problems.at(file, vnode.start_mark, f"`{key}` must be a non-empty string")
+                elif key == "tree":
+                    name = vnode.value
+        spec: dict[str, tuple[yaml.Node, yaml.Node | None]] = {}
+        if "params" in fields:
+            spec = self.param_spec(fields["params"][1], file)
+        if "root" not in fields:
+            self.problems.at(file, node.start_mark, "tree file has no `root:` node")
+            return name, spec, None
+        return name, spec, fields["root"][1]
+
+    def param_spec(
+        self, node: yaml.Node, file: str
+    ) -> dict[str, tuple[yaml.Node, yaml.Node | None]]:
+        spec: dict[str, tuple[yaml.Node, yaml.Node | None]] = {}
+        if _is_null(node):
+            return spec
+        if not isinstance(node, yaml.MappingNode):
+            self.problems.at(
+                file, node.start_mark, f"`params` must be a mapping, found {kind(node)}"
+            )
+            return spec
+        for pname, knode, vnode in items(node):
+            if not pname.isidentifier():
+                self.problems.at(
+                    file, knode.start_mark, f"param name '{pname}' is not an identifier"
+                )
+                continue
+            default: yaml.Node | None = None
+            if isinstance(vnode, yaml.MappingNode):
+                for key, k2, v2 in items(vnode):
+                    if key == "default":
+                        default = v2
+                    elif key != "description":
+                        hint = did_you_mean(key, PARAM_KEYS)
+                        self.problems.at(
+                            file,
+                            k2.start_mark,
+                            f"unknown key '{key}' in param '{pname}'",
+                            hint=hint,
+                        )
+            elif not _is_null(vnode):
+                self.problems.at(
+                    file,
+                    vnode.start_mark,
+                    f"param '{pname}' is declared with {kind(vnode)}",
+                    hint=f"write {pname}: {{default: ...}} (or null when required)",
+                )
+            spec[pname] = (knode, default)
+        return spec
+
+    # -- nodes -----------------------------------------------------------------------------
+    def child_names(self, kids: list[yaml.Node], file: str, parent: str) -> list[str]:
+        """Names of sibling nodes: explicit `name`, else the type (numbered when repeated)."""
+        peeks = [_peek(k) for k in kids]
+        defaults = Counter(base for explicit, _m, base in peeks if explicit is None)
+        counters: Counter[str] = Counter()
+        names = []
+        for explicit, _mark, base in peeks:
+            if explicit is not None:
+                names.append(explicit)
+            elif defaults[base] > 1:
+                counters[base] += 1
+                names.append(f"{base}_{counters[base]}")
+            else:
+                names.append(base)
+        first: dict[str, yaml.Mark] = {}
+        for n, (_e, mark, _b) in zip(names, peeks, strict=True):
+            if n in first:
+                self.problems.at(
+                    file,
+                    mark,
+                    f"duplicate node name '{n}' (first on line {first[n].line + 1})",
+                    f"{parent}/{n}" if parent else n,
+                    "sibling paths must be unique: give each a distinct `name`",
+                )
+            else:
+                first[n] = mark
+        return names
+
+    def node(
+        self, node: yaml.Node, file: str, scope: Scope, parent: str, name: str
+    ) -> Behaviour | None:
+        path = f"{parent}/{name}" if parent else name
+        if isinstance(node, yaml.ScalarNode) and node.tag == STR and node.value:
+            typ, key_node, value = node.value, node, None
+        elif isinstance(node, yaml.MappingNode) and len(node.value) == 1:
+            key_node, value = node.value[0]
+            typ = key_node.value
+        else:
+            found = (
+                ", ".join(k.value for k, _v in node.value)
+                if isinstance(node, yaml.MappingNode)
+                else ""
+            )
+            hint = "indent the params under the type key" if found else ""
+            empty = isinstance(node, yaml.MappingNode) and not node.value
+            what = f"keys {found}" if found else "an empty mapping" if empty else kind(node)
+            self.problems.at(
+                file,
+                node.start_mark,
+                f"a node is a mapping with one key, its type; found {what}",
+                path,
+                hint,
+            )
+            return None
+        construct = CONSTRUCTS.get(typ)
+        spec = self.registry.get(typ)
+        fields = self.fields(
+            value, file, typ, construct is not None and construct.shape == "children", path
+        )
+        if construct is None and spec is None:
+            self.problems.at(
+                file,
+                key_node.start_mark,
+                f"unknown node type '{typ}'",
+                path,
+                did_you_mean(typ, self.types),
+            )
+            self.salvage(fields, file, scope, path)
+            return None
+        if fields is None:
+            return None
+        if "name" in fields:
+            self.check_name(fields.pop("name")[1], file, path)
+        if construct is not None:
+            return self.construct(typ, name, path, fields, file, scope, key_node)
+        assert spec is not None
+        config = self.config(spec.config, fields, file, scope, path, key_node, typ, ())
+        if config is None:
+            return None
+        try:
+            behaviour = spec.cls(name, config, self.context)
+        except Exception as err:  # a leaf's own checks in __init__: report, don't crash
+            self.problems.at(file, key_node.start_mark, f"'{typ}' cannot be built: {err}", path)
+            return None
+        behaviour.path = path
+        self.record(behaviour, path, typ, file, key_node)
+        return behaviour
+
+    def fields(
+        self, value: yaml.Node | None, file: str, typ: str, takes_children: bool, path: str
+    ) -> dict[str, Entry] | None:
+        if value is None or _is_null(value):
+            return {}
+        if isinstance(value, yaml.SequenceNode) and takes_children:
+            return {"children": (None, value)}
+        if isinstance(value, yaml.MappingNode):
+            return {key: (knode, vnode) for key, knode, vnode in items(value)}
+        self.problems.at(
+            file, value.start_mark, f"'{typ}' takes a mapping of params, found {kind(value)}", path
+        )
+        return None
+
+    def check_name(self, node: yaml.Node, file: str, path: str) -> None:
+        ok = isinstance(node, yaml.ScalarNode) and node.tag == STR and node.value
+        if not ok or "/" in node.value:
+            self.problems.at(
+                file, node.start_mark, "`name` must be a non-empty string without '/'", path
+            )
+
+    def salvage(self, fields: dict[str, Entry] | None, file: str, scope: Scope, path: str) -> None:
+        """Check the children of an unknown node too, so one typo does not hide the rest."""
+        for key in ("children", "child", "condition"):
+            entry = (fields or {}).get(key)
+            if entry is None:
+                continue
+            kids = entry[1].value if isinstance(entry[1], yaml.SequenceNode) else [entry[1]]
+            for kid, n in zip(kids, self.child_names(kids, file, path), strict=True):
+                self.node(kid, file, scope, path, n)
+
+    def construct(
+        self,
+        typ: str,
+        name: str,
+        path: str,
+        fields: dict[str, Entry],
+        file: str,
+        scope: Scope,
+        key_node: yaml.Node,
+    ) -> Behaviour | None:
+        c = CONSTRUCTS[typ]
+        if c.shape == "subtree":
+            return self.subtree(name, path, fields, file, scope, key_node)
+        structural = STRUCTURAL[c.shape]
+        params = {k: v for k, v in fields.items() if k not in structural}
+        for wrong, right in (("child", "children"), ("children", "child")):
+            if wrong in params and right in structural:
+                knode = params.pop(wrong)[0]
+                what = "a list of nodes" if right == "children" else "exactly one node"
+                self.problems.at(
+                    file,
+                    knode.start_mark if knode else None,
+                    f"'{typ}' takes `{right}` ({what}), not `{wrong}`",
+                    path,
+                    f"rename `{wrong}` to `{right}`",
+                )
+        config = self.config(c.config, params, file, scope, path, key_node, typ, structural)
+        kid_nodes: list[yaml.Node] = []
+        ok = True
+        if c.shape == "children":
+            entry = fields.get("children")
+            if entry is None:
+                self.problems.at(file, key_node.start_mark, f"'{typ}' needs `children`", path)
+                ok = False
+            elif not isinstance(entry[1], yaml.SequenceNode):
+                msg = f"`children` must be a list of nodes, found {kind(entry[1])}"
+                self.problems.at(file, entry[1].start_mark, msg, path)
+                ok = False
+            elif not entry[1].value:
+                msg = f"'{typ}' needs at least one child"
+                self.problems.at(file, entry[1].start_mark, msg, path)
+                ok = False
+            else:
+                kid_nodes = list(entry[1].value)
+        else:
+            for key in structural:
+                entry = fields.get(key)
+                if entry is None:
+                    self.problems.at(file, key_node.start_mark, f"'{typ}' needs a `{key}`", path)
+                    ok = False
+                elif isinstance(entry[1], yaml.SequenceNode):
+                    n = len(entry[1].value)
+                    self.problems.at(
+                        file,
+                        entry[1].start_mark,
+                        f"`{key}` is one node, found a list of {n}",
+                        path,
+                        "wrap the nodes in a sequence",
+                    )
+                    ok = False
+                else:
+                    kid_nodes.append(entry[1])
+            if c.shape == "guard" and ok:
+                cond_type = _peek(kid_nodes[0])[2]
+                if cond_type in CONSTRUCTS:
+                    self.problems.at(
+                        file,
+                        kid_nodes[0].start_mark,
+                        f"a guard's condition must be a leaf, found '{cond_type}'",
+                        path,
+                        "use a condition leaf such as check",
+                    )
+                    ok = False
+        names = self.child_names(kid_nodes, file, path)
+        kids = [self.node(k, file, scope, path, n) for k, n in zip(kid_nodes, names, strict=True)]
+        if config is not None and typ.endswith("parallel") and kid_nodes:
+            for key in ("success", "failure"):
+                value = threshold(getattr(config, key), len(kid_nodes))
+                if not 1 <= value <= len(kid_nodes):
+                    self.problems.at(
+                        file,
+                        _field_mark(fields, key, key_node),
+                        f"`{key}` threshold {value} is outside 1..{len(kid_nodes)} (the children)",
+                        path,
+                    )
+                    ok = False
+        if not ok or config is None or any(k is None for k in kids):
+            return None
+        behaviour = c.build(name, config, kids, self.context)  # type: ignore[arg-type]
+        self.record(behaviour, path, typ, file, key_node)
+        return behaviour
+
+    def subtree(
+        self,
+        name: str,
+        path: str,
+        fields: dict[str, Entry],
+        file: str,
+        scope: Scope,
+        key_node: yaml.Node,
+    ) -> Behaviour | None:
+        allowed = list(SubtreeConfig.model_fields)
+        for key, (knode, _v) in fields.items():
+            if key not in allowed:
+                hint = did_you_mean(key, allowed)
+                self.problems.at(
+                    file, _mark_of(knode), f"unknown key '{key}' for 'subtree'", path, hint
+                )
+        entry = fields.get("file")
+        if entry is None:
+            self.problems.at(file, key_node.start_mark, "'subtree' needs a `file`", path)
+            return None
+        fnode = entry[1]
+        if not (isinstance(fnode, yaml.ScalarNode) and fnode.tag == STR and fnode.value):
+            self.problems.at(file, fnode.start_mark, "`file` must be a path (a string)", path)
+            return None
+        here = self.stack[-1][0]  # the file being compiled
+        real = (here.parent / fnode.value).resolve()
+        shown = os.path.normpath(os.path.join(os.path.dirname(file), fnode.value))
+        chain = [s for r, s in self.stack]
+        if real in [r for r, _s in self.stack]:
+            start = [r for r, _s in self.stack].index(real)
+            cycle = " -> ".join([*chain[start:], shown])
+            self.problems.at(file, fnode.start_mark, f"include cycle: {cycle}", path)
+            return None
+        if not real.is_file():
+            near = [p.stem for p in real.parent.glob("*.yaml")] if real.parent.is_dir() else []
+            self.problems.at(
+                file,
+                fnode.start_mark,
+                f"no such tree file '{fnode.value}' (looked for {shown})",
+                path,
+                did_you_mean(real.stem, near),
+            )
+            return None
+        given: dict[str, Any] = {}
+        marks: dict[str, yaml.Mark] = {}
+        pentry = fields.get("params")
+        if pentry is not None and not _is_null(pentry[1]):
+            pnode = pentry[1]
+            if not isinstance(pnode, yaml.MappingNode):
+                self.problems.at(
+                    file, pnode.start_mark, f"`params` must be a mapping, found {kind(pnode)}", path
+                )
+                return None
+            for key, knode, vnode in items(pnode):
+                given[key] = self.value(vnode, file, scope, path)[0]
+                marks[key] = knode.start_mark
+        _name, child = self.tree_file(
+            real, shown, given, marks, (file, key_node.start_mark, path), path
+        )
+        if child is None:
+            return None
+        config = SubtreeConfig(file=fnode.value, params={})
+        behaviour = CONSTRUCTS["subtree"].build(name, config, [child], self.context)
+        self.record(behaviour, path, "subtree", file, key_node)
+        return behaviour
+
+    # -- values ----------------------------------------------------------------------------
+    def value(self, node: yaml.Node, file: str, scope: Scope, path: str) -> tuple[Any, bool]:
+        """(python value, ok) of a node with references resolved in `scope`."""
+        ok = True
+
+        def on_string(s: yaml.ScalarNode) -> Any:
+            nonlocal ok
+            v = resolve(s, scope, file, self.problems, path)
+            if v is UNRESOLVED:
+                ok = False
+            return v
+
+        result = to_python(node, on_string)
+        return (result if ok else UNRESOLVED), ok
+
+    def config(
+        self,
+        model: type[BaseModel],
+        fields: dict[str, Entry],
+        file: str,
+        scope: Scope,
+        path: str,
+        owner: yaml.Node,
+        typ: str,
+        structural: tuple[str, ...],
+    ) -> BaseModel | None:
+        """Validate a node's params with its pydantic model; each error at its own line."""
+        data: dict[str, Any] = {}
+        failed: set[str] = set()
+        known = list(model.model_fields)
+        for key, (knode, vnode) in fields.items():
+            if key not in model.model_fields:
+                hint = did_you_mean(key, [*known, *structural, "name"])
+                self.problems.at(
+                    file, _mark_of(knode), f"unknown param '{key}' for '{typ}'", path, hint
+                )
+                failed.add(key)
+                continue
+            value, ok = self.value(vnode, file, scope, path)
+            if ok:
+                data[key] = value
+            else:
+                failed.add(key)
+        try:
+            config = model.model_validate(data)
+        except ValidationError as err:
+            self.report(err, fields, failed, file, path, owner, typ, model)
+            return None
+        return None if failed else config
+
+    def report(
+        self,
+        err: ValidationError,
+        fields: dict[str, Entry],
+        failed: set[str],
+        file: str,
+        path: str,
+        owner: yaml.Node,
+        typ: str,
+        model: type[BaseModel],
+    ) -> None:
+        merged: dict[tuple[int, int], tuple[yaml.Mark, list[str]]] = {}
+        for e in err.errors(include_url=False):
+            loc = e["loc"]
+            if loc and loc[0] in failed:
+                continue
+            if e["type"] == "missing" and len(loc) == 1:
+                field = model.model_fields[str(loc[0])]
+                hint = field.description or ""
+                self.problems.at(
+                    file, owner.start_mark, f"'{typ}' needs param '{loc[0]}'", path, hint
+                )
+                continue
+            mark, where = _locate(fields, loc, owner, e["type"] == "extra_forbidden")
+            quiet = not loc or e["type"] in ("missing", "extra_forbidden")
+            text = e["msg"] if quiet else f"{e['msg']}, got {_short(e['input'])}"
+            subject = f"param '{where}'" if where else f"'{typ}'"
+            merged.setdefault((mark.line, mark.column), (mark, [subject]))[1].append(text)
+        for mark, (subject, *texts) in merged.values():
+            message = f"{subject}: " + "; or ".join(dict.fromkeys(texts))
+            self.problems.at(file, mark, message, path)
+
+    def record(self, behaviour: Behaviour, path: str, typ: str, file: str, key: yaml.Node) -> None:
+        mark = key.start_mark
+        self.nodes[behaviour.id] = NodeInfo(path, typ, file, mark.line + 1, mark.column + 1)
+
+
+def _is_null(node: yaml.Node) -> bool:
+    return isinstance(node, yaml.ScalarNode) and node.tag.endswith(":null")
+
+
+def _mark_of(node: yaml.Node | None) -> yaml.Mark | None:
+    return node.start_mark if node is not None else None
+
+
+def _field_mark(fields: dict[str, Entry], key: str, owner: yaml.Node) -> yaml.Mark:
+    entry = fields.get(key)
+    return entry[1].start_mark if entry is not None else owner.start_mark
+
+
+def _peek(node: yaml.Node) -> tuple[str | None, yaml.Mark, str]:
+    """(explicit name, mark, default name) of a node, without validating it."""
+    if isinstance(node, yaml.ScalarNode):
+        return None, node.start_mark, node.value or "node"
+    if not (isinstance(node, yaml.MappingNode) and len(node.value) == 1):
+        return None, node.start_mark, "node"
+    key, value = node.value[0]
+    base = key.value
+    if isinstance(value, yaml.MappingNode):
+        for k, v in value.value:
+            if (
+                k.value == "name"
+                and isinstance(v, yaml.ScalarNode)
+                and v.value
+                and "/" not in v.value
+            ):
+                return v.value, v.start_mark, base
+            if base == "subtree" and k.value == "file" and isinstance(v, yaml.ScalarNode):
+                base = Path(v.value).stem or base
+    return None, key.start_mark, base
+
+
+def _locate(
+    fields: dict[str, Entry], loc: tuple[int | str, ...], owner: yaml.Node, key: bool
+) -> tuple[yaml.Mark, str]:
+    """Mark of the YAML node a pydantic error location points at, and its dotted name."""
+    if not loc or str(loc[0]) not in fields:
+        return owner.start_mark, ""
+    knode, node = fields[str(loc[0])]
+    walked = [str(loc[0])]
+    for part in loc[1:]:
+        if isinstance(node, yaml.MappingNode):
+            match = next(((k, v) for k, v in node.value if k.value == part), None)
+            if match is None:
+                break
+            knode, node = match
+        elif (
+            isinstance(node, yaml.SequenceNode) and isinstance(part, int) and part < len(node.value)
+        ):
+            knode, node = None, node.value[part]
+        else:
+            break  # a union member's tag, not a data location
+        walked.append(str(part))
+    target = knode if key and knode is not None else node
+    return target.start_mark, ".".join(walked)
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."

@@ -1,0 +1,178 @@
+"""The tree language's own node types: composites, decorators and the subtree include.
+
+Each construct has a pydantic config (its parameters, validated and rendered into the JSON
+Schema exactly like a leaf's), a shape (which structural keys it takes: `children`, `child`,
+`condition` + `child`, or `file` + `params`) and a builder onto py_trees or `behaviours/`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import py_trees
+from py_trees.behaviour import Behaviour
+from pydantic import BaseModel, ConfigDict, Field, JsonValue
+
+from behaviours.context import RunContext
+from behaviours.decorators import Guard, Subtree, Timeout
+from behaviours.parallel import Parallel
+
+Shape = Literal["children", "child", "guard", "subtree"]
+STRUCTURAL: dict[Shape, tuple[str, ...]] = {
+    "children": ("children",),
+    "child": ("child",),
+    "guard": ("condition", "child"),
+    "subtree": (),
+}
+
+
+class ConstructConfig(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class NoConfig(ConstructConfig):
+    pass
+
+
+Threshold = Literal["all", "one"] | int
+
+
+class ParallelConfig(ConstructConfig):
+    success: Threshold = Field(default="all", description="children that must succeed")
+    failure: Threshold = Field(default="one", description="children whose failure fails it")
+
+
+class RetryConfig(ConstructConfig):
+    attempts: int = Field(ge=1, le=10_000, description="tries in total, the first included")
+
+
+class TimeoutConfig(ConstructConfig):
+    seconds: float = Field(gt=0.0, le=86_400.0, description="tree/robot time allowed")
+
+
+class RepeatConfig(ConstructConfig):
+    times: int = Field(ge=1, le=10_000_000, description="successes needed")
+
+
+class SubtreeConfig(ConstructConfig):
+    file: str = Field(min_length=1, description="tree file, relative to this file")
+    params: dict[str, JsonValue] = Field(default_factory=dict, description="subtree params")
+
+
+Builder = Callable[[str, Any, list[Behaviour], RunContext], Behaviour]
+
+
+@dataclass(frozen=True)
+class Construct:
+    name: str
+    shape: Shape
+    config: type[ConstructConfig]
+    summary: str
+    build: Builder
+
+
+def threshold(value: str | int, n: int) -> int:
+    return {"all": n, "one": 1}.get(value, value) if isinstance(value, str) else value
+
+
+def _parallel(synchronise: bool) -> Builder:
+    def build(name: str, cfg: ParallelConfig, kids: list[Behaviour], _ctx: RunContext) -> Behaviour:
+        n = len(kids)
+        return Parallel(
+            name, kids, threshold(cfg.success, n), threshold(cfg.failure, n), synchronise
+        )
+
+    return build
+
+
+CONSTRUCTS: dict[str, Construct] = {
+    c.name: c
+    for c in (
+        Construct(
+            "sequence",
+            "children",
+            NoConfig,
+            "Children in order until one fails; resumes at the RUNNING child (memory).",
+            lambda n, _c, k, _x: py_trees.composites.Sequence(n, memory=True, children=k),
+        ),
+        Construct(
+            "reactive_sequence",
+            "children",
+            NoConfig,
+            "Children in order, re-checked from the first on every tick (no memory).",
+            lambda n, _c, k, _x: py_trees.composites.Sequence(n, memory=False, children=k),
+        ),
+        Construct(
+            "fallback",
+            "children",
+            NoConfig,
+            "Children in order until one succeeds; resumes at the RUNNING child (memory).",
+            lambda n, _c, k, _x: py_trees.composites.Selector(n, memory=True, children=k),
+        ),
+        Construct(
+            "reactive_fallback",
+            "children",
+            NoConfig,
+            "Higher-priority children re-tried every tick; a success halts the running one.",
+            lambda n, _c, k, _x: py_trees.composites.Selector(n, memory=False, children=k),
+        ),
+        Construct(
+            "parallel",
+            "children",
+            ParallelConfig,
+            "All children every tick; finished children keep their result until it ends.",
+            _parallel(synchronise=True),
+        ),
+        Construct(
+            "reactive_parallel",
+            "children",
+            ParallelConfig,
+            "All children every tick, finished ones restarted, until a threshold is met.",
+            _parallel(synchronise=False),
+        ),
+        Construct(
+            "retry",
+            "child",
+            RetryConfig,
+            "Re-run the child after a failure, up to `attempts` tries in total.",
+            lambda n, c, k, _x: py_trees.decorators.Retry(n, k[0], num_failures=c.attempts),
+        ),
+        Construct(
+            "timeout",
+            "child",
+            TimeoutConfig,
+            "Halt the child and fail when `seconds` of tree time pass, even while RUNNING.",
+            lambda n, c, k, x: Timeout(n, k[0], c.seconds, x),
+        ),
+        Construct(
+            "repeat",
+            "child",
+            RepeatConfig,
+            "Run the child again after each success until it succeeded `times` times.",
+            lambda n, c, k, _x: py_trees.decorators.Repeat(n, k[0], num_success=c.times),
+        ),
+        Construct(
+            "inverter",
+            "child",
+            NoConfig,
+            "Swap the child's SUCCESS and FAILURE.",
+            lambda n, _c, k, _x: py_trees.decorators.Inverter(n, k[0]),
+        ),
+        Construct(
+            "guard",
+            "guard",
+            NoConfig,
+            "Tick the condition leaf every tick; the tick it fails, halt the child and fail.",
+            lambda n, _c, k, _x: Guard(n, k[0], k[1]),
+        ),
+        Construct(
+            "subtree",
+            "subtree",
+            SubtreeConfig,
+            "Include another tree file with parameters.",
+            lambda n, c, k, _x: Subtree(n, k[0], c.file),
+        ),
+    )
+}

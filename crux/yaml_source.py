@@ -1,0 +1,137 @@
+"""Safe YAML reading that keeps line/column marks and never constructs objects.
+
+Files are only *composed* (PyYAML's node graph with start marks), never loaded: every node
+tag is checked against the plain YAML types and anything else (`!!python/object`, custom
+`!tags`, `!!binary`, merge keys) is reported as a problem, so no tag can run code. Values are
+then built from the nodes by `to_python`, which knows where each came from.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import yaml
+from yaml.constructor import SafeConstructor
+
+from crux.problems import Problems
+
+Loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml when present: 10x faster
+
+TAG = "tag:yaml.org,2002:"
+MAP, SEQ, STR = TAG + "map", TAG + "seq", TAG + "str"
+_SCALARS = {TAG + "null", TAG + "bool", TAG + "int", TAG + "float", STR, TAG + "timestamp"}
+_constructor = SafeConstructor()
+_BUILD: dict[str, Callable[[yaml.ScalarNode], Any]] = {
+    TAG + "null": _constructor.construct_yaml_null,
+    TAG + "bool": _constructor.construct_yaml_bool,
+    TAG + "int": _constructor.construct_yaml_int,
+    TAG + "float": _constructor.construct_yaml_float,
+}
+
+
+def compose_file(path: Path, shown: str, problems: Problems) -> yaml.Node | None:
+    """Compose `path` into a checked node graph; None (with problems) when unusable.
+
+    `shown` is the file name used in messages (as the user typed it).
+    """
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as err:
+        problems.at(shown, None, f"cannot read file: {err.strerror or err}")
+        return None
+    return compose_text(text, shown, problems)
+
+
+def compose_text(text: str, shown: str, problems: Problems) -> yaml.Node | None:
+    """Compose YAML `text`; syntax errors and forbidden tags become problems.
+
+    A graph with forbidden tags is still returned (tags are inert in a node graph), so the
+    rest of the file is checked in the same pass.
+    """
+    try:
+        node = yaml.compose(text, Loader=Loader)
+    except yaml.MarkedYAMLError as err:
+        mark = err.problem_mark or err.context_mark
+        problems.at(shown, mark, f"YAML syntax error: {err.problem or err.context}")
+        return None
+    except yaml.YAMLError as err:
+        problems.at(shown, None, f"YAML error: {err}")
+        return None
+    if node is None:
+        problems.at(shown, None, "file is empty")
+        return None
+    _check(node, shown, problems)  # problems are recorded; compilation goes on to find more
+    return node
+
+
+def _check(root: yaml.Node, shown: str, problems: Problems) -> None:
+    """Reject non-plain tags, non-string keys and duplicate keys anywhere in the graph."""
+    seen: set[int] = set()
+    stack = [root]
+    while stack:
+        node = stack.pop()
+        if id(node) in seen:  # anchors/aliases share nodes
+            continue
+        seen.add(id(node))
+        if isinstance(node, yaml.ScalarNode):
+            if node.tag not in _SCALARS:
+                problems.at(shown, node.start_mark, _tag_message(node.tag))
+        elif isinstance(node, yaml.SequenceNode):
+            if node.tag != SEQ:
+                problems.at(shown, node.start_mark, _tag_message(node.tag))
+            stack.extend(node.value)
+        elif isinstance(node, yaml.MappingNode):
+            if node.tag != MAP:
+                problems.at(shown, node.start_mark, _tag_message(node.tag))
+            keys: dict[str, yaml.Node] = {}
+            for key, value in node.value:
+                if not (isinstance(key, yaml.ScalarNode) and key.tag == STR):
+                    what = "merge keys (<<)" if key.tag == TAG + "merge" else "non-string keys"
+                    problems.at(shown, key.start_mark, f"{what} are not allowed in trees")
+                elif key.value in keys:
+                    first = keys[key.value].start_mark.line + 1
+                    problems.at(
+                        shown,
+                        key.start_mark,
+                        f"duplicate key '{key.value}' (first on line {first})",
+                    )
+                else:
+                    keys[key.value] = key
+                stack.append(value)
+
+
+def _tag_message(tag: str) -> str:
+    tag = tag.replace(TAG, "!!")
+    return f"tag '{tag}' is not allowed: trees hold plain YAML data only, nothing is constructed"
+
+
+def scalar(node: yaml.ScalarNode) -> Any:
+    """The Python value of a checked scalar node (timestamps stay strings)."""
+    build = _BUILD.get(node.tag)
+    return build(node) if build is not None else node.value
+
+
+def items(node: yaml.MappingNode) -> Iterator[tuple[str, yaml.Node, yaml.Node]]:
+    """(key, key node, value node) of a checked mapping."""
+    for key, value in node.value:
+        yield key.value, key, value
+
+
+def to_python(node: yaml.Node, on_string: Callable[[yaml.ScalarNode], Any]) -> Any:
+    """Plain Python data from a checked node; `on_string` builds string scalars (references)."""
+    if isinstance(node, yaml.ScalarNode):
+        return on_string(node) if node.tag == STR else scalar(node)
+    if isinstance(node, yaml.SequenceNode):
+        return [to_python(n, on_string) for n in node.value]
+    return {k.value: to_python(v, on_string) for k, v in node.value}
+
+
+def kind(node: yaml.Node) -> str:
+    """What a node is, in words, for messages."""
+    if isinstance(node, yaml.MappingNode):
+        return "a mapping"
+    if isinstance(node, yaml.SequenceNode):
+        return "a list"
+    return f"the scalar {node.value!r}" if node.value != "" else "empty"
