@@ -85,6 +85,11 @@ class Scene(ABC):
     def goal_pose(self, model: mujoco.MjModel, data: mujoco.MjData) -> Pose:
         """Pose of the pick object's frame when fully inserted (world frame)."""
 
+    @property
+    @abstractmethod
+    def insertion_depth(self) -> float:
+        """How far (m) the pick object travels along -z from first engagement to `goal_pose`."""
+
     @abstractmethod
     def grasp_pose(self) -> Pose:
         """TCP pose in the pick object's frame for a top-down grasp."""

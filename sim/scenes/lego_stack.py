@@ -5,14 +5,16 @@ three 6.51 mm tubes), built from primitives after dm_control's Duplo model: a so
 carries brick-on-brick, table and finger contacts; studs collide only with the other brick's
 tubes and walls (contype/conaffinity channels), so studs pass into the brick above.
 Clutch comes from radial interference between studs and tubes: the tube radius is grown by
-`interference` so each stud overlaps its tubes by that much when seated; a 0.4 mm stud tip
-0.1 mm narrower guides the tubes on (without it the tube rims catch the stud edges and the
-press force is erratic, 11-22 N).
+`interference` so each stud overlaps its tubes by that much when seated. The top 0.5 mm of
+each stud is a flat half-ellipsoid dome (vertical tangent where it meets the shaft): a lead-in
+that centres the tubes onto the studs. With flat cylinder tops the tube rims caught the stud
+edges and the press force was erratic (11-22 N); a narrower tip cylinder only moved the step.
 
 Measured in the standalone world (friction 0.3, upward force ramp 5 N/s until the brick rises
-1 mm; `tests/test_scene_objects.py`): separation 1.1 / 1.5 / 2.6 N at 10 / 20 / 50 um
-interference, documented range 1.0-2.5 N at the default 20 um; pressing a brick resting on the
-studs home takes 4-8 N at 10-20 um. The brick weighs 0.023 N.
+1 mm; `tests/test_scene_objects.py`): separation 1.4 / 1.7 / 2.4 / 3.3 / 4.8 N at
+5 / 10 / 20 / 30 / 50 um interference (about 1.2 N + 0.07 N per um), documented range
+1.5-3.5 N at the default 20 um; pressing a brick resting on the studs home takes 3-9 N at
+10-40 um. The brick weighs 0.023 N. Friction 0.5 made the press jam, hence 0.3.
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ import trimesh
 from pydantic import Field
 
 from sim.scenes.base import Outcome, Scene, SceneConfig
-from sim.scenes.parts import BOX, CYLINDER, add_part_geom, box_mesh, cylinder_mesh
+from sim.scenes.parts import BOX, CYLINDER, ELLIPSOID, add_part_geom, box_mesh, cylinder_mesh
 from skills.robot import Pose
 
 PITCH = 0.008
@@ -37,8 +39,7 @@ TOP = 0.001  # top plate thickness
 WALL = 0.0012
 STUD_R = 0.0024
 STUD_H = 0.0017
-LEAD_H = 0.0004  # stud tip: a narrower cylinder that guides the tube onto the stud
-LEAD_IN = 0.0001  # radius reduction of the tip
+LEAD_H = 0.0005  # stud tip: a flat half-ellipsoid dome that guides the tubes onto the stud
 PLATE = (0.024, 0.024, 0.0016)  # base plate half sizes
 STUDS = [(PITCH * (i - 1.5), PITCH * (j - 0.5)) for i in range(4) for j in range(2)]
 TUBES = [(PITCH * (i - 1), 0.0) for i in range(3)]
@@ -60,7 +61,9 @@ class LegoStackConfig(SceneConfig):
     friction: float = Field(0.3, gt=0.0, description="ABS on ABS")
     brick_mass: float = Field(0.0023, gt=0.0, description="kg, a real 2x4 brick")
     base_pose: tuple[float, float, float] = (0.5, 0.08, 0.0)
-    grasp_height: float = Field(0.0075, description="TCP z in the brick frame, m")
+    grasp_height: float = Field(
+        0.011, description="TCP z in the brick frame: the 19 mm pads end 1.5 mm above its bottom"
+    )
     click_tol: float = Field(0.001, description="stud/hole site distance for success (dm_control)")
     seat_tol: float = Field(0.0003, description="gap between the bricks for 'seated', m")
 
@@ -135,9 +138,9 @@ class LegoStack(Scene):
             add_part_geom(
                 body,
                 f"{prefix}_stud{k}_tip",
-                CYLINDER,
-                (STUD_R - LEAD_IN, LEAD_H / 2),
-                (x, y, HEIGHT + STUD_H - LEAD_H / 2),
+                ELLIPSOID,
+                (STUD_R, STUD_R, LEAD_H),
+                (x, y, HEIGHT + STUD_H - LEAD_H),
                 rgba,
                 contype=STUD_CHANNEL[0],
                 conaffinity=STUD_CHANNEL[1],
@@ -184,6 +187,10 @@ class LegoStack(Scene):
     def goal_pose(self, model: mujoco.MjModel, data: mujoco.MjData) -> Pose:
         base = self.object_pose(model, data, "base_brick")
         return Pose(base.apply(np.array([0.0, 0.0, HEIGHT])), base.q)
+
+    @property
+    def insertion_depth(self) -> float:
+        return STUD_H
 
     def grasp_pose(self) -> Pose:
         return Pose((0.0, 0.0, self.config.grasp_height), (0.0, 1.0, 0.0, 0.0))

@@ -12,6 +12,7 @@ from sim.scenes.base import PART_SOLIMP, PART_SOLREF
 
 BOX = mujoco.mjtGeom.mjGEOM_BOX
 CYLINDER = mujoco.mjtGeom.mjGEOM_CYLINDER
+ELLIPSOID = mujoco.mjtGeom.mjGEOM_ELLIPSOID
 
 
 def add_part_geom(

@@ -119,6 +119,10 @@ class PegInHole(Scene):
         hole = self.object_pose(model, data, "hole")
         return Pose(hole.apply(np.array([0.0, 0.0, self.config.floor])), hole.q)
 
+    @property
+    def insertion_depth(self) -> float:
+        return self.config.hole_depth
+
     def grasp_pose(self) -> Pose:
         return Pose((0.0, 0.0, self.config.grasp_height), (0.0, 1.0, 0.0, 0.0))
 
