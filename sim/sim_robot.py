@@ -1,0 +1,235 @@
+"""`SimRobot`: the MuJoCo cell behind the `skills.robot.Robot` protocol.
+
+One `step()` is one control period (1/15 s by default): 66-67 physics steps of 1 ms with the
+Cartesian impedance / hybrid force controller computed between mj_step1 and mj_step2 of every
+step, as a 1 kHz torque controller would be. The step count per period alternates so that
+total simulated time stays exactly k * period.
+
+Skills talk to it through the protocol methods only. `ground_truth`, `model` and `data` are the
+simulator's insides: for the evaluator and the `oracle` perception adapter, never for a skill.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import mujoco
+import numpy as np
+
+from sim.cell import TIMESTEP, CameraConfig, build_model
+from sim.controller import N_ARM, CartesianImpedanceController, ControllerConfig
+from sim.sensors import CameraRig, FTConfig, FTSensor
+from skills.robot import CartesianCommand, Pose, RGBDFrame, RobotState
+
+if TYPE_CHECKING:
+    from sim.scenes.base import Outcome, Scene
+
+GRIPPER_MAX_WIDTH = 0.08  # m between the pads
+GRIPPER_MAX_FORCE = 70.0  # N, Franka hand continuous grasp force
+GRIPPER_KP = 10000.0  # N/m, the finger servo gain in fr3.xml
+# gripper_grasping: the fingers stopped this far short of the commanded width ...
+GRASP_WIDTH_MARGIN = 0.002  # m
+GRASP_STALL_SPEED = 0.005  # m/s  ... are (nearly) still ...
+GRASP_FORCE_FRACTION = 0.5  # ... and squeeze with at least half the force they can give
+
+
+@dataclass(frozen=True)
+class SimRobotConfig:
+    """Everything about the simulated cell that is not a command."""
+
+    rate_hz: float = 15.0
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    ft: FTConfig = field(default_factory=FTConfig)
+    wrist: CameraConfig = field(default_factory=CameraConfig)
+    overview: CameraConfig = field(default_factory=lambda: CameraConfig(320, 240, 50.0))
+    settle_s: float = 0.3  # held still after reset, before the F/T tare
+
+
+class GroundTruth:
+    """Simulator state for evaluation and the `oracle` adapter only; off-limits to skills."""
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, scene: Scene | None) -> None:
+        self.model, self.data, self.scene = model, data, scene
+
+    def object_pose(self, name: str) -> Pose:
+        if self.scene is None:
+            raise LookupError("this cell has no scene, hence no objects")
+        return self.scene.object_pose(self.model, self.data, name)
+
+    def outcome(self) -> Outcome:
+        if self.scene is None:
+            raise LookupError("this cell has no scene, hence no outcome")
+        return self.scene.outcome(self.model, self.data)
+
+
+class SimRobot:
+    """Simulated FR3 + hand + wrist F/T + cameras in a scene (see module docstring)."""
+
+    def __init__(
+        self,
+        scene: Scene | None = None,
+        *,
+        seed: int | None = None,
+        fixture: bool = False,
+        config: SimRobotConfig | None = None,
+    ) -> None:
+        self.config = config or SimRobotConfig()
+        self.scene = scene
+        self.fixture = fixture
+        self._seed = seed
+        cfg = self.config
+        self.model = build_model(scene, wrist=cfg.wrist, overview=cfg.overview)
+        self.data = mujoco.MjData(self.model)
+        self.ground_truth = GroundTruth(self.model, self.data, scene)
+        self._period = 1.0 / cfg.rate_hz
+        self._controller = CartesianImpedanceController(self.model, self.data, cfg.controller)
+        self._rng = np.random.default_rng(seed)
+        self._ft = FTSensor(self.model, self.data, cfg.ft, self._rng)
+        self._cameras = CameraRig(self.model, {"wrist": cfg.wrist, "overview": cfg.overview})
+        m = self.model
+        self._fingers = [m.actuator("fr3_finger1").id, m.actuator("fr3_finger2").id]
+        self._finger_q = [m.joint(f"fr3_finger_joint{i}").qposadr[0] for i in (1, 2)]
+        self._finger_v = [m.joint(f"fr3_finger_joint{i}").dofadr[0] for i in (1, 2)]
+        self._tcp = m.site("tcp").id
+        self._synced = False
+        self.reset(seed)
+
+    # ---- Robot protocol --------------------------------------------------------------------
+    @property
+    def period(self) -> float:
+        return self._period
+
+    @property
+    def cameras(self) -> tuple[str, ...]:
+        return ("wrist", "overview")
+
+    def reset(self, seed: int | None = None) -> None:
+        """Home pose, gripper open, scene objects placed from `seed`, settled and tared."""
+        m, d = self.model, self.data
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+            self._ft.rng = self._rng
+        mujoco.mj_resetData(m, d)
+        d.qpos[:N_ARM] = self.config.controller.q_home
+        self._steps_done = 0
+        self._k = 0
+        for q, a in zip(self._finger_q, self._fingers, strict=True):
+            d.qpos[q] = GRIPPER_MAX_WIDTH / 2
+            d.act[m.actuator_actadr[a]] = GRIPPER_MAX_WIDTH / 2
+        self.gripper(GRIPPER_MAX_WIDTH, GRIPPER_MAX_FORCE)
+        if self.scene is not None:
+            self.scene.reset(m, d, self._rng, self.fixture)
+        mujoco.mj_forward(m, d)
+        self._synced = True
+        tcp = Pose.from_rotation(
+            d.site_xmat[self._tcp].reshape(3, 3), d.site_xpos[self._tcp].copy()
+        )
+        self.command(CartesianCommand(target=tcp))
+        self._ft.reset()
+        self.run_for(self.config.settle_s)
+        self._sync()
+        self.command(CartesianCommand.hold(self.state()))
+        self._ft.tare()
+
+    def state(self) -> RobotState:
+        self._sync()
+        d = self.data
+        twist = np.empty(6)
+        mujoco.mj_objectVelocity(self.model, d, mujoco.mjtObj.mjOBJ_SITE, self._tcp, twist, 0)
+        return RobotState(
+            time=float(d.time),
+            q=d.qpos[:N_ARM].copy(),
+            dq=d.qvel[:N_ARM].copy(),
+            ee_pose=Pose.from_rotation(
+                d.site_xmat[self._tcp].reshape(3, 3), d.site_xpos[self._tcp].copy()
+            ),
+            ee_twist=np.concatenate([twist[3:], twist[:3]]),
+            wrench=self._ft.wrench(),
+            gripper_width=self._gripper_width(),
+            gripper_grasping=self._grasping(),
+            ctrl_error=self._controller.error(),
+        )
+
+    def command(self, cmd: CartesianCommand) -> None:
+        self._controller.set_command(cmd)
+
+    def gripper(self, width: float, force: float) -> None:
+        """Servo each finger to width/2, its force clamped to `force` (<= 70 N).
+
+        The squeeze on an object is min(force, 10 kN/m x how far inside the object the
+        commanded width lies, per finger): command 0 (or >= 1 cm below the object's width) to
+        grasp with the full `force`.
+        """
+        width = float(np.clip(width, 0.0, GRIPPER_MAX_WIDTH))
+        force = float(np.clip(force, 0.0, GRIPPER_MAX_FORCE))
+        m, d = self.model, self.data
+        for a in self._fingers:
+            d.ctrl[a] = width / 2
+            m.actuator_forcerange[a] = (-force, force)
+        self._gripper_target = width
+        self._gripper_force = force
+        self._closing = width < self._gripper_width()
+
+    def capture(self, camera: str) -> RGBDFrame:
+        self._sync()
+        return self._cameras.capture(self.data, camera)
+
+    def step(self) -> None:
+        self._k += 1
+        n = round(self._k * self._period / TIMESTEP) - self._steps_done
+        self._steps_done += n
+        self._physics(n)
+
+    # ---- conveniences (not part of the protocol) -------------------------------------------
+    def run_for(self, seconds: float) -> None:
+        """Step whole control periods covering `seconds` of robot time."""
+        for _ in range(max(1, round(seconds / self._period))):
+            self.step()
+
+    def tare(self) -> None:
+        """Zero the F/T reading as it is now (free space, current payload)."""
+        self._sync()
+        self._ft.tare()
+
+    def close(self) -> None:
+        """Free the rendering context."""
+        self._cameras.close()
+
+    # ---- internals -------------------------------------------------------------------------
+    def _physics(self, n: int) -> None:
+        m, d = self.model, self.data
+        self._sync()
+        self._controller.update_period()
+        if self._ft.per_step:
+            for _ in range(n):
+                mujoco.mj_step(m, d)
+                self._ft.sample()
+        else:
+            mujoco.mj_step(m, d, n)
+        self._synced = False
+
+    def _sync(self) -> None:
+        """Bring derived quantities (kinematics, sensors) to the current qpos/qvel."""
+        if not self._synced:
+            mujoco.mj_forward(self.model, self.data)
+            self._synced = True
+
+    def _gripper_width(self) -> float:
+        q = self.data.qpos
+        return float(q[self._finger_q[0]] + q[self._finger_q[1]])
+
+    def _grasping(self) -> bool:
+        if not self._closing:
+            return False
+        d = self.data
+        width = self._gripper_width()
+        gap = width - self._gripper_target
+        if gap <= GRASP_WIDTH_MARGIN:
+            return False
+        speed = abs(d.qvel[self._finger_v[0]] + d.qvel[self._finger_v[1]])
+        if speed > GRASP_STALL_SPEED:
+            return False
+        squeeze = float(np.mean(np.abs(d.actuator_force[self._fingers])))
+        can_give = min(self._gripper_force, GRIPPER_KP * gap / 2)
+        return squeeze >= GRASP_FORCE_FRACTION * can_give
