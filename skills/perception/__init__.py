@@ -1,0 +1,1 @@
+"""Perception adapters: segmenters and pose estimators behind the protocols in `types`."""

@@ -1,0 +1,163 @@
+"""The `classical` adapter: weight-free pose estimation from one RGB-D frame, mask and mesh.
+
+Pipeline (notes/perception.md, measured on MuJoCo renders): back-project the masked depth;
+without a prior, start ICP from every table-top resting orientation of the mesh at 24 yaws
+and keep the few best; refine those with a two-way fine stage; choose by depth residual and
+rendered-silhouette IoU, and flag results below `MIN_SILHOUETTE_IOU`. With a prior (a coarse
+estimate) the search starts only from the prior and its symmetric twins, and the result is
+the twin nearest the prior; a prior that leads nowhere falls back to the full search.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import trimesh
+
+from skills.perception.colour_segmentation import ColourSegmenter
+from skills.perception.depth_cloud import masked_points
+from skills.perception.mesh_model import MeshModel, MeshModelCache
+from skills.perception.registration import Mat, icp_point_to_plane, refine
+from skills.perception.silhouette import OutlineTarget, iou, render_silhouette
+from skills.perception.types import MIN_SILHOUETTE_IOU, Mask, PoseEstimate
+from skills.robot import Pose, RGBDFrame
+
+YAW_STEPS = 24
+COARSE_POINTS, FINE_POINTS = 150, 1000
+KEEP = 4  # coarse hypotheses that go on to the fine stage
+MIN_POINTS = 50
+
+
+def _rot_z(angle: float) -> Mat:
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _subsample(points: Mat, count: int, rng: np.random.Generator) -> Mat:
+    return points if len(points) <= count else points[rng.choice(len(points), count, replace=False)]
+
+
+def _pose_gap(a: Mat, b: Mat) -> float:
+    """A single distance between two 4x4 poses: mm of translation plus degrees / 3."""
+    dp = np.linalg.norm(a[:3, 3] - b[:3, 3]) * 1e3
+    c = (np.trace(a[:3, :3].T @ b[:3, :3]) - 1) / 2
+    return float(dp + np.degrees(np.arccos(np.clip(c, -1, 1))) / 3)
+
+
+class ClassicalPoseEstimator:
+    """PoseEstimator by ICP from table-top hypotheses plus a silhouette check (no weights)."""
+
+    def __init__(self, cache: MeshModelCache | None = None) -> None:
+        self._cache = cache or MeshModelCache()
+
+    def _table_top_starts(self, model: MeshModel, mesh: trimesh.Trimesh, data: Mat) -> Mat:
+        """T_object_base for each resting orientation x yaw, placed on the cloud: centred in
+        x-y on it and with the mesh's top at the cloud's top."""
+        top = np.percentile(data[:, 2], 98)
+        centre_xy = np.median(data[:, :2], axis=0)
+        starts = []
+        for R_rest in model.rest_rotations:
+            for k in range(YAW_STEPS):
+                R = _rot_z(2 * np.pi * k / YAW_STEPS) @ R_rest
+                v = mesh.vertices @ R.T
+                t = np.empty(3)
+                t[:2] = centre_xy - (v[:, :2].min(0) + v[:, :2].max(0)) / 2
+                t[2] = top - v[:, 2].max()
+                T = np.eye(4)
+                T[:3, :3], T[:3, 3] = R, t
+                starts.append(np.linalg.inv(T))
+        return np.array(starts)
+
+    def _prior_starts(self, model: MeshModel, prior: Pose) -> Mat:
+        """The prior and its symmetric twins, as T_object_base."""
+        T_bo = prior.matrix()
+        return np.array([np.linalg.inv(T_bo @ S) for S in model.symmetries])
+
+    def _search(
+        self,
+        starts: Mat,
+        data: Mat,
+        coarse: Mat,
+        model: MeshModel,
+        frame: RGBDFrame,
+        mask: Mask,
+    ) -> tuple[Mat, float, float]:
+        """Coarse ICP from all starts, fine stage on the best few; (T_base_object, rms, iou)."""
+        T, cost = icp_point_to_plane(starts, coarse, model, iterations=12)
+        chosen: list[Mat] = []
+        for i in np.argsort(cost):
+            if all(_pose_gap(T[i], c) > 2.0 for c in chosen):
+                chosen.append(T[i])
+            if len(chosen) == KEEP:
+                break
+        T_cam_base = frame.camera_pose.inv().matrix()
+        outline = OutlineTarget(mask.mask)
+        best: tuple[float, Mat, float, float] | None = None
+        for T0 in chosen:
+            T_ob, rms = refine(T0, data, model, outline, frame.K, T_cam_base)
+            T_bo = np.linalg.inv(T_ob)
+            sil = render_silhouette(
+                model.triangles, model.face_normals, T_cam_base @ T_bo, frame.K, mask.mask.shape
+            )
+            overlap = iou(sil, mask.mask)
+            # 0.5 mm of RMS residual weighs as much as 2 % of silhouette IoU.
+            cost_i = rms / 0.0005 + (1.0 - overlap) / 0.02
+            if best is None or cost_i < best[0]:
+                best = (cost_i, T_bo, rms, overlap)
+        assert best is not None
+        return best[1], best[2], best[3]
+
+    def estimate(
+        self, frame: RGBDFrame, mask: Mask, mesh: trimesh.Trimesh, prior: Pose | None = None
+    ) -> PoseEstimate:
+        t0 = time.perf_counter()
+        model = self._cache.get(mesh)
+        cloud = masked_points(frame, mask.mask)
+        if len(cloud) >= MIN_POINTS:
+            # Stray points (mask bleeding onto the background) farther than the mesh is big.
+            centre = np.median(cloud, axis=0)
+            cloud = cloud[np.linalg.norm(cloud - centre, axis=1) < model.diameter]
+        if len(cloud) < MIN_POINTS:
+            return PoseEstimate(
+                pose=prior or Pose.identity(),
+                score=0.0,
+                iou=0.0,
+                residual=float("inf"),
+                elapsed=time.perf_counter() - t0,
+                accepted=False,
+                reason=f"only {len(cloud)} valid depth points in the mask (need {MIN_POINTS})",
+            )
+        rng = np.random.default_rng(0)
+        data = _subsample(cloud, FINE_POINTS, rng)
+        coarse = _subsample(data, COARSE_POINTS, rng)
+        reason = ""
+        if prior is not None:
+            starts = self._prior_starts(model, prior)
+            T_bo, rms, overlap = self._search(starts, data, coarse, model, frame, mask)
+            if overlap < MIN_SILHOUETTE_IOU:
+                reason = f"the prior led to silhouette IoU {overlap:.2f}; searched globally"
+        if prior is None or reason:
+            starts = self._table_top_starts(model, mesh, data)
+            T_bo, rms, overlap = self._search(starts, data, coarse, model, frame, mask)
+        if prior is not None:
+            # Of the symmetric twins, report the one nearest the prior.
+            P = prior.matrix()
+            T_bo = min((T_bo @ S for S in model.symmetries), key=lambda T: _pose_gap(T, P))
+        accepted = overlap >= MIN_SILHOUETTE_IOU
+        if not accepted:
+            reason = f"silhouette IoU {overlap:.3f} < {MIN_SILHOUETTE_IOU}"
+        return PoseEstimate(
+            pose=Pose.from_matrix(T_bo),
+            score=float(overlap * max(0.0, 1.0 - rms / 0.002)),
+            iou=overlap,
+            residual=rms,
+            elapsed=time.perf_counter() - t0,
+            accepted=accepted,
+            reason=reason,
+        )
+
+
+def classical_backend() -> tuple[ColourSegmenter, ClassicalPoseEstimator]:
+    """The weight-free pair the perception service serves as `--backend classical`."""
+    return ColourSegmenter(), ClassicalPoseEstimator()

@@ -1,0 +1,144 @@
+"""Colour-prompt segmentation: a weight-free Segmenter (HSV threshold + connected components).
+
+Task objects in the cell are coloured plastic on a grey table, so hue separates them; the
+notes measured mask IoU 0.97-0.99 against MuJoCo's segmentation render. A prompt names a
+colour ("red lego brick") or gives one explicitly: `rgb(200, 30, 30)`, `#c81e1e`, or
+`hsv(h0-h1, s0-s1, v0-v1)` in OpenCV units (H 0-179, S and V 0-255; h0 > h1 wraps round red).
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from skills.perception.types import Mask
+
+# Hue bands in OpenCV units (degrees / 2); (lo, hi) with lo > hi wrapping through 0.
+NAMED_HUES: dict[str, tuple[int, int]] = {
+    "red": (172, 7),
+    "orange": (8, 19),
+    "yellow": (20, 34),
+    "green": (35, 85),
+    "cyan": (86, 99),
+    "blue": (100, 128),
+    "purple": (129, 150),
+    "violet": (129, 150),
+    "magenta": (151, 171),
+    "pink": (151, 171),
+}
+UNSEPARABLE = ("white", "black", "grey", "gray", "silver")
+
+_HSV_RE = re.compile(
+    r"hsv\(\s*(\d+)\s*-\s*(\d+)\s*,\s*(\d+)\s*-\s*(\d+)\s*,\s*(\d+)\s*-\s*(\d+)\s*\)"
+)
+_RGB_RE = re.compile(r"rgb\(\s*(\d+)\s*,\s*(\d+)\s*,\s*(\d+)\s*\)")
+_HEX_RE = re.compile(r"#([0-9a-f]{6})\b")
+
+
+@dataclass(frozen=True)
+class ColourRange:
+    """An HSV box in OpenCV units; `hue[0] > hue[1]` wraps through 0 (red)."""
+
+    hue: tuple[int, int]
+    sat: tuple[int, int] = (90, 255)
+    val: tuple[int, int] = (20, 255)
+
+    def __post_init__(self) -> None:
+        for name, (lo, hi), top in (("hue", self.hue, 179), ("sat", self.sat, 255)):
+            if not (0 <= lo <= top and 0 <= hi <= top):
+                raise ValueError(f"{name} range {lo}-{hi} is outside 0-{top}")
+        lo, hi = self.val
+        if not (0 <= lo <= hi <= 255) or self.sat[0] > self.sat[1]:
+            raise ValueError(f"sat/val ranges must be lo <= hi in 0-255: {self.sat} {self.val}")
+
+    def threshold(self, hsv: NDArray[np.uint8]) -> NDArray[np.uint8]:
+        """255 where a pixel lies in the box, else 0."""
+        (h0, h1), (s0, s1), (v0, v1) = self.hue, self.sat, self.val
+        if h0 <= h1:
+            return cv2.inRange(hsv, (h0, s0, v0), (h1, s1, v1))
+        low = cv2.inRange(hsv, (0, s0, v0), (h1, s1, v1))
+        high = cv2.inRange(hsv, (h0, s0, v0), (179, s1, v1))
+        return cv2.bitwise_or(low, high)
+
+
+def _range_around_rgb(r: int, g: int, b: int) -> ColourRange:
+    """A hue band of +-8 units around the colour, saturation and value well below its own."""
+    if max(r, g, b) > 255:
+        raise ValueError(f"rgb({r}, {g}, {b}) has a channel above 255")
+    h, s, v = cv2.cvtColor(np.uint8([[[r, g, b]]]), cv2.COLOR_RGB2HSV)[0, 0].astype(int)
+    if s < 60:
+        raise ValueError(f"rgb({r}, {g}, {b}) is too grey to separate by hue")
+    return ColourRange(
+        hue=((h - 8) % 180, (h + 8) % 180), sat=(int(s * 0.45), 255), val=(int(v * 0.2), 255)
+    )
+
+
+def parse_colour(prompt: str) -> ColourRange:
+    """The colour range a prompt asks for; ValueError saying why when it names none."""
+    text = prompt.lower()
+    if m := _HSV_RE.search(text):
+        h0, h1, s0, s1, v0, v1 = (int(x) for x in m.groups())
+        return ColourRange(hue=(h0, h1), sat=(s0, s1), val=(v0, v1))
+    if m := _RGB_RE.search(text):
+        return _range_around_rgb(*(int(x) for x in m.groups()))
+    if m := _HEX_RE.search(text):
+        hx = m.group(1)
+        return _range_around_rgb(int(hx[0:2], 16), int(hx[2:4], 16), int(hx[4:6], 16))
+    words = re.findall(r"[a-z]+", text)
+    for word in words:
+        if word in NAMED_HUES:
+            return ColourRange(hue=NAMED_HUES[word])
+    for word in words:
+        if word in UNSEPARABLE:
+            raise ValueError(
+                f"colour {word!r} in {prompt!r} cannot be separated by hue; "
+                "give an explicit hsv(h0-h1, s0-s1, v0-v1) range"
+            )
+    raise ValueError(
+        f"no colour in prompt {prompt!r}: name one of {sorted(NAMED_HUES)} "
+        "or give rgb(r, g, b), #rrggbb or hsv(h0-h1, s0-s1, v0-v1)"
+    )
+
+
+class ColourSegmenter:
+    """Segmenter: threshold the prompt's colour, fill holes (highlights), keep large blobs."""
+
+    def __init__(self, min_area: int = 60, max_instances: int = 8) -> None:
+        self.min_area = min_area
+        self.max_instances = max_instances
+
+    def segment(self, rgb: NDArray[np.uint8], prompt: str) -> list[Mask]:
+        """Instances of the prompted colour, largest first; score = area / largest area."""
+        rgb = np.ascontiguousarray(rgb)
+        if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:
+            raise ValueError(f"rgb must be uint8 (H, W, 3), got {rgb.dtype} {rgb.shape}")
+        binary = parse_colour(prompt).threshold(cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV))
+        kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 3))
+        binary = cv2.morphologyEx(binary, cv2.MORPH_OPEN, kernel)
+        # Specular highlights are unsaturated: fill each blob's holes from its outer contour.
+        contours, _ = cv2.findContours(binary, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+        filled = np.zeros_like(binary)
+        cv2.drawContours(filled, contours, -1, 255, thickness=cv2.FILLED)
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(filled, connectivity=8)
+        areas = stats[1:, cv2.CC_STAT_AREA]
+        order = [i + 1 for i in np.argsort(-areas) if areas[i] >= self.min_area]
+        order = order[: self.max_instances]
+        if not order:
+            return []
+        largest = float(stats[order[0], cv2.CC_STAT_AREA])
+        masks = []
+        for idx in order:
+            x, y, w, h, area = stats[idx]
+            masks.append(
+                Mask(
+                    mask=labels == idx,
+                    score=float(area) / largest,
+                    bbox=(int(x), int(y), int(x + w), int(y + h)),
+                    label=prompt,
+                )
+            )
+        return masks

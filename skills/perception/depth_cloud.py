@@ -1,0 +1,28 @@
+"""Depth back-projection: the masked pixels of an RGB-D frame as points in the base frame."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from skills.robot import RGBDFrame
+
+
+def masked_points(frame: RGBDFrame, mask: NDArray[np.bool_], erode_px: int = 2) -> NDArray:
+    """(N, 3) base-frame points of the valid depth pixels inside `mask`.
+
+    The mask is eroded first: boundary pixels mix object and background depth (and the
+    colour threshold's edge is uncertain by a pixel), and one such point is worth millimetres.
+    """
+    if mask.shape != frame.depth.shape:
+        raise ValueError(f"mask shape {mask.shape} does not match depth {frame.depth.shape}")
+    m = mask.astype(np.uint8)
+    if erode_px > 0:
+        m = cv2.erode(m, np.ones((2 * erode_px + 1, 2 * erode_px + 1), np.uint8))
+    v, u = np.nonzero(m & (frame.depth > 0))
+    z = frame.depth[v, u].astype(np.float64)
+    K = frame.K
+    cam = np.column_stack([(u - K[0, 2]) * z / K[0, 0], (v - K[1, 2]) * z / K[1, 1], z])
+    T = frame.camera_pose.matrix()
+    return cam @ T[:3, :3].T + T[:3, 3]

@@ -1,0 +1,87 @@
+"""Silhouette check: the mesh's outline at a pose, rasterised in the camera, against the mask.
+
+Depth residuals alone let ICP settle on flipped poses or slide by millimetres along flat
+faces (notes); the outline tells those apart.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+SUBPIXEL_BITS = 4
+
+
+def render_silhouette(
+    triangles: NDArray,
+    face_normals: NDArray,
+    T_camera_object: NDArray,
+    K: NDArray,
+    shape: tuple[int, int],
+) -> NDArray[np.bool_]:
+    """Pixels covered by the mesh. Front faces of a closed mesh cover its silhouette, so only
+    those are drawn; each triangle is filled on its own (cv2.fillPoly XORs overlaps)."""
+    R, t = T_camera_object[:3, :3], T_camera_object[:3, 3]
+    cam = triangles @ R.T + t  # (F, 3, 3)
+    facing = np.einsum("fj,fj->f", face_normals @ R.T, cam.mean(axis=1)) < 0
+    cam = cam[facing & (cam[:, :, 2] > 1e-3).all(axis=1)]
+    uv = cam[:, :, :2] / cam[:, :, 2:3] * K[[0, 1], [0, 1]] + K[[0, 1], [2, 2]]
+    pts = np.round(uv * (1 << SUBPIXEL_BITS)).astype(np.int32)
+    image = np.zeros(shape, np.uint8)
+    for tri in pts:
+        cv2.fillConvexPoly(image, tri, 1, lineType=cv2.LINE_8, shift=SUBPIXEL_BITS)
+    return image.astype(bool)
+
+
+def iou(a: NDArray[np.bool_], b: NDArray[np.bool_]) -> float:
+    union = np.count_nonzero(a | b)
+    return float(np.count_nonzero(a & b)) / union if union else 0.0
+
+
+class OutlineTarget:
+    """The mask's signed distance field (pixels, > 0 outside), for pulling the mesh outline
+    onto the mask's outline; computed once per estimate on a crop around the mask."""
+
+    def __init__(self, mask: NDArray[np.bool_], margin: int = 40) -> None:
+        ys, xs = np.nonzero(mask)
+        h, w = mask.shape
+        self.image_shape = (h, w)
+        self.x0, self.y0 = max(int(xs.min()) - margin, 0), max(int(ys.min()) - margin, 0)
+        x1, y1 = min(int(xs.max()) + margin + 1, w), min(int(ys.max()) + margin + 1, h)
+        crop = mask[self.y0 : y1, self.x0 : x1].astype(np.uint8)
+        self.sdf = _signed_distance(crop)
+        self.gy, self.gx = np.gradient(self.sdf)
+
+    def sample(self, uv: NDArray) -> tuple[NDArray, NDArray]:
+        """Bilinear SDF values (N,) and gradients (N, 2) at full-image pixel coordinates."""
+        x = np.clip(uv[:, 0] - self.x0, 0, self.sdf.shape[1] - 1.001)
+        y = np.clip(uv[:, 1] - self.y0, 0, self.sdf.shape[0] - 1.001)
+        xi, yi = x.astype(int), y.astype(int)
+        fx, fy = x - xi, y - yi
+
+        def bilinear(a: NDArray) -> NDArray:
+            return (
+                a[yi, xi] * (1 - fx) * (1 - fy)
+                + a[yi, xi + 1] * fx * (1 - fy)
+                + a[yi + 1, xi] * (1 - fx) * fy
+                + a[yi + 1, xi + 1] * fx * fy
+            )
+
+        return bilinear(self.sdf), np.column_stack([bilinear(self.gx), bilinear(self.gy)])
+
+    def own_offset(self, rendered: NDArray[np.bool_], uv: NDArray) -> NDArray:
+        """Each point's signed distance to the rendered outline (same crop), so that a sample
+        that lies 1 px inside its own outline is asked to lie 1 px inside the mask's."""
+        h, w = self.sdf.shape
+        crop = rendered[self.y0 : self.y0 + h, self.x0 : self.x0 + w].astype(np.uint8)
+        sdf = _signed_distance(crop)
+        x = np.clip(np.round(uv[:, 0] - self.x0).astype(int), 0, w - 1)
+        y = np.clip(np.round(uv[:, 1] - self.y0).astype(int), 0, h - 1)
+        return sdf[y, x]
+
+
+def _signed_distance(binary: NDArray[np.uint8]) -> NDArray[np.float32]:
+    outside = cv2.distanceTransform((binary == 0).astype(np.uint8), cv2.DIST_L2, 5)
+    inside = cv2.distanceTransform(binary, cv2.DIST_L2, 5)
+    return (outside - inside).astype(np.float32)
