@@ -1,8 +1,17 @@
-"""The `crux` command line."""
+"""The `crux` command line: tree commands here, other areas' sub-apps mounted by name."""
 
 import typer
 
+from crux.commands.run import run
+from crux.commands.schema import schema
+from crux.commands.show import show
+from crux.commands.validate import validate
+
 app = typer.Typer(no_args_is_help=True, add_completion=False, help=__doc__)
+app.command()(validate)
+app.command()(run)
+app.command()(show)
+app.command()(schema)
 
 
 @app.callback()

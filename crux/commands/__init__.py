@@ -1,0 +1,1 @@
+"""Sub-commands of the `crux` CLI, one module each; `crux/cli.py` mounts them."""

@@ -1,0 +1,50 @@
+"""`crux show TREE --format ascii|dot|svg|png [-o FILE]`: render a validated tree."""
+
+from __future__ import annotations
+
+import sys
+from enum import StrEnum
+from pathlib import Path
+from typing import Annotated
+
+import py_trees
+import typer
+
+from crux.commands.loading import ParamOption, TaskOption, load
+
+
+class Format(StrEnum):
+    ascii = "ascii"
+    dot = "dot"
+    svg = "svg"
+    png = "png"
+
+
+def render(root: py_trees.behaviour.Behaviour, fmt: Format) -> bytes:
+    """The tree drawn in `fmt`; svg and png go through Graphviz `dot`."""
+    if fmt == Format.ascii:
+        return py_trees.display.ascii_tree(root).encode()
+    graph = py_trees.display.dot_tree(root)
+    graph.set_name(root.name)
+    if fmt == Format.dot:
+        return graph.to_string().encode()
+    return graph.create_svg() if fmt == Format.svg else graph.create_png()
+
+
+def show(
+    tree: Annotated[Path, typer.Argument(help="tree file")],
+    fmt: Annotated[Format, typer.Option("--format", "-f", help="output format")] = Format.ascii,
+    output: Annotated[Path | None, typer.Option("--output", "-o", help="write here")] = None,
+    task: TaskOption = None,
+    param: ParamOption = None,
+) -> None:
+    """Draw a tree (validated first) as text, Graphviz dot, SVG or PNG."""
+    data = render(load(tree, task, param).root, fmt)
+    if output is not None:
+        output.write_bytes(data)
+        typer.echo(f"wrote {output} ({len(data)} bytes)", err=True)
+    elif fmt == Format.png and sys.stdout.isatty():
+        raise typer.BadParameter("PNG is binary: give -o FILE", param_hint="--output")
+    else:
+        sys.stdout.buffer.write(data)
+        sys.stdout.flush()

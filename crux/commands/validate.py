@@ -1,0 +1,35 @@
+"""`crux validate FILE...`: every problem of every file, exit 2 if there is any."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from crux.commands.loading import EXIT_INVALID, ParamOption, TaskOption, parse_params, report
+from crux.compiler import validate_tree
+from crux.problems import Problems
+from crux.task import load_task
+
+
+def validate(
+    files: Annotated[list[Path], typer.Argument(help="tree files to check")],
+    task: TaskOption = None,
+    param: ParamOption = None,
+) -> None:
+    """Check tree files without running them: syntax, nodes, params, references, includes."""
+    problems = Problems()
+    spec, task_file = (None, "")
+    if task is not None:
+        spec, task_file = load_task(task, problems)
+    params = parse_params(param)
+    if not problems:
+        for file in files:
+            found = validate_tree(file, task=spec, task_file=task_file, params=params)
+            problems.extend(found)
+            if not found:
+                typer.echo(f"{file}: ok")
+    if problems:
+        report(problems)
+        raise typer.Exit(EXIT_INVALID)

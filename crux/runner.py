@@ -1,0 +1,215 @@
+"""Run a compiled tree to completion: tick, advance time, collect statistics and the cause.
+
+The library entry point for `crux run` and for evaluation:
+
+    result = Runner(compile_tree(path, task=spec, context=ctx), rate=15).run()
+    result.outcome, result.failure.path, result.failure.reason, result.stats
+
+Time: before each tick the runner sets `context.time`, which is `ticks / rate` without a
+robot and `robot.state().time` with one; after each tick it calls `robot.step()` (one
+control period) or advances the tick count. The wall clock is only used to pace ticks when
+`realtime` is set and to measure per-node CPU time.
+
+Failure cause: a node "originates" a FAILURE when it fails while none of its children did
+(a leaf, a timeout that fired, an inverter); the last such node's path and
+`feedback_message` are the run's failure reason.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from enum import StrEnum
+
+import py_trees
+from py_trees.behaviour import Behaviour
+from py_trees.common import Status
+
+from behaviours.leaf import Leaf
+from crux.compiler import CompiledTree
+
+
+class Outcome(StrEnum):
+    SUCCESS = "success"
+    FAILURE = "failure"
+    MAX_TICKS = "max_ticks"  # still RUNNING after the tick budget: halted, counts as failure
+    INTERRUPTED = "interrupted"  # SIGINT or `interrupt()`: halted
+
+
+EXIT_CODES = {
+    Outcome.SUCCESS: 0,
+    Outcome.FAILURE: 1,
+    Outcome.MAX_TICKS: 1,
+    Outcome.INTERRUPTED: 130,
+}
+
+
+@dataclass
+class NodeStats:
+    """Per-node counters; `self_time` is CPU time spent in the node, its children excluded."""
+
+    path: str
+    type: str
+    ticks: int = 0
+    successes: int = 0
+    failures: int = 0
+    self_time: float = 0.0  # s
+    max_time: float = 0.0  # s, longest single tick
+
+    @property
+    def mean_time(self) -> float:
+        return self.self_time / self.ticks if self.ticks else 0.0
+
+
+@dataclass(frozen=True)
+class Failure:
+    path: str
+    reason: str
+    tick: int
+    time: float
+
+
+@dataclass
+class RunResult:
+    outcome: Outcome
+    ticks: int
+    time: float  # tree/robot time at the end, s
+    failure: Failure | None
+    stats: list[NodeStats]
+    halted: list[str] = field(default_factory=list)  # leaves halted at the end
+
+    @property
+    def exit_code(self) -> int:
+        return EXIT_CODES[self.outcome]
+
+
+def preorder(root: Behaviour) -> Iterator[Behaviour]:
+    """Nodes in reading order (py_trees' `iterate` is post-order)."""
+    yield root
+    for child in root.children:
+        yield from preorder(child)
+
+
+class Runner:
+    """Ticks one compiled tree. Starts from an empty blackboard (seed it after construction)."""
+
+    def __init__(
+        self,
+        tree: CompiledTree,
+        *,
+        rate: float = 15.0,
+        max_ticks: int | None = None,
+        realtime: bool = False,
+        on_tick: Callable[[Runner], None] | None = None,
+    ):
+        if rate <= 0:
+            raise ValueError(f"rate must be > 0 Hz, got {rate}")
+        self.tree = tree
+        self.context = tree.context
+        self.context.rate = rate
+        self.rate = rate
+        self.max_ticks = max_ticks
+        self.realtime = realtime
+        self.on_tick = on_tick
+        self.ticks = 0
+        self.failure: Failure | None = None
+        self._interrupted = False
+        self._stats = {
+            node.id: NodeStats(tree.info(node).path, tree.info(node).type)
+            for node in preorder(tree.root)
+        }
+        py_trees.blackboard.Blackboard.storage.clear()
+
+    def interrupt(self) -> None:
+        """Ask the run to stop before the next tick (safe to call from a signal handler)."""
+        self._interrupted = True
+
+    def clock(self) -> float:
+        robot = self.context.robot
+        return robot.state().time if robot is not None else self.ticks / self.rate
+
+    def tick(self) -> Status:
+        """One tick of the root, then one control period."""
+        self.context.time = now = self.clock()
+        stats = self._stats
+        last = time.perf_counter()
+        for node in self.tree.root.tick():
+            t = time.perf_counter()
+            s = stats[node.id]
+            dt = t - last
+            s.ticks += 1
+            s.self_time += dt
+            if dt > s.max_time:
+                s.max_time = dt
+            status = node.status
+            if status == Status.SUCCESS:
+                s.successes += 1
+            elif status == Status.FAILURE:
+                s.failures += 1
+                if not any(c.status == Status.FAILURE for c in node.children):
+                    reason = node.feedback_message or "returned FAILURE"
+                    self.failure = Failure(s.path, reason, self.ticks, now)
+            last = time.perf_counter()
+        self.ticks += 1
+        if self.context.robot is not None:
+            self.context.robot.step()
+        return self.tree.root.status
+
+    def halt(self) -> list[str]:
+        """Halt every RUNNING leaf through its halt path; the paths halted."""
+        running = [
+            self.tree.info(n).path
+            for n in self.tree.root.iterate()
+            if isinstance(n, Leaf) and n.status == Status.RUNNING
+        ]
+        if self.tree.root.status != Status.INVALID:
+            self.tree.root.stop(Status.INVALID)
+        return running
+
+    def tip(self) -> str | None:
+        """Path of the deepest node that ran this tick."""
+        tip = self.tree.root.tip()
+        return self.tree.info(tip).path if tip is not None else None
+
+    def run(self) -> RunResult:
+        """Tick until SUCCESS, FAILURE, the tick budget or an interrupt."""
+        start = time.monotonic()
+        status = Status.RUNNING
+        halted: list[str] = []
+        try:
+            while not self._interrupted:
+                if self.max_ticks is not None and self.ticks >= self.max_ticks:
+                    break
+                status = self.tick()
+                if self.on_tick is not None:
+                    self.on_tick(self)
+                if status in (Status.SUCCESS, Status.FAILURE):
+                    break
+                if self.realtime:
+                    time.sleep(max(0.0, start + self.ticks / self.rate - time.monotonic()))
+        finally:
+            if status not in (Status.SUCCESS, Status.FAILURE):
+                halted = self.halt()  # also on exceptions: leave the robot holding still
+        if status == Status.SUCCESS:
+            outcome = Outcome.SUCCESS
+        elif status == Status.FAILURE:
+            outcome = Outcome.FAILURE
+        elif self._interrupted:
+            outcome = Outcome.INTERRUPTED
+        else:
+            outcome = Outcome.MAX_TICKS
+            self.failure = Failure(
+                self.tree.info(self.tree.root).path,
+                f"still RUNNING after {self.ticks} ticks (--max-ticks)",
+                self.ticks,
+                self.clock(),
+            )
+        return RunResult(
+            outcome,
+            self.ticks,
+            self.clock(),
+            self.failure if outcome != Outcome.SUCCESS else None,
+            list(self._stats.values()),
+            halted,
+        )
