@@ -33,12 +33,13 @@ def run(
     out = Console(highlight=False)
     if not out.is_terminal:
         out.width = 160  # piped output: do not squeeze node paths into 80 columns
-    logging.basicConfig(
-        level=logging.INFO,
-        format="%(message)s",
-        handlers=[RichHandler(console=Console(stderr=True), show_path=False, markup=False)],
-        force=True,
+    err = Console(stderr=True)
+    handler: logging.Handler = (
+        RichHandler(console=err, show_path=False, markup=False)
+        if err.is_terminal
+        else logging.StreamHandler(sys.stderr)  # piped: one plain line per record
     )
+    logging.basicConfig(level=logging.INFO, format="%(message)s", handlers=[handler], force=True)
     compiled = load(tree, task, param, RunContext())
     state = {"tip": ""}
 
