@@ -1,0 +1,184 @@
+"""JSON wire format of the perception service, shared by server and client.
+
+Images travel as base64 PNG (lossless, small for masks), float arrays (depth, mesh
+vertices) as base64 .npy loaded with allow_pickle=False, poses as {"p": [3], "q": [4]}.
+Anything malformed raises `WireError`, which the server answers with HTTP 400.
+"""
+
+from __future__ import annotations
+
+import base64
+import binascii
+import io
+from typing import Any
+
+import cv2
+import numpy as np
+import trimesh
+from numpy.typing import NDArray
+
+from skills.perception.types import Mask, PoseEstimate
+from skills.robot import Pose, RGBDFrame
+
+
+class WireError(ValueError):
+    """A request or response that does not follow the wire format."""
+
+
+def _b64decode(text: Any, what: str) -> bytes:
+    if not isinstance(text, str):
+        raise WireError(f"{what}: expected a base64 string, got {type(text).__name__}")
+    try:
+        return base64.b64decode(text, validate=True)
+    except (binascii.Error, ValueError) as e:
+        raise WireError(f"{what}: not valid base64 ({e})") from e
+
+
+def encode_png(image: NDArray) -> str:
+    """uint8 (H, W, 3) RGB or bool/uint8 (H, W) -> base64 PNG."""
+    if image.dtype == bool:
+        image = image.astype(np.uint8) * 255
+    if image.ndim == 3:
+        image = cv2.cvtColor(image, cv2.COLOR_RGB2BGR)
+    ok, buf = cv2.imencode(".png", image)
+    if not ok:
+        raise WireError("PNG encoding failed")
+    return base64.b64encode(buf.tobytes()).decode("ascii")
+
+
+def decode_png(text: Any, what: str, colour: bool) -> NDArray[np.uint8]:
+    raw = np.frombuffer(_b64decode(text, what), np.uint8)
+    flag = cv2.IMREAD_COLOR if colour else cv2.IMREAD_GRAYSCALE
+    image = cv2.imdecode(raw, flag) if raw.size else None
+    if image is None:
+        raise WireError(f"{what}: not a PNG image")
+    return cv2.cvtColor(image, cv2.COLOR_BGR2RGB) if colour else image
+
+
+def encode_npy(array: NDArray) -> str:
+    buf = io.BytesIO()
+    np.save(buf, np.ascontiguousarray(array), allow_pickle=False)
+    return base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def decode_npy(text: Any, what: str) -> NDArray:
+    try:
+        array = np.load(io.BytesIO(_b64decode(text, what)), allow_pickle=False)
+    except (ValueError, OSError, EOFError) as e:
+        raise WireError(f"{what}: not a .npy array ({e})") from e
+    if array.dtype.kind not in "biuf":
+        raise WireError(f"{what}: numeric array expected, got dtype {array.dtype}")
+    return array
+
+
+def _field(obj: Any, key: str, where: str) -> Any:
+    if not isinstance(obj, dict):
+        raise WireError(f"{where}: expected an object, got {type(obj).__name__}")
+    if key not in obj:
+        raise WireError(f"{where}: missing field {key!r}")
+    return obj[key]
+
+
+def _floats(value: Any, shape: tuple[int, ...], what: str) -> NDArray[np.float64]:
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as e:
+        raise WireError(f"{what}: numbers expected ({e})") from e
+    if array.shape != shape or not np.all(np.isfinite(array)):
+        raise WireError(f"{what}: expected finite numbers of shape {shape}, got {array.shape}")
+    return array
+
+
+def pose_to_json(pose: Pose) -> dict[str, list[float]]:
+    return {"p": pose.p.tolist(), "q": pose.q.tolist()}
+
+
+def pose_from_json(obj: Any, where: str = "pose") -> Pose:
+    p = _floats(_field(obj, "p", where), (3,), f"{where}.p")
+    q = _floats(_field(obj, "q", where), (4,), f"{where}.q")
+    try:
+        return Pose(p, q)
+    except ValueError as e:
+        raise WireError(f"{where}: {e}") from e
+
+
+def frame_to_json(frame: RGBDFrame) -> dict[str, Any]:
+    return {
+        "rgb": encode_png(frame.rgb),
+        "depth": encode_npy(frame.depth.astype(np.float32)),
+        "K": np.asarray(frame.K).tolist(),
+        "camera_pose": pose_to_json(frame.camera_pose),
+        "time": float(frame.time),
+    }
+
+
+def frame_from_json(obj: Any, where: str = "frame") -> RGBDFrame:
+    rgb = decode_png(_field(obj, "rgb", where), f"{where}.rgb", colour=True)
+    depth = decode_npy(_field(obj, "depth", where), f"{where}.depth").astype(np.float32)
+    if depth.shape != rgb.shape[:2]:
+        raise WireError(f"{where}: depth {depth.shape} does not match rgb {rgb.shape[:2]}")
+    return RGBDFrame(
+        rgb=rgb,
+        depth=depth,
+        K=_floats(_field(obj, "K", where), (3, 3), f"{where}.K"),
+        camera_pose=pose_from_json(_field(obj, "camera_pose", where), f"{where}.camera_pose"),
+        time=float(_floats(obj.get("time", 0.0), (), f"{where}.time")),
+    )
+
+
+def mask_to_json(mask: Mask) -> dict[str, Any]:
+    return {
+        "mask": encode_png(mask.mask),
+        "score": mask.score,
+        "bbox": list(mask.bbox),
+        "label": mask.label,
+    }
+
+
+def mask_from_json(obj: Any, where: str = "mask") -> Mask:
+    pixels = decode_png(_field(obj, "mask", where), f"{where}.mask", colour=False) > 0
+    bbox = _floats(_field(obj, "bbox", where), (4,), f"{where}.bbox").astype(int)
+    score = float(_floats(_field(obj, "score", where), (), f"{where}.score"))
+    return Mask(mask=pixels, score=score, bbox=tuple(bbox), label=str(obj.get("label", "")))
+
+
+def mesh_to_json(mesh: trimesh.Trimesh) -> dict[str, str]:
+    return {
+        "vertices": encode_npy(np.asarray(mesh.vertices, dtype=np.float64)),
+        "faces": encode_npy(np.asarray(mesh.faces, dtype=np.int64)),
+    }
+
+
+def mesh_from_json(obj: Any, where: str = "mesh") -> trimesh.Trimesh:
+    vertices = decode_npy(_field(obj, "vertices", where), f"{where}.vertices")
+    faces = decode_npy(_field(obj, "faces", where), f"{where}.faces")
+    if vertices.ndim != 2 or vertices.shape[1] != 3 or faces.ndim != 2 or faces.shape[1] != 3:
+        raise WireError(f"{where}: vertices and faces must be (N, 3) and (F, 3)")
+    if faces.size == 0 or faces.min() < 0 or faces.max() >= len(vertices):
+        raise WireError(f"{where}: faces index vertices that do not exist")
+    return trimesh.Trimesh(vertices=vertices, faces=faces, process=False)
+
+
+def estimate_to_json(est: PoseEstimate) -> dict[str, Any]:
+    return {
+        "pose": pose_to_json(est.pose),
+        "score": est.score,
+        "iou": est.iou,
+        "residual": est.residual if np.isfinite(est.residual) else None,
+        "elapsed": est.elapsed,
+        "accepted": est.accepted,
+        "reason": est.reason,
+    }
+
+
+def estimate_from_json(obj: Any) -> PoseEstimate:
+    residual = _field(obj, "residual", "estimate")
+    return PoseEstimate(
+        pose=pose_from_json(_field(obj, "pose", "estimate"), "estimate.pose"),
+        score=float(_field(obj, "score", "estimate")),
+        iou=float(_field(obj, "iou", "estimate")),
+        residual=float("inf") if residual is None else float(residual),
+        elapsed=float(_field(obj, "elapsed", "estimate")),
+        accepted=bool(_field(obj, "accepted", "estimate")),
+        reason=str(obj.get("reason", "")),
+    )
