@@ -78,7 +78,6 @@ class ScriptedInsertion:
         self.truth = truth
         self.config = config or ScriptedConfig()
         self.target = robot.state().ee_pose  # the last commanded TCP pose
-        self.object_in_tcp: Pose | None = None  # measured after the grasp
 
     # --- ground truth ------------------------------------------------------------------
     def _pose(self, name: str) -> Pose:
@@ -105,9 +104,9 @@ class ScriptedInsertion:
         held = self._pose(scene.pick_object)
         yaw = scene.goal_yaw_nearest(goal, held.yaw)
         goal = Pose.from_xyz_rpy(goal.p, (0.0, 0.0, yaw))
-        if self.object_in_tcp is None:
-            raise RuntimeError("insert_tcp needs the in-hand pose: run pick() first")
-        tcp = goal @ self.object_in_tcp.inv()
+        # The in-hand pose now, from ground truth: the object may have moved in the fingers.
+        in_hand = self.robot.state().ee_pose.inv() @ held
+        tcp = goal @ in_hand.inv()
         shift = np.zeros(3) if offset is None else np.asarray(offset, float)
         turn = Pose.from_xyz_rpy(np.zeros(3), (0.0, 0.0, dyaw))
         return Pose(tcp.p + shift, (turn @ Pose(np.zeros(3), tcp.q)).q)
@@ -152,8 +151,6 @@ class ScriptedInsertion:
         grasp = self.grasp_tcp()
         yield from self.move_to(grasp, c.slow_speed)
         yield from self.set_gripper(0.0, c.grip_force, 0.6)
-        tcp = self.robot.state().ee_pose
-        self.object_in_tcp = tcp.inv() @ self._pose(self.truth.scene.pick_object)
         yield from self.move_to(Pose(self.target.p + up, self.target.q))
 
     def to_segment_start(

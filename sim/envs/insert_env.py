@@ -1,0 +1,194 @@
+"""Gymnasium env of a critical segment: insert the grasped object from just above its goal.
+
+`reset` runs the scripted ground-truth routine (`sim.scripted`) to pick the object and carry
+it above the goal with a random offset, the start of the critical segment. `step` takes the
+paper's 4-DoF action (x, y, z, yaw velocities in [-1, 1], scaled to `max_speed` and
+`max_yaw_rate`) at the robot's 15 Hz through the hybrid controller, with the command shape
+the learned insert uses (`insert_command`): x, y and yaw move the impedance target; z moves
+the target in free space and, once the F/T has felt contact (|F_z| > `contact_force`, latched
+for the episode), becomes a force axis pressing with `press_force * (1 - a_z) / 2` along -z.
+Reward: `success_reward` when the TCP is within `eps` of the TCP goal (the TCP pose that puts
+the grasped object at its goal), which terminates; truncation after `max_steps`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from pydantic import BaseModel, ConfigDict, Field
+
+from sim.scenes import make_scene
+from sim.scripted import ScriptedConfig, ScriptedInsertion
+from sim.sim_robot import SimRobot
+from skills.robot import CartesianCommand, Pose, RobotState
+
+# Observation bounds: F/T in N / Nm (a real FR3 wrist sensor saturates well below), controller
+# error in m / rad (the controller clips it to 0.1 m / 0.5 rad), TCP twist in m/s / rad/s.
+FT_LIMIT = 500.0
+
+
+class InsertEnvConfig(BaseModel):
+    """Action scaling, start distribution, reward and limits of the segment (SI units)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    max_speed: float = Field(0.02, gt=0.0, description="m/s at |a| = 1")
+    max_yaw_rate: float = Field(0.2, gt=0.0, description="rad/s at |a| = 1")
+    press_force: float = Field(10.0, gt=0.0, description="N along -z at a_z = -1 in contact")
+    contact_force: float = Field(3.0, gt=0.0, description="|F_z| that latches force mode, N")
+    start_offset: float = Field(0.004, ge=0.0, description="xy start offset, uniform in +-, m")
+    start_yaw_offset: float = Field(0.05, ge=0.0, description="rad, uniform in +-")
+    start_height: float = Field(0.004, ge=0.0, description="above first engagement, m")
+    workspace: float = Field(0.015, gt=0.0, description="target kept within this xy box, m")
+    max_steps: int = Field(150, gt=0)
+    success_reward: float = 10.0
+    eps: float = Field(0.001, gt=0.0, description="TCP distance to the TCP goal for success, m")
+    eps_yaw: float = Field(0.05, gt=0.0, description="rad")
+    fixture: bool = Field(True, description="fixed pick pose (data collection)")
+
+
+def insert_command(
+    target: Pose, action: np.ndarray, in_contact: bool, config: InsertEnvConfig, period: float
+) -> tuple[Pose, CartesianCommand]:
+    """Move `target` by one period of `action`; the command for the hybrid controller."""
+    a = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
+    v = a[:3] * config.max_speed * period
+    if in_contact:
+        v[2] = 0.0
+    turn = Pose.from_xyz_rpy(np.zeros(3), (0.0, 0.0, a[3] * config.max_yaw_rate * period))
+    target = Pose(target.p + v, (turn @ Pose(np.zeros(3), target.q)).q)
+    if not in_contact:
+        return target, CartesianCommand(target=target)
+    fz = -config.press_force * (1.0 - a[2]) / 2.0
+    return target, CartesianCommand(
+        target=target, force_axes=(2,), wrench=np.array([0.0, 0.0, fz, 0.0, 0.0, 0.0])
+    )
+
+
+class InsertEnv(gym.Env):
+    """The critical segment of a scene as a Gymnasium env (see module docstring)."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 15}
+
+    def __init__(
+        self,
+        scene: str = "peg_in_hole",
+        scene_config: dict[str, Any] | None = None,
+        config: InsertEnvConfig | dict[str, Any] | None = None,
+        render_mode: str | None = None,
+    ) -> None:
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode {render_mode!r} is not one of {self.metadata}")
+        self.render_mode = render_mode
+        self.config = (
+            config if isinstance(config, InsertEnvConfig) else InsertEnvConfig(**(config or {}))
+        )
+        self.scene = make_scene(scene, **(scene_config or {}))
+        self.robot = SimRobot(self.scene, seed=0, fixture=self.config.fixture)
+        h, w = self.robot.config.wrist.height, self.robot.config.wrist.width
+        self.observation_space = spaces.Dict(
+            {
+                "wrist": spaces.Box(0, 255, (h, w, 3), np.uint8),
+                "ft": spaces.Box(-FT_LIMIT, FT_LIMIT, (6,), np.float32),
+                "ctrl_error": spaces.Box(-1.0, 1.0, (6,), np.float32),
+                "ee_velocity": spaces.Box(-10.0, 10.0, (6,), np.float32),
+                "prev_action": spaces.Box(-1.0, 1.0, (4,), np.float32),
+            }
+        )
+        self.action_space = spaces.Box(-1.0, 1.0, (4,), np.float32)
+        self._prev = np.zeros(4, np.float32)
+        self._steps = 0
+        self._contact = False
+        self._target = Pose()
+        self._goal = Pose()
+
+    def _obs(self, state: RobotState) -> dict[str, np.ndarray]:
+        return {
+            "wrist": self.robot.capture("wrist").rgb,
+            "ft": np.clip(state.wrench, -FT_LIMIT, FT_LIMIT).astype(np.float32),
+            "ctrl_error": np.clip(state.ctrl_error, -1.0, 1.0).astype(np.float32),
+            "ee_velocity": np.clip(state.ee_twist, -10.0, 10.0).astype(np.float32),
+            "prev_action": self._prev.copy(),
+        }
+
+    def _info(self, state: RobotState) -> dict[str, Any]:
+        outcome = self.robot.ground_truth.outcome()
+        dist, _ = state.ee_pose.distance(self._goal)
+        return {
+            "tcp_goal_distance": dist,
+            "in_contact": bool(self._contact),
+            "is_success": self._success(state),
+            "gt_success": outcome.success,
+            "gt_partial": outcome.partial,
+            "gt_depth_residual": outcome.depth_residual,
+        }
+
+    def _success(self, state: RobotState) -> bool:
+        dist, _ = state.ee_pose.distance(self._goal)
+        yaw = self.scene.yaw_error(state.ee_pose, self._goal)
+        return bool(dist <= self.config.eps and yaw <= self.config.eps_yaw)
+
+    @property
+    def goal_tcp(self) -> Pose:
+        """The TCP pose that puts the grasped object at its goal (s_g + ds_grasp)."""
+        return self._goal
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        super().reset(seed=seed)
+        c = self.config
+        rng = self.np_random
+        self.robot.reset(int(rng.integers(2**31)))
+        script = ScriptedInsertion(
+            self.robot, self.robot.ground_truth, ScriptedConfig(pre_insert_height=c.start_height)
+        )
+        for _ in script.pick():
+            pass
+        offset = np.r_[rng.uniform(-c.start_offset, c.start_offset, 2), 0.0]
+        dyaw = float(rng.uniform(-c.start_yaw_offset, c.start_yaw_offset))
+        for _ in script.to_segment_start(offset, dyaw):
+            pass
+        self._goal = script.insert_tcp()
+        self._target = script.target
+        self._prev = np.zeros(4, np.float32)
+        self._steps = 0
+        self._contact = False
+        state = self.robot.state()
+        return self._obs(state), self._info(state)
+
+    def step(
+        self, action: np.ndarray
+    ) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
+        c = self.config
+        a = np.clip(np.asarray(action, dtype=np.float32).reshape(4), -1.0, 1.0)
+        state = self.robot.state()
+        self._contact = self._contact or abs(state.wrench[2]) > c.contact_force
+        target, cmd = insert_command(self._target, a, self._contact, c, self.robot.period)
+        # Keep the target in a box around the goal: the segment is local by design.
+        p = target.p.copy()
+        g = self._goal.p
+        p[:2] = np.clip(p[:2], g[:2] - c.workspace, g[:2] + c.workspace)
+        p[2] = np.clip(p[2], g[2] - 0.005, g[2] + self.scene.insertion_depth + 0.03)
+        self._target = Pose(p, target.q)
+        cmd = CartesianCommand(target=self._target, force_axes=cmd.force_axes, wrench=cmd.wrench)
+        self.robot.command(cmd)
+        self.robot.step()
+        self._steps += 1
+        self._prev = a
+        state = self.robot.state()
+        success = self._success(state)
+        reward = c.success_reward if success else 0.0
+        truncated = self._steps >= c.max_steps and not success
+        return self._obs(state), reward, success, truncated, self._info(state)
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode == "rgb_array":
+            return self.robot.capture("overview").rgb
+        return None
+
+    def close(self) -> None:
+        self.robot.close()
