@@ -54,7 +54,12 @@ def compose_text(text: str, shown: str, problems: Problems) -> yaml.Node | None:
         node = yaml.compose(text, Loader=Loader)
     except yaml.MarkedYAMLError as err:
         mark = err.problem_mark or err.context_mark
-        problems.at(shown, mark, f"YAML syntax error: {err.problem or err.context}")
+        message = f"YAML syntax error: {err.problem or err.context}"
+        if err.context and err.context_mark is not None and err.problem_mark is not None:
+            opened = err.context_mark
+            what = err.context.removeprefix("while parsing ")
+            message += f" ({what} opened at {opened.line + 1}:{opened.column + 1})"
+        problems.at(shown, mark, message)
         return None
     except yaml.YAMLError as err:
         problems.at(shown, None, f"YAML error: {err}")
