@@ -98,6 +98,7 @@ def build_spec(
 
     vis = spec.visual
     vis.quality.shadowsize = 0
+    vis.quality.offsamples = 0  # no MSAA: exact depth from the same pass, faster on the CPU
     vis.global_.offwidth = max(640, wrist.width, overview.width)
     vis.global_.offheight = max(480, wrist.height, overview.height)
     vis.headlight.ambient = [0.35, 0.35, 0.35]
