@@ -8,9 +8,12 @@ mesh geoms, so the body frame, not the geom frame, is the mesh's own frame.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
-import mujoco
+os.environ.setdefault("MUJOCO_GL", "egl")  # headless; mujoco reads it on import
+
+import mujoco  # noqa: E402
 import numpy as np
 import trimesh
 from numpy.typing import NDArray
@@ -134,7 +137,10 @@ class FineViewScene:
         self.target, self.distractor = target, distractor
         xml = f"""
 <mujoco>
-  <visual><global offwidth="{WIDTH}" offheight="{HEIGHT}"/><quality shadowsize="2048"/></visual>
+  <visual>
+    <global offwidth="{WIDTH}" offheight="{HEIGHT}"/><quality shadowsize="2048"/>
+    <headlight ambient="0.25 0.25 0.25" diffuse="0.4 0.4 0.4"/>
+  </visual>
   <asset>
     {_mesh_asset("target", target.mesh)}
     {_mesh_asset("distractor", distractor.mesh)}

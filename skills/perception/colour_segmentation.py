@@ -117,7 +117,7 @@ class ColourSegmenter:
         if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:
             raise ValueError(f"rgb must be uint8 (H, W, 3), got {rgb.dtype} {rgb.shape}")
         binary = parse_colour(prompt).threshold(cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV))
-        kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 3))
+        kernel = np.ones((3, 3), np.uint8)  # square: keeps the corners of boxy parts
         binary = cv2.morphologyEx(binary, cv2.MORPH_OPEN, kernel)
         # Specular highlights are unsaturated: fill each blob's holes from its outer contour.
         contours, _ = cv2.findContours(binary, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
