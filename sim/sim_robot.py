@@ -27,7 +27,7 @@ if TYPE_CHECKING:
 
 GRIPPER_MAX_WIDTH = 0.08  # m between the pads
 GRIPPER_MAX_FORCE = 70.0  # N, Franka hand continuous grasp force
-GRIPPER_KP = 10000.0  # N/m, the finger servo gain in fr3.xml
+GRIPPER_KP = 5000.0  # N/m of width, the gripper servo gain in fr3.xml
 # gripper_grasping: the fingers stopped this far short of the commanded width ...
 GRASP_WIDTH_MARGIN = 0.002  # m
 GRASP_STALL_SPEED = 0.005  # m/s  ... are (nearly) still ...
@@ -88,9 +88,9 @@ class SimRobot:
         self._ft = FTSensor(self.model, self.data, cfg.ft, self._rng)
         self._cameras = CameraRig(self.model, {"wrist": cfg.wrist, "overview": cfg.overview})
         m = self.model
-        self._fingers = [m.actuator("fr3_finger1").id, m.actuator("fr3_finger2").id]
+        self._gripper_act = m.actuator("fr3_gripper").id
+        self._gripper_tendon = m.tendon("fr3_gripper_width").id
         self._finger_q = [m.joint(f"fr3_finger_joint{i}").qposadr[0] for i in (1, 2)]
-        self._finger_v = [m.joint(f"fr3_finger_joint{i}").dofadr[0] for i in (1, 2)]
         self._tcp = m.site("tcp").id
         self._synced = False
         self.reset(seed)
@@ -114,9 +114,8 @@ class SimRobot:
         d.qpos[:N_ARM] = self.config.controller.q_home
         self._steps_done = 0
         self._k = 0
-        for q, a in zip(self._finger_q, self._fingers, strict=True):
-            d.qpos[q] = GRIPPER_MAX_WIDTH / 2
-            d.act[m.actuator_actadr[a]] = GRIPPER_MAX_WIDTH / 2
+        d.qpos[self._finger_q] = GRIPPER_MAX_WIDTH / 2
+        d.act[m.actuator_actadr[self._gripper_act]] = GRIPPER_MAX_WIDTH
         self.gripper(GRIPPER_MAX_WIDTH, GRIPPER_MAX_FORCE)
         if self.scene is not None:
             self.scene.reset(m, d, self._rng, self.fixture)
@@ -155,18 +154,17 @@ class SimRobot:
         self._controller.set_command(cmd)
 
     def gripper(self, width: float, force: float) -> None:
-        """Servo each finger to width/2, its force clamped to `force` (<= 70 N).
+        """Servo the (coupled) fingers to `width`, each pushing with at most `force` (<= 70 N).
 
-        The squeeze on an object is min(force, 10 kN/m x how far inside the object the
-        commanded width lies, per finger): command 0 (or >= 1 cm below the object's width) to
-        grasp with the full `force`.
+        The squeeze on an object is min(force, 5 kN/m x how far below the object's width the
+        commanded width lies): command 0 (or >= 1.4 cm below the object) to grasp with the
+        full `force`.
         """
         width = float(np.clip(width, 0.0, GRIPPER_MAX_WIDTH))
         force = float(np.clip(force, 0.0, GRIPPER_MAX_FORCE))
         m, d = self.model, self.data
-        for a in self._fingers:
-            d.ctrl[a] = width / 2
-            m.actuator_forcerange[a] = (-force, force)
+        d.ctrl[self._gripper_act] = width
+        m.actuator_forcerange[self._gripper_act] = (-force, force)
         self._gripper_target = width
         self._gripper_force = force
         self._closing = width < self._gripper_width()
@@ -216,8 +214,7 @@ class SimRobot:
             self._synced = True
 
     def _gripper_width(self) -> float:
-        q = self.data.qpos
-        return float(q[self._finger_q[0]] + q[self._finger_q[1]])
+        return float(self.data.ten_length[self._gripper_tendon])
 
     def _grasping(self) -> bool:
         if not self._closing:
@@ -227,9 +224,8 @@ class SimRobot:
         gap = width - self._gripper_target
         if gap <= GRASP_WIDTH_MARGIN:
             return False
-        speed = abs(d.qvel[self._finger_v[0]] + d.qvel[self._finger_v[1]])
-        if speed > GRASP_STALL_SPEED:
+        if abs(d.ten_velocity[self._gripper_tendon]) > GRASP_STALL_SPEED:
             return False
-        squeeze = float(np.mean(np.abs(d.actuator_force[self._fingers])))
-        can_give = min(self._gripper_force, GRIPPER_KP * gap / 2)
+        squeeze = abs(float(d.actuator_force[self._gripper_act]))
+        can_give = min(self._gripper_force, GRIPPER_KP * gap)
         return squeeze >= GRASP_FORCE_FRACTION * can_give

@@ -97,6 +97,9 @@ def test_a_grasped_box_lifts_without_slipping(robot: SimRobot) -> None:
     assert gt.object_pose("box").p[2] > 0.15  # it came along
     slip, _ = box_in_tcp().distance(before)
     assert slip < 1e-3
+    # carried 25 cm along the closing axis: the coupled fingers keep it centred in the hand
+    go(robot, (BOX_XY[0], BOX_XY[1] - 0.25, 0.2), 1.5)
+    assert abs((box_in_tcp().p - before.p)[1]) < 0.2e-3
     robot.gripper(0.08, 40.0)  # and lets go again
     robot.run_for(1.0)
     assert gt.object_pose("box").p[2] < 2 * BOX_HALF[2]  # fell back onto the table

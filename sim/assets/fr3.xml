@@ -102,6 +102,18 @@ notes: box, condim 4, friction 1.1, solref 0.003, priority 1.
     </body>
   </worldbody>
 
+  <tendon>
+    <fixed name="fr3_gripper_width">
+      <joint joint="fr3_finger_joint1" coef="1"/>
+      <joint joint="fr3_finger_joint2" coef="1"/>
+    </fixed>
+  </tendon>
+
+  <equality>
+    <joint joint1="fr3_finger_joint1" joint2="fr3_finger_joint2" polycoef="0 1 0 0 0"
+           solref="0.002 1" solimp="0.95 0.99 0.001"/>
+  </equality>
+
   <actuator>
     <motor name="fr3_torque1" joint="fr3_joint1" ctrlrange="-87 87"/>
     <motor name="fr3_torque2" joint="fr3_joint2" ctrlrange="-87 87"/>
@@ -110,15 +122,14 @@ notes: box, condim 4, friction 1.1, solref 0.003, priority 1.
     <motor name="fr3_torque5" joint="fr3_joint5" ctrlrange="-12 12"/>
     <motor name="fr3_torque6" joint="fr3_joint6" ctrlrange="-12 12"/>
     <motor name="fr3_torque7" joint="fr3_joint7" ctrlrange="-12 12"/>
-    <!-- Finger servos: the target width/2 is first-order filtered (tau 0.1 s) so the fingers
-         move smoothly; the force is kp * (target - q) - kv * qd, clamped to the commanded
-         grasp force, which SimRobot.gripper writes into actuator_forcerange. -->
-    <general name="fr3_finger1" joint="fr3_finger_joint1" dyntype="filterexact" dynprm="0.1"
-             gainprm="10000" biastype="affine" biasprm="0 -10000 -60" ctrlrange="0 0.04"
-             actrange="0 0.04" forcerange="-70 70"/>
-    <general name="fr3_finger2" joint="fr3_finger_joint2" dyntype="filterexact" dynprm="0.1"
-             gainprm="10000" biastype="affine" biasprm="0 -10000 -60" ctrlrange="0 0.04"
-             actrange="0 0.04" forcerange="-70 70"/>
+    <!-- The gripper: one servo on the width (tendon = sum of both finger slides), the fingers
+         coupled by an equality like the Franka hand's single motor and rack. The target width
+         is first-order filtered (tau 0.1 s) so the fingers move smoothly; the force on each
+         finger is kp * (target - width) - kv * d(width)/dt, clamped to the commanded grasp
+         force, which SimRobot.gripper writes into actuator_forcerange. -->
+    <general name="fr3_gripper" tendon="fr3_gripper_width" dyntype="filterexact" dynprm="0.1"
+             gainprm="5000" biastype="affine" biasprm="0 -5000 -30" ctrlrange="0 0.08"
+             actrange="0 0.08" forcerange="-70 70"/>
   </actuator>
 
   <sensor>
