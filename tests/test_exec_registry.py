@@ -126,7 +126,8 @@ def test_plugins_register_through_the_entry_point_group(tmp_path: Path) -> None:
 
     done = crux("validate", str(tree))
     assert done.returncode == 2
-    assert f"{tree}:5:20: param 'times': Input should be less than or equal to 5" in done.stderr
+    col = "    - beep: {times: 9}".index("9") + 1
+    assert f"{tree}:5:{col}: param 'times': Input should be less than or equal to 5" in done.stderr
     assert "1 problem(s)" in done.stderr  # beep and honk themselves are known
     schema = json.loads(crux("schema").stdout)
     assert {"node.beep", "node.honk"} <= set(schema["$defs"])
