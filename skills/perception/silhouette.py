@@ -36,7 +36,7 @@ def render_silhouette(
 
 def iou(a: NDArray[np.bool_], b: NDArray[np.bool_]) -> float:
     union = np.count_nonzero(a | b)
-    return float(np.count_nonzero(a & b)) / union if union else 0.0
+    return float(np.count_nonzero(a & b) / union) if union else 0.0
 
 
 class OutlineTarget:

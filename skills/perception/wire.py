@@ -129,9 +129,9 @@ def frame_from_json(obj: Any, where: str = "frame") -> RGBDFrame:
 def mask_to_json(mask: Mask) -> dict[str, Any]:
     return {
         "mask": encode_png(mask.mask),
-        "score": mask.score,
-        "bbox": list(mask.bbox),
-        "label": mask.label,
+        "score": float(mask.score),
+        "bbox": [int(v) for v in mask.bbox],
+        "label": str(mask.label),
     }
 
 
@@ -162,12 +162,12 @@ def mesh_from_json(obj: Any, where: str = "mesh") -> trimesh.Trimesh:
 def estimate_to_json(est: PoseEstimate) -> dict[str, Any]:
     return {
         "pose": pose_to_json(est.pose),
-        "score": est.score,
-        "iou": est.iou,
-        "residual": est.residual if np.isfinite(est.residual) else None,
-        "elapsed": est.elapsed,
-        "accepted": est.accepted,
-        "reason": est.reason,
+        "score": float(est.score),
+        "iou": float(est.iou),
+        "residual": float(est.residual) if np.isfinite(est.residual) else None,
+        "elapsed": float(est.elapsed),
+        "accepted": bool(est.accepted),
+        "reason": str(est.reason),
     }
 
 
