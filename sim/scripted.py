@@ -52,6 +52,7 @@ class ScriptedConfig(BaseModel):
     align_tol: float = Field(3e-5, gt=0.0, description="xy error to reach before inserting, m")
     contact_force: float = Field(3.0, gt=0.0, description="|F_z| that switches z to force mode")
     guarded_speed: float = Field(0.01, gt=0.0, description="z speed until contact, m/s")
+    servo_gain: float = Field(0.5, gt=0.0, le=1.0, description="per period, object xy/yaw error")
     press_force: float = Field(10.0, gt=0.0, description="force mode set-point along -z, N")
     insert_timeout: float = Field(4.0, gt=0.0, description="s")
     settle_time: float = Field(0.3, ge=0.0, description="s at each waypoint")
@@ -180,8 +181,22 @@ class ScriptedInsertion:
             p = self.target.p + np.r_[err, 0.0]
             yield from self.move_to(Pose(p, (turn @ Pose(np.zeros(3), self.target.q)).q))
 
+    def _servo(self, gain: float) -> None:
+        """Move the target by `gain` times the object's ground-truth xy and yaw error."""
+        scene, t = self.truth.scene, self.truth
+        goal = scene.goal_pose(t.model, t.data)
+        held = self._pose(scene.pick_object)
+        err = np.r_[goal.p[:2] - held.p[:2], 0.0]
+        dyaw = scene.goal_yaw_nearest(goal, held.yaw) - held.yaw
+        turn = Pose.from_xyz_rpy(np.zeros(3), (0.0, 0.0, gain * dyaw))
+        self.target = Pose(self.target.p + gain * err, (turn @ Pose(np.zeros(3), self.target.q)).q)
+
     def insert(self) -> Iterator[None]:
-        """Guarded descent until contact, then press along -z in force mode until inserted."""
+        """Guarded descent until contact, then press along -z in force mode until inserted.
+
+        Throughout, x, y and yaw servo the object onto the goal with ground truth: the arm's
+        tracking error (~0.1 mm) is as large as the clearance.
+        """
         c = self.config
         dz = c.guarded_speed * self.robot.period
         t_end = self.robot.state().time + c.insert_timeout
@@ -190,6 +205,7 @@ class ScriptedInsertion:
             state = self.robot.state()
             if not pressing and abs(state.wrench[2]) > c.contact_force:
                 pressing = True
+            self._servo(c.servo_gain)
             if pressing:
                 cmd = CartesianCommand(
                     target=self.target,

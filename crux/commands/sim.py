@@ -1,0 +1,65 @@
+"""`crux sim ...`: look at the simulated cell and its scenes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import numpy as np
+import typer
+from PIL import Image
+
+app = typer.Typer(no_args_is_help=True, add_completion=False, help=__doc__)
+
+
+def view_image(
+    scene_name: str, seed: int = 0, fixture: bool = False, home: bool = False
+) -> Image.Image:
+    """Overview and wrist images side by side (wrist at the pre-grasp pose unless `home`)."""
+    from sim.scenes import make_scene
+    from sim.scripted import ScriptedInsertion
+    from sim.sim_robot import SimRobot
+    from skills.robot import Pose
+
+    robot = SimRobot(make_scene(scene_name), seed=seed, fixture=fixture)
+    try:
+        if not home:
+            script = ScriptedInsertion(robot, robot.ground_truth)
+            grasp = script.grasp_tcp()
+            up = np.array([0.0, 0.0, script.config.approach_height])
+            for _ in script.move_to(Pose(grasp.p + up, grasp.q)):
+                pass
+        overview = Image.fromarray(robot.capture("overview").rgb)
+        wrist = Image.fromarray(robot.capture("wrist").rgb)
+    finally:
+        robot.close()
+    h = overview.height
+    wrist = wrist.resize((round(wrist.width * h / wrist.height), h), Image.Resampling.NEAREST)
+    out = Image.new("RGB", (overview.width + wrist.width, h))
+    out.paste(overview, (0, 0))
+    out.paste(wrist, (overview.width, 0))
+    return out
+
+
+@app.callback()
+def main() -> None:
+    """Look at the simulated cell and its scenes."""
+
+
+@app.command()
+def view(
+    scene: Annotated[str, typer.Argument(help="scene name, e.g. lego_stack or peg_in_hole")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="PNG file to write")],
+    seed: Annotated[int, typer.Option(help="randomisation seed of the pick object")] = 0,
+    fixture: Annotated[bool, typer.Option(help="fixed object poses (data collection)")] = False,
+    home: Annotated[bool, typer.Option(help="arm at home, not at the pre-grasp pose")] = False,
+) -> None:
+    """Write the overview and wrist camera images of SCENE side by side to a PNG."""
+    from sim.scenes import SCENES
+
+    if scene not in SCENES:
+        raise typer.BadParameter(f"unknown scene {scene!r}; known: {', '.join(sorted(SCENES))}")
+    image = view_image(scene, seed=seed, fixture=fixture, home=home)
+    output.parent.mkdir(parents=True, exist_ok=True)
+    image.save(output)
+    typer.echo(f"wrote {output} ({image.width}x{image.height})")
