@@ -8,12 +8,16 @@ the learned insert uses (`insert_command`): x, y and yaw move the impedance targ
 the target in free space and, once the F/T has felt contact (|F_z| > `contact_force`, latched
 for the episode), becomes a force axis pressing with `press_force * (1 - a_z) / 2` along -z.
 Reward: `success_reward` when the TCP is within `eps` of the TCP goal (the TCP pose that puts
-the grasped object at its goal), which terminates; truncation after `max_steps`.
+the grasped object at its goal, measured at the segment start), which terminates; truncation
+after `max_steps`. The TCP criterion is the paper's; a brick that slips up in the fingers while
+pressed can meet it half-pressed (seen: TCP 0.87 mm from its goal, brick 1.16 mm proud), so
+`reward_source="ground_truth"` rewards the scene's own outcome instead. `info` always carries
+the ground-truth outcome.
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Literal
 
 import gymnasium as gym
 import numpy as np
@@ -47,6 +51,11 @@ class InsertEnvConfig(BaseModel):
     success_reward: float = 10.0
     eps: float = Field(0.001, gt=0.0, description="TCP distance to the TCP goal for success, m")
     eps_yaw: float = Field(0.05, gt=0.0, description="rad")
+    reward_source: Literal["tcp", "ground_truth"] = Field(
+        "tcp",
+        description="tcp: the paper's ||s_t - (s_g + ds_grasp)|| <= eps (measurable on hardware); "
+        "ground_truth: the scene's outcome (no reward for a slipped, half-pressed brick)",
+    )
     fixture: bool = Field(True, description="fixed pick pose (data collection)")
 
 
@@ -127,6 +136,8 @@ class InsertEnv(gym.Env):
         }
 
     def _success(self, state: RobotState) -> bool:
+        if self.config.reward_source == "ground_truth":
+            return self.robot.ground_truth.outcome().success
         dist, _ = state.ee_pose.distance(self._goal)
         yaw = self.scene.yaw_error(state.ee_pose, self._goal)
         return bool(dist <= self.config.eps and yaw <= self.config.eps_yaw)
