@@ -11,6 +11,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 SUBPIXEL_BITS = 4
+RASTER_BIAS_PX = 0.5
+"""cv2 fills every pixel a polygon's edge touches, so a rendered outline lies about half a
+pixel outside the true one; measured on the bench views, correcting it halves the error."""
 
 
 def render_silhouette(
@@ -78,7 +81,7 @@ class OutlineTarget:
         sdf = _signed_distance(crop)
         x = np.clip(np.round(uv[:, 0] - self.x0).astype(int), 0, w - 1)
         y = np.clip(np.round(uv[:, 1] - self.y0).astype(int), 0, h - 1)
-        return sdf[y, x]
+        return sdf[y, x] + RASTER_BIAS_PX
 
 
 def _signed_distance(binary: NDArray[np.uint8]) -> NDArray[np.float32]:
