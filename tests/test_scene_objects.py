@@ -146,6 +146,33 @@ def test_aligned_peg_falls_in_and_a_displaced_one_hits_the_wall() -> None:
     assert data.ncon > 0 and np.min(data.contact.dist[: data.ncon]) < -1e-4
 
 
+def test_chamfer_is_a_45_degree_bevel_at_the_rim() -> None:
+    scene = PegInHole(chamfer=0.002, clearance=1e-4)
+    model, data = standalone_model(scene)
+    mujoco.mj_forward(model, data)
+    c = scene.config
+    hx, hy, _ = c.hole_pose
+    a = c.peg_side / 2 + c.clearance
+    top = c.floor + c.hole_depth
+    geomid = np.zeros(1, np.int32)
+    down = np.array([0.0, 0.0, -1.0])
+
+    def surface_z(x: float, y: float) -> float:
+        start = np.array([hx + x, hy + y, top + 0.01])
+        dist = mujoco.mj_ray(model, data, start, down, None, 1, -1, geomid)
+        return float(start[2] - dist)
+
+    for frac in (0.25, 0.5, 0.75):  # across the bevel of the +x wall, and of the -y wall
+        assert surface_z(a + frac * c.chamfer, 0.0) == pytest.approx(
+            top - (1 - frac) * c.chamfer, abs=1e-6
+        )
+        assert surface_z(0.003, -a - frac * c.chamfer) == pytest.approx(
+            top - (1 - frac) * c.chamfer, abs=1e-6
+        )
+    assert surface_z(a + 1.5 * c.chamfer, 0.0) == pytest.approx(top, abs=1e-9)
+    assert surface_z(a - 1e-5, 0.0) == pytest.approx(c.floor, abs=1e-9)  # inside: the bottom
+
+
 @pytest.mark.parametrize("name", ["lego_stack", "peg_in_hole"])
 def test_seeded_randomisation_is_reproducible_and_fixture_is_fixed(name: str) -> None:
     scene = make_scene(name)

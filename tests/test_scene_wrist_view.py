@@ -9,9 +9,11 @@ import pytest
 from sim.scenes import make_scene
 from sim.scripted import ScriptedInsertion
 from sim.sim_robot import SimRobot
+from skills.robot import Pose
 
-# Pixels of a 224 x 224 wrist image: 8 cm above a 16 x 32 mm brick at 58 deg fov the brick
-# covers roughly 2 % of the image; require 1 % (500 pixels) of the pick object.
+# Pixels of a 224 x 224 wrist image: from ~14 cm (camera above the pre-grasp TCP) at 58 deg fov
+# a pixel spans ~0.7 mm: the 16 x 32 mm brick covers 820-860 pixels at seeds 0-3 and the peg's
+# 20 x 20 mm top 1400; require 500.
 MIN_PIXELS = 500
 
 
@@ -21,7 +23,7 @@ def test_wrist_image_shows_the_pick_object_at_pre_grasp(scene_name: str) -> None
     robot = SimRobot(scene, seed=5)
     script = ScriptedInsertion(robot, robot.ground_truth)
     grasp = script.grasp_tcp()
-    pre = grasp.__class__(grasp.p + np.array([0.0, 0.0, script.config.approach_height]), grasp.q)
+    pre = Pose(grasp.p + np.array([0.0, 0.0, script.config.approach_height]), grasp.q)
     for _ in script.move_to(pre):
         pass
     model, data = robot.model, robot.data
