@@ -87,6 +87,17 @@ def test_prior_picks_the_symmetric_twin_nearest_it(
     assert est.accepted and est.reason == ""
 
 
+def test_a_prior_that_leads_nowhere_falls_back_to_the_full_search(
+    scene: ps.FineViewScene, estimator: ClassicalPoseEstimator
+) -> None:
+    obj = scene.target
+    view = scene.random_view(43)
+    wrong = Pose.from_xyz_rpy(view.truth.p + [0.03, -0.02, 0.0], [0.0, 0.0, 1.0])
+    est = estimator.estimate(view.frame, _mask(view, obj), obj.mesh, prior=wrong)
+    assert "searched globally" in est.reason
+    assert est.accepted and ps.within(ps.pose_error(est.pose, view.truth, obj.symmetries))
+
+
 def test_an_occluded_mask_is_flagged(
     scene: ps.FineViewScene, estimator: ClassicalPoseEstimator
 ) -> None:

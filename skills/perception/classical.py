@@ -2,7 +2,7 @@
 
 Pipeline (notes/perception.md, measured on MuJoCo renders): back-project the masked depth;
 without a prior, start ICP from every table-top resting orientation of the mesh at 24 yaws
-and keep the few best; refine those with a two-way fine stage; choose by depth residual and
+and keep the few best; refine those with depth plus the mask outline; choose by depth residual and
 rendered-silhouette IoU, and flag results below `MIN_SILHOUETTE_IOU`. With a prior (a coarse
 estimate) the search starts only from the prior and its symmetric twins, and the result is
 the twin nearest the prior; a prior that leads nowhere falls back to the full search.

@@ -26,7 +26,6 @@ class MeshModel:
     samples: Mat  # (N, 3) surface points, object frame, m
     normals: Mat  # (N, 3) outward unit normals
     tree: cKDTree  # over `samples`
-    neighbours: NDArray[np.int64]  # (N, k) nearest other samples, for finding rims
     triangles: Mat  # (F, 3, 3) for silhouettes
     face_normals: Mat  # (F, 3)
     rest_rotations: list[Mat]  # 3x3: object frame -> upright on a horizontal table
@@ -84,7 +83,6 @@ def build_mesh_model(mesh: trimesh.Trimesh, samples: int = 6000) -> MeshModel:
         samples=points,
         normals=normals,
         tree=tree,
-        neighbours=tree.query(points, k=9)[1][:, 1:],
         triangles=np.asarray(mesh.triangles),
         face_normals=np.asarray(mesh.face_normals),
         rest_rotations=rest_rotations or [np.eye(3)],

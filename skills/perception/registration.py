@@ -1,4 +1,4 @@
-"""Mesh-to-cloud registration: batched point-to-plane ICP and a two-way fine refinement.
+"""Mesh-to-cloud registration: batched point-to-plane ICP and an outline-guided fine stage.
 
 All poses here are 4x4 T_object_base (base -> object): the data cloud is moved into the
 object frame, where the mesh samples and their k-d tree live, so the tree is built once per
@@ -87,14 +87,12 @@ def icp_point_to_plane(
     return T, cost.mean(axis=1)
 
 
-def visible_samples(
-    model: MeshModel, T: Mat, camera_centre: Mat, min_cos: float = 0.0
-) -> NDArray[np.bool_]:
+def facing_camera(model: MeshModel, T: Mat, camera_centre: Mat) -> NDArray[np.bool_]:
     """Samples whose face looks at the camera (back-face test; exact for convex shapes)."""
     c = T[:3, :3] @ camera_centre + T[:3, 3]
     to_cam = c - model.samples
     to_cam /= np.linalg.norm(to_cam, axis=1, keepdims=True)
-    return np.einsum("nj,nj->n", to_cam, model.normals) > min_cos
+    return np.einsum("nj,nj->n", to_cam, model.normals) > 0.0
 
 
 def refine(
@@ -132,7 +130,7 @@ def refine(
 
         T_co = T_cam_base @ np.linalg.inv(T)
         R_co = T_co[:3, :3]
-        seen = np.flatnonzero(visible_samples(model, T, camera_centre, min_cos=0.0))
+        seen = np.flatnonzero(facing_camera(model, T, camera_centre))
         pm = model.samples[seen]
         pc = pm @ R_co.T + T_co[:3, 3]
         uv = pc[:, :2] / pc[:, 2:3] * K[[0, 1], [0, 1]] + K[[0, 1], [2, 2]]

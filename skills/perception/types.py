@@ -59,7 +59,8 @@ class PoseEstimate:
     """An object's pose in the BASE frame (T_base_object, the mesh's own frame) and its quality.
 
     `accepted` is False when the result must not be trusted (silhouette IoU below
-    `MIN_SILHOUETTE_IOU`, too few depth points, ...); `reason` then says why.
+    `MIN_SILHOUETTE_IOU`, too few depth points, ...); `reason` then says why. An accepted
+    result may carry a note too (a prior that was ignored because it led nowhere).
     """
 
     pose: Pose
