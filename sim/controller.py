@@ -23,11 +23,13 @@ ctrl - K L - D dL/dt, so stiffness and damping act on the current joint state ev
 the damping is integrated implicitly by implicitfast). Gravity is compensated every step by
 MuJoCo's gravcomp routed through the actuators (so it counts towards tau_max).
 
-Once per control period (15 Hz), from the state at its start: the Jacobian rows and n (the
-kinematic linearisation), Lambda, the clipped error and thus the set-points, and the Coriolis
-feed-forward c(q, dq) on the joint motors. Within a period the TCP pose is J-linearised around
-the period's start; the period is short enough that this is second order (0.25 mm worst case at
-0.2 m/s in the tests), and it is exact again at each period's start.
+Once per control period (15 Hz), and again whenever the TCP has moved 2 mm / 0.02 rad since
+the last time or may have reached the error clip's boundary (`relinearise`): the Jacobian rows
+and n (the kinematic linearisation), Lambda, the error and thus the set-points, and the
+Coriolis feed-forward c(q, dq) on the joint motors. Beyond the clip the law is a constant
+force K max_error e/|e| (exactly CRISP's clipped law); inside it the TCP pose is J-linearised
+between refreshes. At rest and in contact phases (2 cm/s) that is one refresh per period; the
+trajectory stays within 1 mm of the law re-linearised at every step (test_sim_robot_control).
 """
 
 from __future__ import annotations
@@ -71,6 +73,10 @@ class ControllerConfig:
     # 10 N command moves at most 0.1 m/s in free space.
     force_damping: tuple[float, ...] = (100.0, 100.0, 100.0, 3.0, 3.0, 3.0)
     q_home: NDArray = field(default_factory=lambda: Q_HOME.copy())
+    # How far the TCP may move on one linearisation before it is refreshed (m, rad). Measured
+    # against the law re-linearised every step, on 0.25-0.53 m/s moves: 0.06-0.6 mm apart
+    # with 2 mm (12-23 % slower than no refresh), 0.43-12 mm with one refresh per period.
+    relinearise_after: tuple[float, float] = (0.002, 0.02)
 
     @staticmethod
     def precise() -> ControllerConfig:
@@ -115,8 +121,9 @@ class CartesianImpedanceController:
         self._task_act = np.array([model.actuator(t).id for t in TASK_TENDONS])
         self._null_act = model.actuator(NULL_TENDON).id
         self._motors = np.array([model.actuator(f"fr3_torque{i}").id for i in range(1, 8)])
-        self._task_wraps = [self._wrap_slice(t) for t in TASK_TENDONS]
-        self._null_wrap = self._wrap_slice(NULL_TENDON)
+        # wrap_prm indices of the task tendons' coefficients, row-major like R6^T J
+        self._task_wraps = np.concatenate([self._wrap_indices(t) for t in TASK_TENDONS])
+        self._null_wrap = self._wrap_indices(NULL_TENDON)
         kn = self.config.nullspace_stiffness
         dn = self.config.nullspace_damping
         self._kn, self._dn = kn, (2.0 * math.sqrt(kn) if dn is None else dn)
@@ -125,17 +132,17 @@ class CartesianImpedanceController:
         self._rot6 = np.eye(6)
         self._sel_force = np.zeros(6)
 
-    def _wrap_slice(self, tendon: str) -> slice:
+    def _wrap_indices(self, tendon: str) -> NDArray:
         m = self.model
         t = m.tendon(tendon).id
         adr, num = m.tendon_adr[t], m.tendon_num[t]
         joints = [m.jnt_dofadr[m.wrap_objid[i]] for i in range(adr, adr + num)]
         if joints != [m.joint(j).dofadr[0] for j in ARM_JOINTS]:
             raise ValueError(f"tendon {tendon} must wrap the arm joints in order")
-        return slice(adr, adr + num)
+        return np.arange(adr, adr + num)
 
     def set_command(self, cmd: CartesianCommand) -> None:
-        """Adopt a new set-point; it acts from the next `update_period()`."""
+        """Adopt a new set-point; it acts from the next `relinearise()`."""
         self._cmd = cmd
         R = cmd.task_frame.rotation
         self._rot6 = np.zeros((6, 6))
@@ -156,8 +163,12 @@ class CartesianImpedanceController:
             d.site_xmat[self._site].reshape(3, 3), d.site_xpos[self._site].copy()
         )
 
-    def update_period(self) -> None:
-        """Linearise the law around the current state (needs mj_forward-fresh `data`)."""
+    def relinearise(self) -> int:
+        """Linearise the law around the current state (needs mj_forward-fresh `data`).
+
+        Returns for how many physics steps the linearisation stays good at the current TCP
+        speed (see `ControllerConfig.relinearise_after`); at rest, arbitrarily many.
+        """
         cmd = self._cmd
         if cmd is None:
             raise RuntimeError("no command set")
@@ -168,37 +179,51 @@ class CartesianImpedanceController:
         Jt = rot6.T @ J  # task-frame rows
         q = d.qpos[self._qadr]
 
-        # set-points: clipped, force axes removed, task frame
+        twist = J @ d.qvel[self._dofs]
+        speeds = (float(np.linalg.norm(twist[:3])), float(np.linalg.norm(twist[3:])))
+        horizon = min(
+            cap / max(v, 1e-9) for cap, v in zip(cfg.relinearise_after, speeds, strict=True)
+        )
+
+        # set-points, task frame, force axes removed. Where the error exceeds max_error the
+        # clipped law K max_error e/|e| is a constant force: stiffness off, feed-forward on,
+        # until the TCP can have reached the clip boundary (then this runs again).
         e = rot6.T @ self.error()
         imp = 1.0 - self._sel_force
         e *= imp
-        max_p, max_r = cfg.max_error
-        for part, cap in ((slice(0, 3), max_p), (slice(3, 6), max_r)):
+        k = cmd.stiffness * imp
+        k_spring = k.copy()
+        push = np.zeros(6)
+        for part, cap, v in zip((slice(0, 3), slice(3, 6)), cfg.max_error, speeds, strict=True):
             n = float(np.linalg.norm(e[part]))
             if n > cap:
-                e[part] *= cap / n
+                push[part] = k[part] * e[part] * (cap / n)
+                k_spring[part] = 0.0
+                horizon = min(horizon, (n - cap) / max(v, 1e-9))
         length_target = Jt @ q + e
 
-        # gains: stiffness on impedance axes, critical or given damping, extra on force axes
-        k = cmd.stiffness * imp
+        # damping: critical for the stiffness (even where clipped) or given; extra on force axes
         if cmd.damping is None:
             mujoco.mj_solveM(m, d, self._minv_jt, self._jac)
             lam = np.linalg.inv(self._jac @ self._minv_jt.T + 1e-9 * np.eye(6))
-            lam_task = np.clip(np.einsum("ji,jk,ki->i", rot6, lam, rot6), 1e-3, None)
+            lam_task = np.clip(np.diag(rot6.T @ lam @ rot6), 1e-3, None)
             damp = 2.0 * np.sqrt(k * lam_task)
         else:
             damp = np.asarray(cmd.damping, dtype=float).reshape(6) * imp
         damp = damp + self._sel_force * np.asarray(cfg.force_damping)
-        wrench = self._sel_force * cmd.wrench
+        feed = push + self._sel_force * cmd.wrench
 
-        for i, act in enumerate(self._task_act):
-            m.wrap_prm[self._task_wraps[i]] = Jt[i]
-            m.actuator_biasprm[act, 1] = -k[i]
-            m.actuator_biasprm[act, 2] = -damp[i]
-            d.ctrl[act] = k[i] * length_target[i] + wrench[i]
+        acts = self._task_act
+        m.wrap_prm[self._task_wraps] = Jt.ravel()
+        m.actuator_biasprm[acts, 1] = -k_spring
+        m.actuator_biasprm[acts, 2] = -damp
+        d.ctrl[acts] = k_spring * length_target + feed
 
         # posture in the nullspace of J
-        n_vec = np.linalg.svd(J)[2][-1]
+        # N = I - J^T (J J^T)^-1 J = n n^T (rank 1): n is its largest column, normalised
+        N = np.eye(N_ARM) - J.T @ np.linalg.solve(J @ J.T + 1e-10 * np.eye(6), J)
+        i = int(np.argmax(np.diag(N)))
+        n_vec = N[:, i] / math.sqrt(N[i, i])
         m.wrap_prm[self._null_wrap] = n_vec
         m.actuator_biasprm[self._null_act, 1] = -self._kn
         m.actuator_biasprm[self._null_act, 2] = -self._dn
@@ -206,6 +231,7 @@ class CartesianImpedanceController:
 
         # Coriolis and centrifugal feed-forward (gravity is MuJoCo's gravcomp, every step)
         d.ctrl[self._motors] = d.qfrc_bias[self._dofs] - d.qfrc_gravcomp[self._dofs]
+        return max(1, min(int(horizon / m.opt.timestep), 1_000_000))
 
 
 def pose_error(target: Pose, current: Pose) -> NDArray:

@@ -25,6 +25,13 @@ from skills.robot import Pose, RGBDFrame
 _MJ_TO_CV = np.diag([1.0, -1.0, -1.0])
 
 
+def _cross(a: NDArray, b: NDArray) -> NDArray:
+    """3-vector cross product (mju_cross: np.cross costs ~20 us per call)."""
+    out = np.empty(3)
+    mujoco.mju_cross(out, a, b)
+    return out
+
+
 @dataclass(frozen=True)
 class FTConfig:
     """Noise (standard deviation per 1 kHz sample) and low-pass cut-off of the F/T sensor."""
@@ -89,7 +96,7 @@ class FTSensor:
         g = m.opt.gravity
         com = d.subtree_com[self._hand] - d.site_xpos[self._site]
         f_world = -mass * g  # the arm holds the hand up
-        t_world = np.cross(com, f_world)  # and balances the weight's moment
+        t_world = _cross(com, f_world)  # and balances the weight's moment
         R = d.site_xmat[self._site].reshape(3, 3)
         return np.concatenate([R.T @ f_world, R.T @ t_world])
 
@@ -111,7 +118,7 @@ class FTSensor:
         f = R @ w[:3]
         t_site = R @ w[3:]
         r = d.site_xpos[self._site] - d.site_xpos[self._tcp]
-        return np.concatenate([f, t_site + np.cross(r, f)])
+        return np.concatenate([f, t_site + _cross(r, f)])
 
 
 class CameraRig:

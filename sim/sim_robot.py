@@ -197,15 +197,17 @@ class SimRobot:
     # ---- internals -------------------------------------------------------------------------
     def _physics(self, n: int) -> None:
         m, d = self.model, self.data
-        self._sync()
-        self._controller.update_period()
-        if self._ft.per_step:
-            for _ in range(n):
-                mujoco.mj_step(m, d)
-                self._ft.sample()
-        else:
-            mujoco.mj_step(m, d, n)
-        self._synced = False
+        while n > 0:
+            self._sync()
+            k = min(n, self._controller.relinearise())
+            if self._ft.per_step:
+                for _ in range(k):
+                    mujoco.mj_step(m, d)
+                    self._ft.sample()
+            else:
+                mujoco.mj_step(m, d, k)
+            self._synced = False
+            n -= k
 
     def _sync(self) -> None:
         """Bring derived quantities (kinematics, sensors) to the current qpos/qvel."""

@@ -147,3 +147,29 @@ def test_torques_stay_within_the_fr3_limits(robot: SimRobot) -> None:
         peak = np.maximum(peak, np.abs(robot.data.qfrc_actuator[:7]))
     assert np.all(peak <= tau_max + 1e-9)
     assert np.any(peak >= tau_max - 1e-6)  # the command really asked for more
+
+
+@pytest.mark.parametrize(
+    "target",
+    [
+        Pose.from_xyz_rpy([0.6, 0.3, 0.1], [np.pi, 0.0, 0.0]),  # 0.45 m/s, clipped most of the way
+        Pose.from_xyz_rpy([0.3, -0.3, 0.4], [np.pi, 0.3, 0.5]),  # translation and rotation
+    ],
+)
+def test_linearised_law_follows_the_law_evaluated_every_step(target: Pose) -> None:
+    """The MuJoCo-side law is re-linearised only when the TCP has moved; compare it with the
+    same law re-linearised at every 1 ms step (the reference) on a large, fast move."""
+
+    def trajectory(relinearise_after: tuple[float, float]) -> np.ndarray:
+        config = SimRobotConfig(controller=ControllerConfig(relinearise_after=relinearise_after))
+        robot = SimRobot(seed=0, config=config)
+        robot.command(CartesianCommand(target=target))
+        path = []
+        for _ in range(45):
+            robot.step()
+            path.append(robot.state().ee_pose.p)
+        assert robot.state().ee_pose.distance(target)[0] < 1e-3  # both get there
+        return np.array(path)
+
+    reference = trajectory((1e-12, 1e-12))
+    assert np.abs(trajectory(ControllerConfig().relinearise_after) - reference).max() < 1e-3
