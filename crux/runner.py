@@ -115,8 +115,8 @@ class Runner:
         self.ticks = 0
         self.failure: Failure | None = None
         self._interrupted = False
-        self._stats = {
-            node.id: NodeStats(tree.info(node).path, tree.info(node).type)
+        self._stats = {  # keyed by node: identity hashing, cheaper than the uuid per tick
+            node: NodeStats(tree.info(node).path, tree.info(node).type)
             for node in preorder(tree.root)
         }
         py_trees.blackboard.Blackboard.storage.clear()
@@ -133,24 +133,29 @@ class Runner:
         """One tick of the root, then one control period."""
         self.context.time = now = self.clock()
         stats = self._stats
-        last = time.perf_counter()
+        success, failure = Status.SUCCESS, Status.FAILURE
+        origin = None
+        clock = time.perf_counter
+        last = clock()
         for node in self.tree.root.tick():
-            t = time.perf_counter()
-            s = stats[node.id]
+            t = clock()
+            s = stats[node]
             dt = t - last
             s.ticks += 1
             s.self_time += dt
             if dt > s.max_time:
                 s.max_time = dt
             status = node.status
-            if status == Status.SUCCESS:
+            if status is success:
                 s.successes += 1
-            elif status == Status.FAILURE:
+            elif status is failure:
                 s.failures += 1
-                if not any(c.status == Status.FAILURE for c in node.children):
-                    reason = node.feedback_message or "returned FAILURE"
-                    self.failure = Failure(s.path, reason, self.ticks, now)
-            last = time.perf_counter()
+                if not node.children or not any(c.status is failure for c in node.children):
+                    origin = node
+            last = clock()
+        if origin is not None:
+            reason = origin.feedback_message or "returned FAILURE"
+            self.failure = Failure(stats[origin].path, reason, self.ticks, now)
         self.ticks += 1
         if self.context.robot is not None:
             self.context.robot.step()
