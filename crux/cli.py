@@ -2,6 +2,7 @@
 
 import typer
 
+from crux.commands import perception, sim
 from crux.commands.run import run
 from crux.commands.schema import schema
 from crux.commands.show import show
@@ -12,6 +13,8 @@ app.command()(validate)
 app.command()(run)
 app.command()(show)
 app.command()(schema)
+app.add_typer(sim.app, name="sim")
+app.add_typer(perception.app, name="perception")
 
 
 @app.callback()
