@@ -113,10 +113,10 @@ class ScriptedInsertion:
         return Pose(tcp.p + shift, (turn @ Pose(np.zeros(3), tcp.q)).q)
 
     # --- motion primitives -------------------------------------------------------------
-    def hold(self, seconds: float, **kwargs: object) -> Iterator[None]:
+    def hold(self, seconds: float) -> Iterator[None]:
         """Keep commanding the current target for `seconds`."""
         for _ in range(max(1, round(seconds / self.robot.period))):
-            self.robot.command(CartesianCommand(target=self.target, **kwargs))  # type: ignore[arg-type]
+            self.robot.command(CartesianCommand(target=self.target))
             self.robot.step()
             yield
 
@@ -138,6 +138,7 @@ class ScriptedInsertion:
         yield from self.hold(c.settle_time)
 
     def set_gripper(self, width: float, force: float, seconds: float) -> Iterator[None]:
+        """Command the fingers and hold the arm still while they move."""
         self.robot.gripper(width, force)
         yield from self.hold(seconds)
 
@@ -165,31 +166,27 @@ class ScriptedInsertion:
         yield from self.move_to(above)
         yield from self.move_to(self.insert_tcp(shift, dyaw), c.slow_speed)
 
-    def align(self, max_iterations: int = 10) -> Iterator[None]:
-        """Null the object's xy and yaw error to the goal using ground truth (closed loop)."""
-        c = self.config
-        scene, t = self.truth.scene, self.truth
-        for _ in range(max_iterations):
-            goal = scene.goal_pose(t.model, t.data)
-            held = self._pose(scene.pick_object)
-            err = goal.p[:2] - held.p[:2]
-            yaw_goal = scene.goal_yaw_nearest(goal, held.yaw)
-            dyaw = yaw_goal - held.yaw
-            if np.linalg.norm(err) < c.align_tol and abs(dyaw) < 2e-3:
-                return
-            turn = Pose.from_xyz_rpy(np.zeros(3), (0.0, 0.0, dyaw))
-            p = self.target.p + np.r_[err, 0.0]
-            yield from self.move_to(Pose(p, (turn @ Pose(np.zeros(3), self.target.q)).q))
-
-    def _servo(self, gain: float) -> None:
-        """Move the target by `gain` times the object's ground-truth xy and yaw error."""
+    def _object_error(self) -> tuple[np.ndarray, float]:
+        """Ground-truth (xy, yaw) error from the held object to its goal, in the base frame."""
         scene, t = self.truth.scene, self.truth
         goal = scene.goal_pose(t.model, t.data)
         held = self._pose(scene.pick_object)
-        err = np.r_[goal.p[:2] - held.p[:2], 0.0]
         dyaw = scene.goal_yaw_nearest(goal, held.yaw) - held.yaw
+        return np.r_[goal.p[:2] - held.p[:2], 0.0], dyaw
+
+    def _shifted_target(self, gain: float) -> Pose:
+        """The target moved by `gain` times the object's error (xy and yaw)."""
+        err, dyaw = self._object_error()
         turn = Pose.from_xyz_rpy(np.zeros(3), (0.0, 0.0, gain * dyaw))
-        self.target = Pose(self.target.p + gain * err, (turn @ Pose(np.zeros(3), self.target.q)).q)
+        return Pose(self.target.p + gain * err, (turn @ Pose(np.zeros(3), self.target.q)).q)
+
+    def align(self, max_iterations: int = 10) -> Iterator[None]:
+        """Null the object's xy and yaw error to the goal using ground truth (closed loop)."""
+        for _ in range(max_iterations):
+            err, dyaw = self._object_error()
+            if np.linalg.norm(err) < self.config.align_tol and abs(dyaw) < 2e-3:
+                return
+            yield from self.move_to(self._shifted_target(1.0))
 
     def insert(self) -> Iterator[None]:
         """Guarded descent until contact, then press along -z in force mode until inserted.
@@ -205,7 +202,7 @@ class ScriptedInsertion:
             state = self.robot.state()
             if not pressing and abs(state.wrench[2]) > c.contact_force:
                 pressing = True
-            self._servo(c.servo_gain)
+            self.target = self._shifted_target(c.servo_gain)
             if pressing:
                 cmd = CartesianCommand(
                     target=self.target,
@@ -230,7 +227,11 @@ class ScriptedInsertion:
         yield from self.move_to(Pose(self.target.p + up, self.target.q))
 
     def steps(self) -> Iterator[str]:
-        """The whole routine, yielding the phase name after every control period."""
+        """The whole routine, yielding the phase name after every control period.
+
+        "align" and "insert" are the critical segment; "pick" and "transport" the free-space
+        part a demonstration replays.
+        """
         for name, phase in (
             ("pick", self.pick),
             ("transport", self.to_segment_start),
