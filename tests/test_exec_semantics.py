@@ -13,6 +13,8 @@ import pytest
 from py_trees.common import Status
 
 from behaviours.context import RunContext
+from behaviours.leaf import Leaf
+from behaviours.registry import load_registry
 from crux.compiler import CompiledTree, compile_tree
 from crux.runner import Outcome, Runner
 from skills.robot import CartesianCommand, Pose, RGBDFrame, RobotState
@@ -42,6 +44,7 @@ def test_retry_runs_the_child_attempts_times_then_fails(tmp_path: Path) -> None:
     flaky = t.find("retry/flaky")
     assert result.outcome == Outcome.FAILURE
     assert flaky.starts == 3
+    assert flaky.halts == 0  # finishing (even with FAILURE) is not a preemption
     assert result.ticks == 6  # each attempt: one RUNNING tick, one FAILURE tick
     assert result.failure is not None and result.failure.path == "retry/flaky"
 
@@ -366,3 +369,29 @@ def test_with_a_robot_time_is_robot_time_and_each_tick_steps_it(tmp_path: Path) 
     assert result.ticks == 11  # 0.5 s of robot time at 0.05 s per step
     assert robot.steps == result.ticks
     assert result.time == pytest.approx(100.55)
+
+
+class Explode(Leaf):
+    """Raises on its third tick: a skill bug."""
+
+    def initialise(self) -> None:
+        self.n = 0
+
+    def update(self) -> Status:
+        self.n += 1
+        if self.n == 3:
+            raise RuntimeError("skill bug")
+        return Status.RUNNING
+
+
+def test_an_exception_in_a_leaf_halts_the_running_leaves_and_propagates(tmp_path: Path) -> None:
+    registry = load_registry(plugins=False)
+    registry.add("explode", Explode)  # this registry only: the global one is untouched
+    t = tree(
+        tmp_path,
+        "root: {parallel: [{running: {name: arm, ticks: 99}}, explode]}",
+        registry=registry,
+    )
+    with pytest.raises(RuntimeError, match="skill bug"):
+        Runner(t, rate=10).run()
+    assert t.find("parallel/arm").halts == 1
