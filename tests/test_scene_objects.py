@@ -216,3 +216,7 @@ def test_unknown_scene_and_bad_config_are_rejected() -> None:
         make_scene("peg_in_hole", clearance=-1e-4)
     with pytest.raises(ValueError):
         make_scene("lego_stack", no_such_option=1)
+    with pytest.raises(ValueError, match="lower bound"):
+        make_scene("lego_stack", region_x=(0.5, 0.4))
+    with pytest.raises(ValueError, match="chamfer"):
+        make_scene("peg_in_hole", chamfer=0.05)

@@ -9,8 +9,9 @@ Conventions shared by all scenes:
 - World frame = robot base frame; the table top is the plane z = 0.
 - Each object is one body named after the object; its frame is the centre of its bottom face,
   z up. The pick object has a free joint named `<object>_free`.
-- `goal_pose` is the pick object's frame when fully inserted/stacked; `grasp_pose` is the TCP
-  pose (z down, fingers closing along the TCP y axis) in the pick object's frame.
+- `goal_pose` is the pick object's frame when fully inserted/stacked; `insertion_depth` is how
+  far it travels down from first engagement to there; `grasp_pose` is the TCP pose (z down,
+  fingers closing along the TCP y axis) in the pick object's frame.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from typing import ClassVar
 import mujoco
 import numpy as np
 import trimesh
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from skills.robot import Pose
 
@@ -58,6 +59,24 @@ class SceneConfig(BaseModel):
     fixture_pose: tuple[float, float, float] = Field(
         default=(0.47, -0.13, 0.0), description="pick object (x, y, yaw) in fixture mode"
     )
+
+    @model_validator(mode="after")
+    def _ranges_ordered(self) -> SceneConfig:
+        for name in ("region_x", "region_y", "region_yaw"):
+            lo, hi = getattr(self, name)
+            if lo > hi:
+                raise ValueError(f"{name} = ({lo}, {hi}): the lower bound exceeds the upper")
+        return self
+
+
+def tilt_between(a: Pose, b: Pose) -> float:
+    """Angle (rad) between the z axes of two frames."""
+    return float(np.arccos(np.clip(a.rotation[:, 2] @ b.rotation[:, 2], -1.0, 1.0)))
+
+
+def yaw_quat(yaw: float) -> list[float]:
+    """Quaternion (w, x, y, z) of a rotation by `yaw` about z."""
+    return [float(np.cos(yaw / 2)), 0.0, 0.0, float(np.sin(yaw / 2))]
 
 
 class Scene(ABC):
@@ -141,7 +160,7 @@ class Scene(ABC):
         joint = model.joint(f"{self.pick_object}_free")
         a, v = joint.qposadr[0], joint.dofadr[0]
         data.qpos[a : a + 3] = p
-        data.qpos[a + 3 : a + 7] = (np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2))
+        data.qpos[a + 3 : a + 7] = yaw_quat(yaw)
         data.qvel[v : v + 6] = 0.0
 
     def object_pose(self, model: mujoco.MjModel, data: mujoco.MjData, name: str) -> Pose:

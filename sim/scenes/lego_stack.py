@@ -26,7 +26,7 @@ import numpy as np
 import trimesh
 from pydantic import Field
 
-from sim.scenes.base import Outcome, Scene, SceneConfig
+from sim.scenes.base import Outcome, Scene, SceneConfig, tilt_between, yaw_quat
 from sim.scenes.parts import BOX, CYLINDER, ELLIPSOID, add_part_geom, box_mesh, cylinder_mesh
 from skills.robot import Pose
 
@@ -90,16 +90,16 @@ class LegoStack(Scene):
     def build(self, spec: mujoco.MjSpec) -> None:
         c = self.config
         bx, by, byaw = c.base_pose
-        plate = spec.worldbody.add_body(name="base_plate", pos=[bx, by, 0.0], quat=_yaw_q(byaw))
+        plate = spec.worldbody.add_body(name="base_plate", pos=[bx, by, 0.0], quat=yaw_quat(byaw))
         add_part_geom(plate, "base_plate", BOX, PLATE, (0, 0, PLATE[2]), GREEN, friction=c.friction)
         base = spec.worldbody.add_body(
-            name="base_brick", pos=[bx, by, 2 * PLATE[2]], quat=_yaw_q(byaw)
+            name="base_brick", pos=[bx, by, 2 * PLATE[2]], quat=yaw_quat(byaw)
         )
         self._add_brick(base, "base_brick", BLUE)
         for k, (x, y) in enumerate(STUDS):
             base.add_site(name=f"base_brick_stud{k}", pos=[x, y, HEIGHT + STUD_H], size=[5e-4])
         fx, fy, fyaw = c.fixture_pose
-        brick = spec.worldbody.add_body(name="brick", pos=[fx, fy, 0.0], quat=_yaw_q(fyaw))
+        brick = spec.worldbody.add_body(name="brick", pos=[fx, fy, 0.0], quat=yaw_quat(fyaw))
         brick.add_freejoint(name="brick_free")
         self._add_brick(brick, "brick", RED)
         for k, (x, y) in enumerate(STUDS):
@@ -209,7 +209,7 @@ class LegoStack(Scene):
         gap = float(goal.inv().apply(brick.p)[2])
         xy = float(np.linalg.norm((brick.p - goal.p)[:2]))
         yaw = self.yaw_error(brick, goal)
-        tilt = _tilt(brick, goal)
+        tilt = tilt_between(brick, goal)
         success = bool(click < c.click_tol and gap < c.seat_tol)
         on_top = xy < PITCH / 2 and yaw < 0.25 and -c.seat_tol < gap < STUD_H + 0.001
         return Outcome(
@@ -229,12 +229,3 @@ class LegoStack(Scene):
         parts = [box_mesh((LENGTH / 2, WIDTH / 2, HEIGHT / 2), (0, 0, HEIGHT / 2))]
         parts += [cylinder_mesh(STUD_R, STUD_H / 2, (x, y, HEIGHT + STUD_H / 2)) for x, y in STUDS]
         return trimesh.util.concatenate(parts)
-
-
-def _yaw_q(yaw: float) -> list[float]:
-    return [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
-
-
-def _tilt(a: Pose, b: Pose) -> float:
-    """Angle between the z axes of two frames."""
-    return float(np.arccos(np.clip(a.rotation[:, 2] @ b.rotation[:, 2], -1.0, 1.0)))

@@ -12,9 +12,9 @@ import math
 import mujoco
 import numpy as np
 import trimesh
-from pydantic import Field
+from pydantic import Field, model_validator
 
-from sim.scenes.base import Outcome, Scene, SceneConfig
+from sim.scenes.base import Outcome, Scene, SceneConfig, tilt_between, yaw_quat
 from sim.scenes.parts import BOX, add_part_geom, box_mesh
 from skills.robot import Pose
 
@@ -38,6 +38,16 @@ class PegInHoleConfig(SceneConfig):
     grasp_height: float = Field(0.045, description="TCP z in the peg frame, m")
     depth_tol: float = Field(0.001, description="residual depth that still counts as inserted")
 
+    @model_validator(mode="after")
+    def _hole_fits(self) -> PegInHoleConfig:
+        wall = self.block_half - self.peg_side / 2 - self.clearance
+        if not self.chamfer < min(wall, self.hole_depth):
+            raise ValueError(
+                f"chamfer {self.chamfer} m must be smaller than the wall ({wall:.4f} m) and the "
+                f"hole depth ({self.hole_depth} m)"
+            )
+        return self
+
 
 class PegInHole(Scene):
     """Insert a square peg into a square hole with tight clearance."""
@@ -55,7 +65,7 @@ class PegInHole(Scene):
         a = c.peg_side / 2 + c.clearance
         big = c.block_half
         top = c.floor + c.hole_depth
-        cut = min(c.chamfer, big - a)
+        cut = c.chamfer
         boxes = [((big, big, c.floor / 2), (0.0, 0.0, c.floor / 2))]
         # Walls below the chamfer, and the rim part outside the chamfer.
         for lo, hi, inner in ((c.floor, top - cut, a), (top - cut, top, a + cut)):
@@ -71,7 +81,9 @@ class PegInHole(Scene):
             ]
         return boxes
 
-    def _chamfer_boxes(self) -> list[tuple[tuple[float, float, float], tuple, tuple]]:
+    def _chamfer_boxes(
+        self,
+    ) -> list[tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]]:
         """(half sizes, centre, quat) of the 45 degree chamfer boxes (diamond cross-section)."""
         c = self.config
         if c.chamfer <= 0:
@@ -82,7 +94,7 @@ class PegInHole(Scene):
         s, q = math.sin(math.pi / 8), math.cos(math.pi / 8)
         out = []
         for sign in (1.0, -1.0):
-            # Centre of the square whose face runs from (a, top - cut) to (a + cut, top).
+            # Centre of the square whose face runs from (a, top - chamfer) to (a + chamfer, top).
             centre = a + c.chamfer
             out.append(((h, a + c.chamfer, h), (sign * centre, 0.0, top - c.chamfer), (q, 0, s, 0)))
             out.append(((a + c.chamfer, h, h), (0.0, sign * centre, top - c.chamfer), (q, s, 0, 0)))
@@ -91,7 +103,7 @@ class PegInHole(Scene):
     def build(self, spec: mujoco.MjSpec) -> None:
         c = self.config
         hx, hy, hyaw = c.hole_pose
-        hole = spec.worldbody.add_body(name="hole", pos=[hx, hy, 0.0], quat=_yaw_q(hyaw))
+        hole = spec.worldbody.add_body(name="hole", pos=[hx, hy, 0.0], quat=yaw_quat(hyaw))
         for k, (half, pos) in enumerate(self._hole_boxes()):
             add_part_geom(hole, f"hole_box{k}", BOX, half, pos, GREY_BLUE, friction=c.friction)
         for k, (half, pos, quat) in enumerate(self._chamfer_boxes()):
@@ -100,7 +112,7 @@ class PegInHole(Scene):
             )
         hole.add_site(name="hole_bottom", pos=[0.0, 0.0, c.floor], size=[5e-4])
         fx, fy, fyaw = c.fixture_pose
-        peg = spec.worldbody.add_body(name="peg", pos=[fx, fy, 0.0], quat=_yaw_q(fyaw))
+        peg = spec.worldbody.add_body(name="peg", pos=[fx, fy, 0.0], quat=yaw_quat(fyaw))
         peg.add_freejoint(name="peg_free")
         s, L = c.peg_side / 2, c.peg_length / 2
         add_part_geom(
@@ -144,7 +156,7 @@ class PegInHole(Scene):
             depth_residual=max(depth, 0.0),
             xy_error=xy,
             yaw_error=yaw,
-            tilt=float(np.arccos(np.clip(peg.rotation[:, 2] @ goal.rotation[:, 2], -1.0, 1.0))),
+            tilt=tilt_between(peg, goal),
         )
 
     def object_mesh(self, name: str) -> trimesh.Trimesh:
@@ -155,7 +167,3 @@ class PegInHole(Scene):
         if name == "hole":
             return trimesh.util.concatenate([box_mesh(h, p) for h, p in self._hole_boxes()])
         raise KeyError(f"peg_in_hole has no object {name!r}; objects: {self.objects}")
-
-
-def _yaw_q(yaw: float) -> list[float]:
-    return [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
