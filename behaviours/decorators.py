@@ -51,6 +51,7 @@ class Timeout(py_trees.decorators.Decorator):
         yield self
 
     def update(self) -> Status:
+        """Abstract in py_trees; unused, since `tick` decides."""
         return self.decorated.status
 
 
@@ -90,6 +91,7 @@ class Guard(py_trees.decorators.Decorator):
         yield self
 
     def update(self) -> Status:
+        """Abstract in py_trees; unused, since `tick` decides."""
         return self.decorated.status
 
     def stop(self, new_status: Status) -> None:

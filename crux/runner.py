@@ -26,7 +26,6 @@ import py_trees
 from py_trees.behaviour import Behaviour
 from py_trees.common import Status
 
-from behaviours.leaf import Leaf
 from crux.compiler import CompiledTree
 
 
@@ -163,11 +162,7 @@ class Runner:
 
     def halt(self) -> list[str]:
         """Halt every RUNNING leaf through its halt path; the paths halted."""
-        running = [
-            self.tree.info(n).path
-            for n in self.tree.root.iterate()
-            if isinstance(n, Leaf) and n.status == Status.RUNNING
-        ]
+        running = [self.tree.info(n).path for n in self.tree.leaves() if n.status == Status.RUNNING]
         if self.tree.root.status != Status.INVALID:
             self.tree.root.stop(Status.INVALID)
         return running
