@@ -7,7 +7,8 @@ Usage: MUJOCO_GL=egl python bench/sim_speed.py [--scene peg_in_hole] [--seconds 
   67 steps per call as SimRobot does; the per-call Python loop is printed too.
 - controller: SimRobot.step() + state() every period while the TCP tracks a slow circle.
 - rgbd: the same plus capture("wrist") (224x224 RGB + depth, one render pass) every period.
-Each is run three times; the median is reported. Steps/s = simulated 1 ms steps per wall second.
+Each runs three times, interleaved; the median is reported.
+Steps/s = simulated 1 ms steps per wall second.
 """
 
 from __future__ import annotations
@@ -91,9 +92,11 @@ def main() -> None:
         f"{platform.python_version()}, mujoco {mujoco.__version__}, scene {args.scene}, "
         f"{args.seconds} s simulated per run, load average {os.getloadavg()[0]:.1f}"
     )
-    results = {}
-    for name, fn in runs.items():
-        results[name] = statistics.median(fn() for _ in range(3))
+    samples: dict[str, list[float]] = {name: [] for name in runs}
+    for _ in range(3):  # interleaved, so a change in machine load hits every variant alike
+        for name, fn in runs.items():
+            samples[name].append(fn())
+    results = {name: statistics.median(v) for name, v in samples.items()}
     base = results["bare mj_step (67 per call)"]
     print("| variant | steps/s | real-time factor | vs bare |")
     print("|---|---|---|---|")
