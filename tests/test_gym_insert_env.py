@@ -8,7 +8,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import sim.envs
-from sim.envs import InsertEnv, InsertEnvConfig, insert_command
+from sim.envs import InsertEnv, InsertEnvConfig, insert_command, move_target
 from skills.robot import Pose
 
 
@@ -109,22 +109,19 @@ def test_seeded_start_is_reproducible_and_offset_within_bounds() -> None:
     env.close()
 
 
-def test_insert_command_moves_in_free_space_and_presses_in_contact() -> None:
+def test_actions_move_the_target_in_free_space_and_press_in_contact() -> None:
     cfg = InsertEnvConfig(max_speed=0.03, max_yaw_rate=0.3, press_force=12.0)
     start = Pose((0.5, 0.0, 0.1), (0.0, 1.0, 0.0, 0.0))
     a = np.array([1.0, -0.5, -1.0, 1.0])
-    target, cmd = insert_command(start, a, in_contact=False, config=cfg, period=0.1)
+    target = move_target(start, a, in_contact=False, config=cfg, period=0.1)
     np.testing.assert_allclose(target.p - start.p, [0.003, -0.0015, -0.003], atol=1e-12)
     assert target.yaw - start.yaw == pytest.approx(0.03, abs=1e-9)
-    assert cmd.force_axes == ()
-    target, cmd = insert_command(start, a, in_contact=True, config=cfg, period=0.1)
-    assert target.p[2] == start.p[2] and cmd.force_axes == (2,)
-    assert cmd.wrench[2] == pytest.approx(-12.0)
-    _, cmd = insert_command(
-        start, np.array([0, 0, 1.0, 0]), in_contact=True, config=cfg, period=0.1
-    )
-    assert cmd.wrench[2] == pytest.approx(0.0)
-    _, cmd = insert_command(
-        start, np.array([0, 0, 5.0, 0]), in_contact=False, config=cfg, period=0.1
-    )
-    assert cmd.target.p[2] - start.p[2] == pytest.approx(0.003)  # actions are clipped to [-1, 1]
+    assert insert_command(target, a, in_contact=False, config=cfg).force_axes == ()
+    target = move_target(start, a, in_contact=True, config=cfg, period=0.1)
+    assert target.p[2] == start.p[2]
+    cmd = insert_command(target, a, in_contact=True, config=cfg)
+    assert cmd.force_axes == (2,) and cmd.wrench[2] == pytest.approx(-12.0)
+    lift = np.array([0.0, 0.0, 1.0, 0.0])
+    assert insert_command(target, lift, in_contact=True, config=cfg).wrench[2] == 0.0
+    clipped = move_target(start, np.array([0, 0, 5.0, 0]), in_contact=False, config=cfg, period=0.1)
+    assert clipped.p[2] - start.p[2] == pytest.approx(0.003)  # actions are clipped to [-1, 1]

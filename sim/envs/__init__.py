@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import gymnasium
 
-from sim.envs.insert_env import InsertEnv, InsertEnvConfig, insert_command
+from sim.envs.insert_env import InsertEnv, InsertEnvConfig, insert_command, move_target
 
 ENV_IDS = {"crux/LegoStack-Insert-v0": "lego_stack", "crux/PegInHole-Insert-v0": "peg_in_hole"}
 
@@ -19,4 +19,4 @@ for _env_id, _scene in ENV_IDS.items():
             id=_env_id, entry_point="sim.envs.insert_env:InsertEnv", kwargs={"scene": _scene}
         )
 
-__all__ = ["ENV_IDS", "InsertEnv", "InsertEnvConfig", "insert_command"]
+__all__ = ["ENV_IDS", "InsertEnv", "InsertEnvConfig", "insert_command", "move_target"]

@@ -4,9 +4,10 @@
 it above the goal with a random offset, the start of the critical segment. `step` takes the
 paper's 4-DoF action (x, y, z, yaw velocities in [-1, 1], scaled to `max_speed` and
 `max_yaw_rate`) at the robot's 15 Hz through the hybrid controller, with the command shape
-the learned insert uses (`insert_command`): x, y and yaw move the impedance target; z moves
-the target in free space and, once the F/T has felt contact (|F_z| > `contact_force`, latched
-for the episode), becomes a force axis pressing with `press_force * (1 - a_z) / 2` along -z.
+the learned insert uses (`move_target`, `insert_command`): x, y and yaw move the impedance
+target; z moves the target in free space and, once the F/T has felt contact
+(|F_z| > `contact_force`, latched for the episode), becomes a force axis pressing with
+`press_force * (1 - a_z) / 2` along -z (a_z = +1 floats, a_z = -1 presses fully).
 Reward: `success_reward` when the TCP is within `eps` of the TCP goal (the TCP pose that puts
 the grasped object at its goal, measured at the segment start), which terminates; truncation
 after `max_steps`. The TCP criterion is the paper's; a brick that slips up in the fingers while
@@ -59,20 +60,27 @@ class InsertEnvConfig(BaseModel):
     fixture: bool = Field(True, description="fixed pick pose (data collection)")
 
 
-def insert_command(
+def move_target(
     target: Pose, action: np.ndarray, in_contact: bool, config: InsertEnvConfig, period: float
-) -> tuple[Pose, CartesianCommand]:
-    """Move `target` by one period of `action`; the command for the hybrid controller."""
+) -> Pose:
+    """The impedance target after one period of `action` (z frozen once in force mode)."""
     a = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
     v = a[:3] * config.max_speed * period
     if in_contact:
         v[2] = 0.0
     turn = Pose.from_xyz_rpy(np.zeros(3), (0.0, 0.0, a[3] * config.max_yaw_rate * period))
-    target = Pose(target.p + v, (turn @ Pose(np.zeros(3), target.q)).q)
+    return Pose(target.p + v, (turn @ Pose(np.zeros(3), target.q)).q)
+
+
+def insert_command(
+    target: Pose, action: np.ndarray, in_contact: bool, config: InsertEnvConfig
+) -> CartesianCommand:
+    """The hybrid command: impedance to `target`, and z pressing along -z once in contact."""
     if not in_contact:
-        return target, CartesianCommand(target=target)
-    fz = -config.press_force * (1.0 - a[2]) / 2.0
-    return target, CartesianCommand(
+        return CartesianCommand(target=target)
+    a_z = float(np.clip(action[2], -1.0, 1.0))
+    fz = -config.press_force * (1.0 - a_z) / 2.0
+    return CartesianCommand(
         target=target, force_axes=(2,), wrench=np.array([0.0, 0.0, fz, 0.0, 0.0, 0.0])
     )
 
@@ -178,15 +186,13 @@ class InsertEnv(gym.Env):
         a = np.clip(np.asarray(action, dtype=np.float32).reshape(4), -1.0, 1.0)
         state = self.robot.state()
         self._contact = self._contact or abs(state.wrench[2]) > c.contact_force
-        target, cmd = insert_command(self._target, a, self._contact, c, self.robot.period)
+        target = move_target(self._target, a, self._contact, c, self.robot.period)
         # Keep the target in a box around the goal: the segment is local by design.
-        p = target.p.copy()
-        g = self._goal.p
+        p, g = target.p.copy(), self._goal.p
         p[:2] = np.clip(p[:2], g[:2] - c.workspace, g[:2] + c.workspace)
         p[2] = np.clip(p[2], g[2] - 0.005, g[2] + self.scene.insertion_depth + 0.03)
         self._target = Pose(p, target.q)
-        cmd = CartesianCommand(target=self._target, force_axes=cmd.force_axes, wrench=cmd.wrench)
-        self.robot.command(cmd)
+        self.robot.command(insert_command(self._target, a, self._contact, c))
         self.robot.step()
         self._steps += 1
         self._prev = a
