@@ -32,8 +32,8 @@ def test_ft_reads_zero_in_free_space_in_any_orientation(robot: SimRobot, rpy: tu
 
 
 def test_ft_sees_a_payload_until_tared() -> None:
-    """A 0.5 kg load hung at the TCP reads -4.9 N in z (the robot holds it up: no, it pulls
-    the robot down, so the robot exerts +4.9 N on it: wrench z = +4.9 N), then tares to 0."""
+    """A 0.5 kg load pulling the hand down: the robot holds it up, exerting +4.9 N in z on it
+    (the reported wrench is what the robot exerts), until a tare zeroes it."""
     r = SimRobot(seed=0)
     hand = r.model.body("hand").id
     r.data.xfrc_applied[hand, 2] = -4.905  # a weight, applied at the hand's centre of mass
@@ -57,8 +57,9 @@ def test_ft_noise_is_reduced_by_the_low_pass() -> None:
             fz.append(r.state().wrench[2])
         spread[name] = float(np.std(fz))
     assert spread["raw"] == pytest.approx(0.5, rel=0.3)
-    # a 20 Hz first-order filter at 1 kHz passes sqrt(1 - a) / (1 + a)... about 0.25 of sigma
-    assert spread["filtered"] < 0.5 * spread["raw"]
+    # white noise through y += a (x - y), a = 1 - exp(-2 pi 20 Hz 1 ms): std x sqrt(a / (2 - a))
+    a = 1.0 - np.exp(-2.0 * np.pi * 20.0 * 0.001)
+    assert spread["filtered"] == pytest.approx(0.5 * np.sqrt(a / (2.0 - a)), rel=0.3)
 
 
 def project(frame, point: np.ndarray) -> tuple[int, int, float]:
