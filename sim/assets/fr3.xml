@@ -4,9 +4,12 @@ Franka FR3 arm and Franka-hand-like gripper from primitives (capsules, boxes).
 Kinematics: modified DH of the Panda/FR3 (a, d, alpha from franka_description); each body
 frame is that joint's DH frame, so body i sits at (a, -sin(alpha) d, cos(alpha) d) with a
 rotation of alpha about x. Flange 0.107 m after joint 7, hand rotated -pi/4 about the
-flange z axis, TCP 0.1034 m from the flange. Limits (q, qd via the controller, tau) and
-link masses from franka_description; centres of mass and inertia tensors are rough estimates
-from the link shapes (not Gaz et al.'s identified values). Kept in its own file so that
+flange z axis, TCP 0.1034 m from the flange. Joint position and torque limits and link
+masses from franka_description; joint velocity limits are not enforced (large default-gain
+moves peak at ~1.5 rad/s on joints 1-4 and ~3.9 rad/s on joint 7, under the 2.62 / 5.26
+limits). Centres of mass and inertia tensors are rough estimates from the link shapes (not
+Gaz et al.'s identified values); joint damping 1 / 0.5 Nms/rad, armature 0.1 / 0.05, no
+joint friction. Kept in its own file so that
 pinocchio.buildModelFromMJCF loads exactly the robot the simulator runs.
 
 Collision classes: robot geoms have contype 2, conaffinity 1, so the robot never collides
