@@ -74,7 +74,10 @@ class Construct:
 
 
 def threshold(value: str | int, n: int) -> int:
-    return {"all": n, "one": 1}.get(value, value) if isinstance(value, str) else value
+    """A parallel threshold as a count of children."""
+    if isinstance(value, int):
+        return value
+    return n if value == "all" else 1
 
 
 def _parallel(synchronise: bool) -> Builder:

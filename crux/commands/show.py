@@ -28,7 +28,7 @@ def render(root: py_trees.behaviour.Behaviour, fmt: Format) -> bytes:
     graph.set_name(root.name)
     if fmt == Format.dot:
         return graph.to_string().encode()
-    return graph.create_svg() if fmt == Format.svg else graph.create_png()
+    return graph.create(format=fmt.value)  # runs Graphviz `dot`
 
 
 def show(
