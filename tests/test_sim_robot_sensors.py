@@ -106,3 +106,14 @@ def test_wrist_camera_looks_along_the_fingers(robot: SimRobot) -> None:
     # optical axis (camera z) roughly along the TCP z axis (approach direction)
     assert pose.rotation[:, 2] @ s.ee_pose.rotation[:, 2] > 0.9
     assert 0.05 < pose.distance(s.ee_pose)[0] < 0.15
+
+
+def test_overview_camera_sees_the_whole_table_region(robot: SimRobot) -> None:
+    """The contract's table region x in [0.25, 0.85], y in [-0.4, 0.4] lies inside the image."""
+    frame = robot.capture("overview")
+    h, w = frame.depth.shape
+    for x in (0.25, 0.85):
+        for y in (-0.4, 0.4):
+            u, v, z = project(frame, np.array([x, y, 0.0]))
+            assert z > 0 and 0 <= u < w and 0 <= v < h, (x, y, u, v)
+            assert frame.depth[v, u] == pytest.approx(z, abs=0.01)  # visible, not occluded
