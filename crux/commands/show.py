@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from enum import StrEnum
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, cast
 
 import py_trees
 import typer
@@ -28,7 +28,8 @@ def render(root: py_trees.behaviour.Behaviour, fmt: Format) -> bytes:
     graph.set_name(root.name)
     if fmt == Format.dot:
         return graph.to_string().encode()
-    return graph.create(format=fmt.value)  # runs Graphviz `dot`
+    data = graph.create(format=fmt.value)  # runs Graphviz `dot`; bytes, whatever pydot's hints say
+    return cast(bytes, data)
 
 
 def show(
