@@ -19,6 +19,7 @@ with all problems, or returns a `CompiledTree` whose nodes map back to file and 
 from __future__ import annotations
 
 import os
+import re
 import uuid
 from collections import Counter
 from collections.abc import Mapping
@@ -39,6 +40,8 @@ from crux.references import UNRESOLVED, Scope, resolve
 from crux.yaml_source import STR, compose_file, items, kind, to_python
 
 HEADER_KEYS = ("tree", "description", "params", "root")
+# Node names become path segments (`main/retry/grasp`) and Graphviz ids: keep them plain.
+NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.-]*$")
 PARAM_KEYS = ("default", "description")
 
 
@@ -367,10 +370,12 @@ class _Compiler:
         return None
 
     def check_name(self, node: yaml.Node, file: str, path: str) -> None:
-        ok = isinstance(node, yaml.ScalarNode) and node.tag == STR and node.value
-        if not ok or "/" in node.value:
+        if not _valid_name(node):
             self.problems.at(
-                file, node.start_mark, "`name` must be a non-empty string without '/'", path
+                file,
+                node.start_mark,
+                "`name` must be letters, digits, '_', '-' or '.' (it is part of node paths)",
+                path,
             )
 
     def salvage(self, fields: dict[str, Entry] | None, file: str, scope: Scope, path: str) -> None:
@@ -628,6 +633,10 @@ class _Compiler:
         self.nodes[behaviour.id] = NodeInfo(path, typ, file, mark.line + 1, mark.column + 1)
 
 
+def _valid_name(node: yaml.Node) -> bool:
+    return isinstance(node, yaml.ScalarNode) and node.tag == STR and bool(NAME.match(node.value))
+
+
 def _is_null(node: yaml.Node) -> bool:
     return isinstance(node, yaml.ScalarNode) and node.tag.endswith(":null")
 
@@ -651,15 +660,10 @@ def _peek(node: yaml.Node) -> tuple[str | None, yaml.Mark, str]:
     base = key.value
     if isinstance(value, yaml.MappingNode):
         for k, v in value.value:
-            if (
-                k.value == "name"
-                and isinstance(v, yaml.ScalarNode)
-                and v.value
-                and "/" not in v.value
-            ):
+            if k.value == "name" and _valid_name(v):
                 return v.value, v.start_mark, base
             if base == "subtree" and k.value == "file" and isinstance(v, yaml.ScalarNode):
-                base = Path(v.value).stem or base
+                base = re.sub(r"[^A-Za-z0-9_.-]", "_", Path(v.value).stem) or base
     return None, key.start_mark, base
 
 

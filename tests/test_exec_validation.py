@@ -223,6 +223,13 @@ def test_duplicate_node_names(tmp_path: Path) -> None:
     assert p.path == "sequence/settle"
 
 
+def test_names_must_be_plain_path_segments(tmp_path: Path) -> None:
+    text = 'root:\n  sequence:\n    name: "pick: brick"\n    children:\n      - fail: {name: a/b}\n'
+    found = problems(tmp_path, text)
+    assert [where(p) for p in found] == [at(text, '"pick'), at(text, "a/b")]
+    assert all("`name` must be letters, digits" in p.message for p in found)
+
+
 def test_unnamed_siblings_of_one_type_are_numbered_not_duplicates(tmp_path: Path) -> None:
     (tmp_path / "t.yaml").write_text("root: {sequence: [succeed, succeed, fail]}\n")
     t = compile_tree(tmp_path / "t.yaml")

@@ -25,7 +25,6 @@ def render(root: py_trees.behaviour.Behaviour, fmt: Format) -> bytes:
     if fmt == Format.ascii:
         return py_trees.display.ascii_tree(root).encode()
     graph = py_trees.display.dot_tree(root)
-    graph.set_name(root.name)
     if fmt == Format.dot:
         return graph.to_string().encode()
     data = graph.create(format=fmt.value)  # runs Graphviz `dot`; bytes, whatever pydot's hints say
