@@ -653,7 +653,8 @@ def _field_mark(fields: dict[str, Entry], key: str, owner: yaml.Node) -> yaml.Ma
 def _peek(node: yaml.Node) -> tuple[str | None, yaml.Mark, str]:
     """(explicit name, mark, default name) of a node, without validating it."""
     if isinstance(node, yaml.ScalarNode):
-        return None, node.start_mark, node.value or "node"
+        plain = node.tag == STR and NAME.match(node.value)
+        return None, node.start_mark, node.value if plain else "node"
     if not (isinstance(node, yaml.MappingNode) and len(node.value) == 1):
         return None, node.start_mark, "node"
     key, value = node.value[0]

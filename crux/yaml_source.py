@@ -67,12 +67,15 @@ def compose_text(text: str, shown: str, problems: Problems) -> yaml.Node | None:
     if node is None:
         problems.at(shown, None, "file is empty")
         return None
-    _check(node, shown, problems)  # problems are recorded; compilation goes on to find more
-    return node
+    # Problems are recorded and compilation goes on to find more; only a graph with
+    # non-string keys is unusable (every consumer indexes mappings by string).
+    return node if _check(node, shown, problems) else None
 
 
-def _check(root: yaml.Node, shown: str, problems: Problems) -> None:
-    """Reject non-plain tags, non-string keys and duplicate keys anywhere in the graph."""
+def _check(root: yaml.Node, shown: str, problems: Problems) -> bool:
+    """Reject non-plain tags, non-string keys and duplicate keys anywhere in the graph;
+    False when a mapping has a non-string key."""
+    usable = True
     seen: set[int] = set()
     stack = [root]
     while stack:
@@ -95,6 +98,7 @@ def _check(root: yaml.Node, shown: str, problems: Problems) -> None:
                 if not (isinstance(key, yaml.ScalarNode) and key.tag == STR):
                     what = "merge keys (<<)" if key.tag == TAG + "merge" else "non-string keys"
                     problems.at(shown, key.start_mark, f"{what} are not allowed in trees")
+                    usable = False
                 elif key.value in keys:
                     first = keys[key.value].start_mark.line + 1
                     problems.at(
@@ -105,6 +109,7 @@ def _check(root: yaml.Node, shown: str, problems: Problems) -> None:
                 else:
                     keys[key.value] = key
                 stack.append(value)
+    return usable
 
 
 def _tag_message(tag: str) -> str:
@@ -139,4 +144,6 @@ def kind(node: yaml.Node) -> str:
         return "a mapping"
     if isinstance(node, yaml.SequenceNode):
         return "a list"
-    return f"the scalar {node.value!r}" if node.value != "" else "empty"
+    if node.tag == TAG + "null":
+        return "nothing (null)"
+    return f"the scalar {node.value!r}"

@@ -258,6 +258,16 @@ def test_tags_that_would_construct_objects_are_rejected_not_executed(tmp_path: P
     assert not marker.exists()
 
 
+def test_non_string_and_merge_keys_are_rejected(tmp_path: Path) -> None:
+    text = "base: &b {seconds: 1}\nroot:\n  wait: {<<: *b}\n"
+    p = only(problems(tmp_path, text))
+    assert where(p) == at(text, "<<")
+    assert p.message == "merge keys (<<) are not allowed in trees"
+    text = "root:\n  sequence:\n    - {? [x] : 1}\n"
+    p = only(problems(tmp_path, text))
+    assert (where(p), p.message) == (at(text, "[x]"), "non-string keys are not allowed in trees")
+
+
 def test_duplicate_keys_and_top_level_mistakes(tmp_path: Path) -> None:
     text = "tree: t\nroot: succeed\nsequence: [succeed]\nparms: {}\nroot: fail\n"
     found = problems(tmp_path, text)
