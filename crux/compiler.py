@@ -323,9 +323,6 @@ class _Compiler:
             return None
         construct = CONSTRUCTS.get(typ)
         spec = self.registry.get(typ)
-        fields = self.fields(
-            value, file, typ, construct is not None and construct.shape == "children", path
-        )
         if construct is None and spec is None:
             self.problems.at(
                 file,
@@ -334,8 +331,11 @@ class _Compiler:
                 path,
                 did_you_mean(typ, self.types),
             )
-            self.salvage(fields, file, scope, path)
+            self.salvage(value, file, scope, path)
             return None
+        fields = self.fields(
+            value, file, typ, construct is not None and construct.shape == "children", path
+        )
         if fields is None:
             return None
         if "name" in fields:
@@ -378,15 +378,17 @@ class _Compiler:
                 path,
             )
 
-    def salvage(self, fields: dict[str, Entry] | None, file: str, scope: Scope, path: str) -> None:
+    def salvage(self, value: yaml.Node | None, file: str, scope: Scope, path: str) -> None:
         """Check the children of an unknown node too, so one typo does not hide the rest."""
-        for key in ("children", "child", "condition"):
-            entry = (fields or {}).get(key)
-            if entry is None:
-                continue
-            kids = entry[1].value if isinstance(entry[1], yaml.SequenceNode) else [entry[1]]
-            for kid, n in zip(kids, self.child_names(kids, file, path), strict=True):
-                self.node(kid, file, scope, path, n)
+        kids: list[yaml.Node] = []
+        if isinstance(value, yaml.SequenceNode):
+            kids = list(value.value)
+        elif isinstance(value, yaml.MappingNode):
+            for key, _k, v in items(value):
+                if key in ("children", "child", "condition"):
+                    kids += v.value if isinstance(v, yaml.SequenceNode) else [v]
+        for kid, n in zip(kids, self.child_names(kids, file, path), strict=True):
+            self.node(kid, file, scope, path, n)
 
     def construct(
         self,
