@@ -6,7 +6,9 @@ Everything below this line (the MuJoCo cell in `sim/`, a real FR3 driver) implem
 - Frames: positions in metres in the robot base frame; quaternions are (w, x, y, z) as in
   MuJoCo. `Pose` is the transform from its frame to the base frame (T_base_frame).
 - Wrenches: (fx, fy, fz, tx, ty, tz) in N and Nm, measured at the TCP, expressed in the
-  base frame, tared (zero in free space with the current payload).
+  base frame, tared (zero in free space with the payload at the last `tare()`). The sign is
+  the wrench the robot exerts on its surroundings: pressing down on a table reads fz < 0, and
+  a force-mode command with fz = -10 N presses down with 10 N.
 - Time: `step()` advances one control period (1/15 s by default); `RobotState.time` is the
   robot's clock (simulation time in `sim/`), never the wall clock.
 """
@@ -209,6 +211,10 @@ class Robot(Protocol):
         ...
 
     def capture(self, camera: str) -> RGBDFrame: ...
+
+    def tare(self) -> None:
+        """Zero the F/T reading as it is now (call in free space, e.g. after a grasp)."""
+        ...
 
     def step(self) -> None:
         """Advance one control period (sim: physics with the controller at 1 kHz)."""
