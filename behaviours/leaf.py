@@ -52,7 +52,7 @@ class Leaf(py_trees.behaviour.Behaviour, Generic[C]):
         self.config: C = config
         self.context = context
         self.path = name
-        self._board = self.attach_blackboard_client(name=name)
+        self._board: py_trees.blackboard.Client | None = None  # attached on first use
 
     def halt(self) -> None:
         """Preempted while RUNNING: stop what was started (hold the pose). Called once."""
@@ -68,12 +68,15 @@ class Leaf(py_trees.behaviour.Behaviour, Generic[C]):
 
     def read(self, key: str) -> Any:
         """Blackboard value of `key`; raises KeyError when it was never written."""
-        if not self._board.is_registered(key, Access.READ):
-            self._board.register_key(key, access=Access.READ)
-        return self._board.get(key)
+        return self._client(key, Access.READ).get(key)
 
     def write(self, key: str, value: Any) -> None:
         """Write `key` on the blackboard."""
-        if not self._board.is_registered(key, Access.WRITE):
-            self._board.register_key(key, access=Access.WRITE)
-        self._board.set(key, value)
+        self._client(key, Access.WRITE).set(key, value)
+
+    def _client(self, key: str, access: Access) -> py_trees.blackboard.Client:
+        if self._board is None:
+            self._board = self.attach_blackboard_client(name=self.path)
+        if not self._board.is_registered(key, access):
+            self._board.register_key(key, access=access)
+        return self._board
