@@ -25,7 +25,8 @@ from skills.robot import Pose, RGBDFrame
 
 YAW_STEPS = 24
 COARSE_POINTS, FINE_POINTS = 150, 1000
-KEEP = 4  # coarse hypotheses that go on to the fine stage
+CANDIDATES = 16  # distinct coarse results whose silhouettes are checked
+KEEP = 4  # of those, how many go on to the fine stage
 MIN_POINTS = 50
 
 
@@ -43,6 +44,13 @@ def _pose_gap(a: Mat, b: Mat) -> float:
     dp = np.linalg.norm(a[:3, 3] - b[:3, 3]) * 1e3
     c = (np.trace(a[:3, :3].T @ b[:3, :3]) - 1) / 2
     return float(dp + np.degrees(np.arccos(np.clip(c, -1, 1))) / 3)
+
+
+def _gaps(a: Mat, stack: Mat) -> Mat:
+    """`_pose_gap` from one pose to each of a stack of poses."""
+    dp = np.linalg.norm(stack[:, :3, 3] - a[:3, 3], axis=1) * 1e3
+    c = (np.einsum("ij,nij->n", a[:3, :3], stack[:, :3, :3]) - 1) / 2
+    return dp + np.degrees(np.arccos(np.clip(c, -1, 1))) / 3
 
 
 class ClassicalPoseEstimator:
@@ -83,28 +91,45 @@ class ClassicalPoseEstimator:
         frame: RGBDFrame,
         mask: Mask,
     ) -> tuple[Mat, float, float]:
-        """Coarse ICP from all starts, fine stage on the best few; (T_base_object, rms, iou)."""
+        """Coarse ICP from all starts, fine stage on the best few; (T_base_object, rms, iou).
+
+        Distinct coarse results are ranked by depth residual and silhouette together: a flat
+        face fits the cloud equally well on any side of a box, only the outline tells which.
+        """
         T, cost = icp_point_to_plane(starts, coarse, model, iterations=12)
-        chosen: list[Mat] = []
-        for i in np.argsort(cost):
-            if all(_pose_gap(T[i], c) > 2.0 for c in chosen):
-                chosen.append(T[i])
-            if len(chosen) == KEEP:
-                break
         T_cam_base = frame.camera_pose.inv().matrix()
-        outline = OutlineTarget(mask.mask)
-        best: tuple[float, Mat, float, float] | None = None
-        for T0 in chosen:
-            T_ob, rms = refine(T0, data, model, outline, frame.K, T_cam_base)
-            T_bo = np.linalg.inv(T_ob)
+
+        def quality(T_ob: Mat, rms: float) -> tuple[float, float]:
             sil = render_silhouette(
-                model.triangles, model.face_normals, T_cam_base @ T_bo, frame.K, mask.mask.shape
+                model.triangles,
+                model.face_normals,
+                T_cam_base @ np.linalg.inv(T_ob),
+                frame.K,
+                mask.mask.shape,
             )
             overlap = iou(sil, mask.mask)
             # 0.5 mm of RMS residual weighs as much as 2 % of silhouette IoU.
-            cost_i = rms / 0.0005 + (1.0 - overlap) / 0.02
-            if best is None or cost_i < best[0]:
-                best = (cost_i, T_bo, rms, overlap)
+            return rms / 0.0005 + (1.0 - overlap) / 0.02, overlap
+
+        # Distinct up to symmetry: a box's upright pose appears once per twin among the starts.
+        T_bo = np.linalg.inv(T)
+        syms = np.array(model.symmetries)
+        distinct: list[int] = []
+        twins = np.empty((0, 4, 4))
+        for i in np.argsort(cost):
+            if len(twins) == 0 or _gaps(T_bo[i], twins).min() > 2.0:
+                distinct.append(i)
+                twins = np.concatenate([twins, T_bo[i] @ syms])
+            if len(distinct) == CANDIDATES:
+                break
+        ranked = sorted(distinct, key=lambda i: quality(T[i], float(np.sqrt(cost[i])))[0])
+        outline = OutlineTarget(mask.mask)
+        best: tuple[float, Mat, float, float] | None = None
+        for i in ranked[:KEEP]:
+            T_ob, rms = refine(T[i], data, model, outline, frame.K, T_cam_base)
+            score, overlap = quality(T_ob, rms)
+            if best is None or score < best[0]:
+                best = (score, np.linalg.inv(T_ob), rms, overlap)
         assert best is not None
         return best[1], best[2], best[3]
 

@@ -22,12 +22,46 @@ Mat = NDArray[np.float64]
 
 
 @dataclass(frozen=True)
+class NearestGrid:
+    """The nearest surface sample for every voxel of the mesh's padded bounding box.
+
+    A lookup is an index computation instead of a k-d tree query: the coarse search asks for
+    hundreds of thousands of neighbours, and at 0.5 mm a voxel's nearest sample lies on the
+    same face as the point's own nearest, so point-to-plane residuals barely change.
+    """
+
+    origin: Mat  # (3,) corner of voxel (0, 0, 0)
+    voxel: float
+    shape: tuple[int, int, int]
+    nearest: NDArray[np.int32]  # (X * Y * Z,) sample index per voxel
+
+    @staticmethod
+    def build(points: Mat, tree: cKDTree, voxel: float = 0.0005, pad: float = 0.008) -> NearestGrid:
+        lo = points.min(axis=0) - pad
+        shape = tuple(int(n) for n in np.ceil((points.max(axis=0) + pad - lo) / voxel))
+        axes = [lo[k] + voxel * (np.arange(shape[k]) + 0.5) for k in range(3)]
+        centres = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+        nearest = tree.query(centres, workers=1)[1].astype(np.int32)
+        return NearestGrid(origin=lo, voxel=voxel, shape=shape, nearest=nearest)
+
+    def query(self, x: Mat) -> tuple[NDArray[np.int32], NDArray[np.bool_]]:
+        """Nearest sample index per point, and whether the point lies inside the grid (points
+        outside are farther than `pad` from the mesh: give them no correspondence)."""
+        ijk = np.floor((x - self.origin) / self.voxel).astype(np.int64)
+        inside = np.all((ijk >= 0) & (ijk < self.shape), axis=-1)
+        ijk = np.clip(ijk, 0, np.array(self.shape) - 1)
+        flat = (ijk[..., 0] * self.shape[1] + ijk[..., 1]) * self.shape[2] + ijk[..., 2]
+        return self.nearest[flat], inside
+
+
+@dataclass(frozen=True)
 class MeshModel:
     samples: Mat  # (N, 3) surface points, object frame, m
     normals: Mat  # (N, 3) outward unit normals
     tree: cKDTree  # over `samples`
     triangles: Mat  # (F, 3, 3) for silhouettes
     face_normals: Mat  # (F, 3)
+    grid: NearestGrid  # nearest sample by voxel, for the coarse search
     rest_rotations: list[Mat]  # 3x3: object frame -> upright on a horizontal table
     symmetries: list[Mat]  # 4x4 T with mesh(T x) == mesh(x); identity first
     diameter: float  # largest bounding-box diagonal, m
@@ -83,6 +117,7 @@ def build_mesh_model(mesh: trimesh.Trimesh, samples: int = 6000) -> MeshModel:
         samples=points,
         normals=normals,
         tree=tree,
+        grid=NearestGrid.build(points, tree),
         triangles=np.asarray(mesh.triangles),
         face_normals=np.asarray(mesh.face_normals),
         rest_rotations=rest_rotations or [np.eye(3)],

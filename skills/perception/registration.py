@@ -65,34 +65,30 @@ def icp_point_to_plane(
     (mean of min(d, max_dist[1])^2 over all points, so unexplained points count).
     """
     T = T.copy()
-    H, N = len(T), len(data)
     for i in range(iterations):
         thresh = np.interp(i, [0, max(iterations - 1, 1)], max_dist)
         x = transform(T, data)
-        _, idx = model.tree.query(x.reshape(-1, 3), workers=1)
-        m = model.samples[idx].reshape(H, N, 3)
-        n = model.normals[idx].reshape(H, N, 3)
+        idx, inside = model.grid.query(x)
+        m, n = model.samples[idx], model.normals[idx]
         r = np.einsum("hnj,hnj->hn", x - m, n)
-        w = (np.linalg.norm(x - m, axis=2) < thresh).astype(float)
+        w = (inside & (np.linalg.norm(x - m, axis=2) < thresh)).astype(float)
         J = np.concatenate([np.cross(x, n), n], axis=2)
-        A = np.einsum("hn,hni,hnj->hij", w, J, J)
-        b = np.einsum("hn,hni,hn->hi", w, J, r)
+        Jw = J * w[..., None]
+        A = Jw.transpose(0, 2, 1) @ J
+        b = (Jw * r[..., None]).sum(axis=1)
         T = twist_to_matrix(_solve(A, b)) @ T
     x = transform(T, data)
-    d, idx = model.tree.query(x.reshape(-1, 3), workers=1)
-    r = np.einsum(
-        "hnj,hnj->hn", x - model.samples[idx].reshape(H, N, 3), model.normals[idx].reshape(H, N, 3)
-    )
-    cost = np.where(d.reshape(H, N) > max_dist[1], max_dist[1], np.abs(r)) ** 2
+    idx, inside = model.grid.query(x)
+    m, n = model.samples[idx], model.normals[idx]
+    far = ~inside | (np.linalg.norm(x - m, axis=2) > max_dist[1])
+    cost = np.where(far, max_dist[1], np.abs(np.einsum("hnj,hnj->hn", x - m, n))) ** 2
     return T, cost.mean(axis=1)
 
 
 def facing_camera(model: MeshModel, T: Mat, camera_centre: Mat) -> NDArray[np.bool_]:
     """Samples whose face looks at the camera (back-face test; exact for convex shapes)."""
     c = T[:3, :3] @ camera_centre + T[:3, 3]
-    to_cam = c - model.samples
-    to_cam /= np.linalg.norm(to_cam, axis=1, keepdims=True)
-    return np.einsum("nj,nj->n", to_cam, model.normals) > 0.0
+    return np.einsum("nj,nj->n", c - model.samples, model.normals) > 0.0
 
 
 def refine(
@@ -143,13 +139,13 @@ def refine(
         pm, pc, r2, grad = pm[band][keep], pc[band][keep], r2[keep], grad[keep]
         z = pc[:, 2]
         fx, fy = K[0, 0], K[1, 1]
-        # d(u, v)/d(camera point), then d(camera point)/d(twist) = R_co [[m]x, -I].
-        dproj = np.zeros((len(pc), 2, 3))
-        dproj[:, 0, 0], dproj[:, 0, 2] = fx / z, -fx * pc[:, 0] / z**2
-        dproj[:, 1, 1], dproj[:, 1, 2] = fy / z, -fy * pc[:, 1] / z**2
-        dpc = R_co @ np.concatenate([_skew(pm), -np.tile(np.eye(3), (len(pm), 1, 1))], axis=2)
+        # Chain rule: d r / d(camera point) through the projection, then into the object frame
+        # (a_o), where a twist moves the point by [m]x w - v.
+        gu, gv = grad[:, 0] * fx / z, grad[:, 1] * fy / z
+        a_c = np.column_stack([gu, gv, -(gu * pc[:, 0] + gv * pc[:, 1]) / z])
+        a_o = a_c @ R_co
         scale = z / fx  # pixels -> metres at the point's depth
-        J2 = np.einsum("ni,nij,njk->nk", grad, dproj, dpc) * scale[:, None]
+        J2 = np.concatenate([np.cross(a_o, pm), -a_o], axis=1) * scale[:, None]
         r2 = r2 * scale
 
         w_2 = len(r1) / max(len(r2), 1) * outline_weight

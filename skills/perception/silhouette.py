@@ -75,10 +75,12 @@ class OutlineTarget:
 
     def own_offset(self, rendered: NDArray[np.bool_], uv: NDArray) -> NDArray:
         """Each point's signed distance to the rendered outline (same crop), so that a sample
-        that lies 1 px inside its own outline is asked to lie 1 px inside the mask's."""
+        that lies 1 px inside its own outline is asked to lie 1 px inside the mask's. The points
+        are front-facing samples, so they lie inside their own render: only the inside
+        distance is needed."""
         h, w = self.sdf.shape
         crop = rendered[self.y0 : self.y0 + h, self.x0 : self.x0 + w].astype(np.uint8)
-        sdf = _signed_distance(crop)
+        sdf = -cv2.distanceTransform(crop, cv2.DIST_L2, 5)
         x = np.clip(np.round(uv[:, 0] - self.x0).astype(int), 0, w - 1)
         y = np.clip(np.round(uv[:, 1] - self.y0).astype(int), 0, h - 1)
         return sdf[y, x] + RASTER_BIAS_PX
