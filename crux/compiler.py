@@ -54,6 +54,7 @@ class NodeInfo:
     file: str
     line: int
     col: int
+    params: dict[str, Any]  # validated params that differ from their defaults
 
 
 @dataclass
@@ -352,7 +353,7 @@ class _Compiler:
             self.problems.at(file, key_node.start_mark, f"'{typ}' cannot be built: {err}", path)
             return None
         behaviour.path = path
-        self.record(behaviour, path, typ, file, key_node)
+        self.record(behaviour, path, typ, file, key_node, config)
         return behaviour
 
     def fields(
@@ -479,7 +480,7 @@ class _Compiler:
         if not ok or config is None or any(k is None for k in kids):
             return None
         behaviour = c.build(name, config, kids, self.context)  # type: ignore[arg-type]
-        self.record(behaviour, path, typ, file, key_node)
+        self.record(behaviour, path, typ, file, key_node, config)
         return behaviour
 
     def subtree(
@@ -543,9 +544,9 @@ class _Compiler:
         )
         if child is None:
             return None
-        config = SubtreeConfig(file=fnode.value, params={})
+        config = SubtreeConfig(file=fnode.value, params=given)
         behaviour = CONSTRUCTS["subtree"].build(name, config, [child], self.context)
-        self.record(behaviour, path, "subtree", file, key_node)
+        self.record(behaviour, path, "subtree", file, key_node, config)
         return behaviour
 
     # -- values ----------------------------------------------------------------------------
@@ -630,9 +631,18 @@ class _Compiler:
             message = f"{subject}: " + "; or ".join(dict.fromkeys(texts))
             self.problems.at(file, mark, message, path)
 
-    def record(self, behaviour: Behaviour, path: str, typ: str, file: str, key: yaml.Node) -> None:
+    def record(
+        self,
+        behaviour: Behaviour,
+        path: str,
+        typ: str,
+        file: str,
+        key: yaml.Node,
+        config: BaseModel,
+    ) -> None:
         mark = key.start_mark
-        self.nodes[behaviour.id] = NodeInfo(path, typ, file, mark.line + 1, mark.column + 1)
+        params = config.model_dump(exclude_defaults=True)
+        self.nodes[behaviour.id] = NodeInfo(path, typ, file, mark.line + 1, mark.column + 1, params)
 
 
 def _valid_name(node: yaml.Node) -> bool:

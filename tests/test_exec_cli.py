@@ -151,7 +151,9 @@ def test_sigint_halts_every_running_leaf_and_exits_130(tmp_path: Path) -> None:
 def test_show_renders_ascii_dot_svg_and_png(tmp_path: Path) -> None:
     ascii_tree = crux("show", str(DEMO))
     assert ascii_tree.returncode == 0
-    assert "pick_insert" in ascii_tree.stdout and "push_down" in ascii_tree.stdout
+    assert ascii_tree.stdout.startswith("pick_insert  sequence\n")
+    assert "├── detect  retry  attempts=3\n" in ascii_tree.stdout  # name, type, params
+    assert "push_down  running  ticks=4" in ascii_tree.stdout
     dot = crux("show", str(DEMO), "--format", "dot")
     assert dot.stdout.lstrip().startswith("digraph") and "move_to_preinsert" in dot.stdout
     svg_file, png_file = tmp_path / "t.svg", tmp_path / "t.png"

@@ -11,6 +11,8 @@ import py_trees
 import typer
 
 from crux.commands.loading import ParamOption, TaskOption, load
+from crux.compiler import CompiledTree
+from crux.render import text_tree
 
 
 class Format(StrEnum):
@@ -20,11 +22,11 @@ class Format(StrEnum):
     png = "png"
 
 
-def render(root: py_trees.behaviour.Behaviour, fmt: Format) -> bytes:
+def render(tree: CompiledTree, fmt: Format) -> bytes:
     """The tree drawn in `fmt`; svg and png go through Graphviz `dot`."""
     if fmt == Format.ascii:
-        return py_trees.display.ascii_tree(root).encode()
-    graph = py_trees.display.dot_tree(root)
+        return text_tree(tree).encode()
+    graph = py_trees.display.dot_tree(tree.root)
     if fmt == Format.dot:
         return graph.to_string().encode()
     data = graph.create(format=fmt.value)  # runs Graphviz `dot`; bytes, whatever pydot's hints say
@@ -39,7 +41,7 @@ def show(
     param: ParamOption = None,
 ) -> None:
     """Draw a tree (validated first) as text, Graphviz dot, SVG or PNG."""
-    data = render(load(tree, task, param).root, fmt)
+    data = render(load(tree, task, param), fmt)
     if output is not None:
         output.write_bytes(data)
         typer.echo(f"wrote {output} ({len(data)} bytes)", err=True)
