@@ -2,13 +2,14 @@
 
 The library entry point for `crux run` and for evaluation:
 
-    result = Runner(compile_tree(path, task=spec, context=ctx), rate=15).run()
+    result = Runner(compile_tree(path, task=spec, context=ctx)).run()
     result.outcome, result.failure.path, result.failure.reason, result.stats
 
 Time: before each tick the runner sets `context.time`, which is `ticks / rate` without a
 robot and `robot.state().time` with one; after each tick it calls `robot.step()` (one
-control period) or advances the tick count. The wall clock is only used to pace ticks when
-`realtime` is set and to measure per-node CPU time.
+control period) or advances the tick count. With a robot the rate is its control rate
+(1 / `robot.period`); another rate is refused rather than silently mis-timing leaves. The
+wall clock is only used to pace ticks when `realtime` is set and to measure per-node CPU time.
 
 Failure cause: a node "originates" a FAILURE when it fails while none of its children did
 (a leaf, a timeout that fired, an inverter); the last such node's path and
@@ -36,6 +37,7 @@ class Outcome(StrEnum):
     INTERRUPTED = "interrupted"  # SIGINT or `interrupt()`: halted
 
 
+DEFAULT_RATE = 15.0  # Hz, the policy rate (DESIGN.md: Time)
 EXIT_CODES = {
     Outcome.SUCCESS: 0,
     Outcome.FAILURE: 1,
@@ -97,13 +99,18 @@ class Runner:
         self,
         tree: CompiledTree,
         *,
-        rate: float = 15.0,
+        rate: float | None = None,
         max_ticks: int | None = None,
         realtime: bool = False,
         on_tick: Callable[[Runner], None] | None = None,
     ):
+        robot = tree.context.robot
+        robot_rate = 1.0 / robot.period if robot is not None else None
+        rate = rate if rate is not None else robot_rate or DEFAULT_RATE
         if rate <= 0:
             raise ValueError(f"rate must be > 0 Hz, got {rate}")
+        if robot_rate is not None and abs(rate - robot_rate) > 1e-6 * robot_rate:
+            raise ValueError(f"rate {rate} Hz does not match the robot's {robot_rate:g} Hz period")
         self.tree = tree
         self.context = tree.context
         self.context.rate = rate

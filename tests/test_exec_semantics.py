@@ -364,7 +364,11 @@ def test_with_a_robot_time_is_robot_time_and_each_tick_steps_it(tmp_path: Path) 
         "root: {timeout: {seconds: 0.5, child: {running: {ticks: 99}}}}",
         context=RunContext(robot=robot),
     )
-    result = Runner(t, rate=10).run()  # the rate does not matter: the robot's period does
+    with pytest.raises(ValueError, match="does not match the robot's 20 Hz"):
+        Runner(t, rate=10)
+    runner = Runner(t)  # the robot's rate: 1 / period
+    assert runner.context.rate == pytest.approx(20.0)
+    result = runner.run()
     assert result.outcome == Outcome.FAILURE
     assert result.ticks == 11  # 0.5 s of robot time at 0.05 s per step
     assert robot.steps == result.ticks
