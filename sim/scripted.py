@@ -53,7 +53,9 @@ class ScriptedConfig(BaseModel):
     contact_force: float = Field(3.0, gt=0.0, description="|F_z| that switches z to force mode")
     guarded_speed: float = Field(0.01, gt=0.0, description="z speed until contact, m/s")
     servo_gain: float = Field(0.5, gt=0.0, le=1.0, description="per period, object xy/yaw error")
-    press_force: float = Field(10.0, gt=0.0, description="force mode set-point along -z, N")
+    press_force: float | None = Field(
+        None, gt=0.0, description="force-mode set-point along -z, N; None: the scene's"
+    )
     insert_timeout: float = Field(4.0, gt=0.0, description="s")
     settle_time: float = Field(0.3, ge=0.0, description="s at each waypoint")
 
@@ -195,6 +197,7 @@ class ScriptedInsertion:
         tracking error (~0.1 mm) is as large as the clearance.
         """
         c = self.config
+        press = c.press_force or self.truth.scene.config.press_force
         dz = c.guarded_speed * self.robot.period
         t_end = self.robot.state().time + c.insert_timeout
         pressing = False
@@ -207,7 +210,7 @@ class ScriptedInsertion:
                 cmd = CartesianCommand(
                     target=self.target,
                     force_axes=(2,),
-                    wrench=np.array([0.0, 0.0, -c.press_force, 0.0, 0.0, 0.0]),
+                    wrench=np.array([0.0, 0.0, -press, 0.0, 0.0, 0.0]),
                 )
             else:
                 self.target = Pose(self.target.p - np.array([0.0, 0.0, dz]), self.target.q)

@@ -95,6 +95,16 @@ def test_ground_truth_reward_source_rewards_the_scene_outcome() -> None:
     env.close()
 
 
+def test_press_force_defaults_to_the_scene_and_can_be_overridden() -> None:
+    for scene, config, expected in (
+        ("lego_stack", {}, 15.0),
+        ("peg_in_hole", {"press_force": 6.0}, 6.0),
+    ):
+        env = InsertEnv(scene, config=config)
+        assert env.press_force == expected
+        env.close()
+
+
 def test_seeded_start_is_reproducible_and_offset_within_bounds() -> None:
     env = InsertEnv("peg_in_hole", config={"start_offset": 0.003})
     starts = []
@@ -110,18 +120,18 @@ def test_seeded_start_is_reproducible_and_offset_within_bounds() -> None:
 
 
 def test_actions_move_the_target_in_free_space_and_press_in_contact() -> None:
-    cfg = InsertEnvConfig(max_speed=0.03, max_yaw_rate=0.3, press_force=12.0)
+    cfg = InsertEnvConfig(max_speed=0.03, max_yaw_rate=0.3)
     start = Pose((0.5, 0.0, 0.1), (0.0, 1.0, 0.0, 0.0))
     a = np.array([1.0, -0.5, -1.0, 1.0])
     target = move_target(start, a, in_contact=False, config=cfg, period=0.1)
     np.testing.assert_allclose(target.p - start.p, [0.003, -0.0015, -0.003], atol=1e-12)
     assert target.yaw - start.yaw == pytest.approx(0.03, abs=1e-9)
-    assert insert_command(target, a, in_contact=False, config=cfg).force_axes == ()
+    assert insert_command(target, a, in_contact=False, press_force=12.0).force_axes == ()
     target = move_target(start, a, in_contact=True, config=cfg, period=0.1)
     assert target.p[2] == start.p[2]
-    cmd = insert_command(target, a, in_contact=True, config=cfg)
+    cmd = insert_command(target, a, in_contact=True, press_force=12.0)
     assert cmd.force_axes == (2,) and cmd.wrench[2] == pytest.approx(-12.0)
     lift = np.array([0.0, 0.0, 1.0, 0.0])
-    assert insert_command(target, lift, in_contact=True, config=cfg).wrench[2] == 0.0
+    assert insert_command(target, lift, in_contact=True, press_force=12.0).wrench[2] == 0.0
     clipped = move_target(start, np.array([0, 0, 5.0, 0]), in_contact=False, config=cfg, period=0.1)
     assert clipped.p[2] - start.p[2] == pytest.approx(0.003)  # actions are clipped to [-1, 1]

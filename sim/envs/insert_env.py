@@ -42,7 +42,9 @@ class InsertEnvConfig(BaseModel):
 
     max_speed: float = Field(0.02, gt=0.0, description="m/s at |a| = 1")
     max_yaw_rate: float = Field(0.2, gt=0.0, description="rad/s at |a| = 1")
-    press_force: float = Field(10.0, gt=0.0, description="N along -z at a_z = -1 in contact")
+    press_force: float | None = Field(
+        None, gt=0.0, description="N along -z at a_z = -1 in contact; None: the scene's"
+    )
     contact_force: float = Field(3.0, gt=0.0, description="|F_z| that latches force mode, N")
     start_offset: float = Field(0.004, ge=0.0, description="xy start offset, uniform in +-, m")
     start_yaw_offset: float = Field(0.05, ge=0.0, description="rad, uniform in +-")
@@ -73,13 +75,13 @@ def move_target(
 
 
 def insert_command(
-    target: Pose, action: np.ndarray, in_contact: bool, config: InsertEnvConfig
+    target: Pose, action: np.ndarray, in_contact: bool, press_force: float
 ) -> CartesianCommand:
     """The hybrid command: impedance to `target`, and z pressing along -z once in contact."""
     if not in_contact:
         return CartesianCommand(target=target)
     a_z = float(np.clip(action[2], -1.0, 1.0))
-    fz = -config.press_force * (1.0 - a_z) / 2.0
+    fz = -press_force * (1.0 - a_z) / 2.0
     return CartesianCommand(
         target=target, force_axes=(2,), wrench=np.array([0.0, 0.0, fz, 0.0, 0.0, 0.0])
     )
@@ -104,6 +106,7 @@ class InsertEnv(gym.Env):
             config if isinstance(config, InsertEnvConfig) else InsertEnvConfig(**(config or {}))
         )
         self.scene = make_scene(scene, **(scene_config or {}))
+        self.press_force = self.config.press_force or self.scene.config.press_force
         self.robot = SimRobot(self.scene, seed=0, fixture=self.config.fixture)
         h, w = self.robot.config.wrist.height, self.robot.config.wrist.width
         self.observation_space = spaces.Dict(
@@ -192,7 +195,7 @@ class InsertEnv(gym.Env):
         p[:2] = np.clip(p[:2], g[:2] - c.workspace, g[:2] + c.workspace)
         p[2] = np.clip(p[2], g[2] - 0.005, g[2] + self.scene.insertion_depth + 0.03)
         self._target = Pose(p, target.q)
-        self.robot.command(insert_command(self._target, a, self._contact, c))
+        self.robot.command(insert_command(self._target, a, self._contact, self.press_force))
         self.robot.step()
         self._steps += 1
         self._prev = a

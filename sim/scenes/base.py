@@ -59,6 +59,9 @@ class SceneConfig(BaseModel):
     fixture_pose: tuple[float, float, float] = Field(
         default=(0.47, -0.13, 0.0), description="pick object (x, y, yaw) in fixture mode"
     )
+    press_force: float = Field(
+        10.0, gt=0.0, description="push along -z that seats the part (demonstration), N"
+    )
 
     @model_validator(mode="after")
     def _ranges_ordered(self) -> SceneConfig:

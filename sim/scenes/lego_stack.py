@@ -14,7 +14,9 @@ Measured in the standalone world (friction 0.3, upward force ramp 5 N/s until th
 1 mm; `tests/test_scene_objects.py`): separation 1.4 / 1.7 / 2.4 / 3.3 / 4.8 N at
 5 / 10 / 20 / 30 / 50 um interference (about 1.2 N + 0.07 N per um), documented range
 1.5-3.5 N at the default 20 um; pressing a brick resting on the studs home takes 3-9 N at
-10-40 um. The brick weighs 0.023 N. Friction 0.5 made the press jam, hence 0.3.
+10-40 um. The brick weighs 0.023 N. Friction 0.5 made the press jam, hence 0.3. Pressed
+through the fingers (scripted routine, 10 seeds each) 15 N seats 10/10 at 20, 30 and 40 um
+and 3/10 at 50 um (the brick tilts in the grasp); 10 N seats 60/60 at 20 um, 7/10 at 30 um.
 """
 
 from __future__ import annotations
@@ -66,6 +68,7 @@ class LegoStackConfig(SceneConfig):
     )
     click_tol: float = Field(0.001, description="stud/hole site distance for success (dm_control)")
     seat_tol: float = Field(0.0003, description="gap between the bricks for 'seated', m")
+    press_force: float = Field(15.0, gt=0.0, description="seats 20-40 um bricks via the fingers")
 
 
 def tube_radius(interference: float) -> float:
