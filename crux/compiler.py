@@ -91,8 +91,14 @@ def compile_tree(
     params: Mapping[str, Any] | None = None,
     context: RunContext | None = None,
 ) -> CompiledTree:
-    """Load, validate and build `file`; raises TreeInvalid listing every problem."""
-    context = context if context is not None else RunContext(task=task or {})
+    """Load, validate and build `file`; raises TreeInvalid listing every problem.
+
+    `task` is what `${task...}` resolves against and becomes `context.task` (leaves see the
+    same spec); `context` carries the robot, if any.
+    """
+    context = context if context is not None else RunContext()
+    if task is not None:
+        context.task = task
     compiler = _Compiler(registry or load_registry(), context, task, task_file)
     shown = str(file)
     name, root = compiler.tree_file(Path(file).resolve(), shown, dict(params or {}), {}, None, "")

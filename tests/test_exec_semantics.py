@@ -267,6 +267,7 @@ def test_subtree_params_defaults_and_overrides(tmp_path: Path) -> None:
     assert board("/peg_tries") == 5
     log = t.find("sequence/peg/sequence/log")
     assert log.config.message == "placing peg with 4.5 N"
+    assert log.context.task == {"limits": {"force": 12.0}}  # leaves see the same spec
 
 
 def test_failure_reason_names_the_failing_leaf_and_max_ticks_halts(tmp_path: Path) -> None:

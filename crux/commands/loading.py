@@ -52,8 +52,6 @@ def load(
         if spec is None:
             report(problems)
             raise typer.Exit(EXIT_INVALID)
-    if context is not None:
-        context.task = spec or {}
     try:
         return compile_tree(
             tree, task=spec, task_file=task_file, params=parse_params(params), context=context
