@@ -23,7 +23,10 @@ def run(
     tree: Annotated[Path, typer.Argument(help="tree file")],
     task: TaskOption = None,
     param: ParamOption = None,
-    rate: Annotated[float, typer.Option(min=0.1, max=10_000.0, help="ticks per second")] = 15.0,
+    rate: Annotated[
+        float | None,
+        typer.Option(min=0.1, max=10_000.0, help="ticks per second [default: 15]"),
+    ] = None,
     max_ticks: Annotated[int | None, typer.Option(min=1, help="give up after N ticks")] = None,
     realtime: Annotated[
         bool, typer.Option("--realtime/--fast", help="pace ticks on the wall clock, or not")
