@@ -20,5 +20,6 @@ def schema(
     if output is None:
         typer.echo(text, nl=False)
     else:
+        output.parent.mkdir(parents=True, exist_ok=True)
         output.write_text(text)
         typer.echo(f"wrote {output}", err=True)

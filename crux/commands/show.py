@@ -43,6 +43,7 @@ def show(
     """Draw a tree (validated first) as text, Graphviz dot, SVG or PNG."""
     data = render(load(tree, task, param), fmt)
     if output is not None:
+        output.parent.mkdir(parents=True, exist_ok=True)
         output.write_bytes(data)
         typer.echo(f"wrote {output} ({len(data)} bytes)", err=True)
     elif fmt == Format.png and sys.stdout.isatty():
