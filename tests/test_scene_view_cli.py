@@ -9,22 +9,21 @@ from PIL import Image
 from typer.testing import CliRunner
 
 from crux.commands.sim import app
-from sim.scenes.lego_stack import RED
 
 
 def test_view_writes_overview_and_wrist_side_by_side(tmp_path: Path) -> None:
     out = tmp_path / "view" / "lego.png"
-    result = CliRunner().invoke(app, ["view", "lego_stack", "-o", str(out), "--seed", "2"])
+    args = ["view", "lego_stack", "-o", str(out), "--seed", "2", "--height", "300"]
+    result = CliRunner().invoke(app, args)
     assert result.exit_code == 0, result.output
     image = np.asarray(Image.open(out).convert("RGB"))
     h, w, _ = image.shape
-    # The overview is 4:3 (320 x 240 by default), the square wrist image is scaled to its height.
-    assert w == round(h * 4 / 3) + h
+    # The overview is 4:3, the square wrist image is scaled to its height.
+    assert (h, w) == (300, 400 + 300)
     wrist = image[:, w - h :].astype(int)
     # At the pre-grasp pose the red brick fills part of the wrist image.
     red = (wrist[..., 0] > 150) & (wrist[..., 1] < 60) & (wrist[..., 2] < 60)
     assert red.mean() > 0.01
-    assert RED[0] > 0.5 > RED[1]
     assert wrist.std() > 10 and image[:, : w - h].std() > 10
 
 

@@ -13,15 +13,23 @@ app = typer.Typer(no_args_is_help=True, add_completion=False, help=__doc__)
 
 
 def view_image(
-    scene_name: str, seed: int = 0, fixture: bool = False, home: bool = False
+    scene_name: str, seed: int = 0, fixture: bool = False, home: bool = False, height: int = 480
 ) -> Image.Image:
-    """Overview and wrist images side by side (wrist at the pre-grasp pose unless `home`)."""
+    """Overview (4:3, `height` pixels) and wrist images side by side.
+
+    The wrist camera keeps its own resolution (the policy's input) and is scaled up without
+    smoothing; the arm is at the pre-grasp pose above the pick object unless `home`.
+    """
+    from sim.cell import CameraConfig
     from sim.scenes import make_scene
     from sim.scripted import ScriptedInsertion
-    from sim.sim_robot import SimRobot
+    from sim.sim_robot import SimRobot, SimRobotConfig
     from skills.robot import Pose
 
-    robot = SimRobot(make_scene(scene_name), seed=seed, fixture=fixture)
+    base = SimRobotConfig()
+    overview = CameraConfig(round(height * 4 / 3), height, base.overview.fovy)
+    config = SimRobotConfig(overview=overview)
+    robot = SimRobot(make_scene(scene_name), seed=seed, fixture=fixture, config=config)
     try:
         if not home:
             script = ScriptedInsertion(robot, robot.ground_truth)
@@ -53,13 +61,14 @@ def view(
     seed: Annotated[int, typer.Option(help="randomisation seed of the pick object")] = 0,
     fixture: Annotated[bool, typer.Option(help="fixed object poses (data collection)")] = False,
     home: Annotated[bool, typer.Option(help="arm at home, not at the pre-grasp pose")] = False,
+    height: Annotated[int, typer.Option(min=64, max=2048, help="image height, pixels")] = 480,
 ) -> None:
     """Write the overview and wrist camera images of SCENE side by side to a PNG."""
     from sim.scenes import SCENES
 
     if scene not in SCENES:
         raise typer.BadParameter(f"unknown scene {scene!r}; known: {', '.join(sorted(SCENES))}")
-    image = view_image(scene, seed=seed, fixture=fixture, home=home)
+    image = view_image(scene, seed=seed, fixture=fixture, home=home, height=height)
     output.parent.mkdir(parents=True, exist_ok=True)
     image.save(output)
     typer.echo(f"wrote {output} ({image.width}x{image.height})")
