@@ -9,7 +9,7 @@ Time: before each tick the runner sets `context.time`, which is `ticks / rate` w
 robot and `robot.state().time` with one; after each tick it calls `robot.step()` (one
 control period) or advances the tick count. With a robot the rate is its control rate
 (1 / `robot.period`); another rate is refused rather than silently mis-timing leaves. The
-wall clock is only used to pace ticks when `realtime` is set and to measure per-node CPU time.
+wall clock is only used to pace ticks when `realtime` is set and to time each node's work.
 
 Failure cause: a node "originates" a FAILURE when it fails while none of its children did
 (a leaf, a timeout that fired, an inverter); the last such node's path and
@@ -48,7 +48,12 @@ EXIT_CODES = {
 
 @dataclass
 class NodeStats:
-    """Per-node counters; `self_time` is CPU time spent in the node, its children excluded."""
+    """Per-node counters.
+
+    `self_time` sums, per tick, the perf_counter time from the previous node's completion to
+    this node's: its own work with its children's excluded (the runner's bookkeeping, well
+    under a microsecond per node, is included).
+    """
 
     path: str
     type: str
@@ -158,7 +163,7 @@ class Runner:
                 s.failures += 1
                 if not node.children or not any(c.status is failure for c in node.children):
                     origin = node
-            last = clock()
+            last = t  # one clock read per node: its share includes this bookkeeping
         if origin is not None:
             reason = origin.feedback_message or "returned FAILURE"
             self.failure = Failure(stats[origin].path, reason, self.ticks, now)
