@@ -89,22 +89,34 @@ def test_validate_reports_every_file_and_exits_2(tmp_path: Path) -> None:
     assert crux("validate", str(good), str(DEMO)).returncode == 0
 
 
-def test_task_by_name_and_params_from_the_command_line(tmp_path: Path) -> None:
-    write(tmp_path / "tasks" / "peg" / "task.yaml", "critical_segment: {force_threshold: 12.5}\n")
+def test_params_from_the_command_line(tmp_path: Path) -> None:
     write(
         tmp_path / "t.yaml",
         """
-        params: {label: {}}
+        params: {label: {}, force: {default: 5.0}}
         root:
           sequence:
-            - set: {key: threshold, value: "${task.critical_segment.force_threshold}"}
-            - check: {key: threshold, greater_than: 12.0}
-            - log: {message: "${params.label} at ${task.critical_segment.force_threshold} N"}
+            - set: {key: force, value: "${params.force}"}
+            - check: {key: force, greater_than: 12.0}
+            - log: {message: "${params.label} at ${params.force} N"}
         """,
     )
-    done = crux("run", "t.yaml", "--task", "peg", "--param", "label=insert", "--fast", cwd=tmp_path)
+    done = crux("run", "t.yaml", "-p", "label=insert", "-p", "force=12.5", "--fast", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
-    assert "insert at 12.5 N" in done.stderr
+    assert "insert at 12.5 N" in done.stderr  # VALUE is YAML: 12.5 is a number
+    assert crux("run", "t.yaml", "-p", "label=x", "--fast", cwd=tmp_path).returncode == 1
+    missing = crux("validate", "t.yaml", cwd=tmp_path)
+    assert missing.returncode == 2
+    assert "param 'label' has no default and no value was given" in missing.stderr
+
+
+def test_task_names_resolve_under_tasks_and_problems_point_into_the_spec(tmp_path: Path) -> None:
+    # only the lookup and located errors: what a valid spec holds is the task schema's business
+    write(tmp_path / "tasks" / "peg" / "task.yaml", "objects: [brick\n")
+    write(tmp_path / "t.yaml", "root: succeed\n")
+    broken = crux("validate", "t.yaml", "--task", "peg", cwd=tmp_path)
+    assert broken.returncode == 2
+    assert broken.stderr.startswith("tasks/peg/task.yaml:2:1: YAML syntax error")
     missing = crux("run", "t.yaml", "--task", "pge", "--fast", cwd=tmp_path)
     assert missing.returncode == 2
     assert "no task spec 'pge'" in missing.stderr and "did you mean 'peg'?" in missing.stderr
