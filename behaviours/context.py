@@ -22,19 +22,16 @@ class RunContext:
 
     `robot` is None for robot-free trees (validation, rendering, the basic leaves); a leaf
     that needs one raises at `setup()` time. `task` is the task spec mapping the tree was
-    loaded with (empty when none was given). `rate` is the tick rate in Hz.
+    loaded with (empty when none was given). `rate` is the tick rate in Hz. `resources`
+    holds what the leaves of one run share and build once (perception adapters, IK model).
     """
 
     robot: Robot | None = None
     task: Mapping[str, Any] = field(default_factory=dict)
     rate: float = 15.0
     time: float = 0.0
+    resources: dict[str, Any] = field(default_factory=dict)
 
     def now(self) -> float:
         """Tree/robot time of the current tick in seconds."""
         return self.time
-
-    @property
-    def period(self) -> float:
-        """Seconds between two ticks."""
-        return 1.0 / self.rate
