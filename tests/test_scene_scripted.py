@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from sim.scenes import make_scene
 from sim.scripted import ScriptedInsertion
 from sim.sim_robot import SimRobot
+from skills.robot import Pose
 
 
 @pytest.mark.parametrize("scene_name", ["lego_stack", "peg_in_hole"])
@@ -27,3 +29,23 @@ def test_scripted_insertion_with_chamfer_and_wider_clearance() -> None:
     outcome = ScriptedInsertion(robot, robot.ground_truth).run()
     robot.close()
     assert outcome.success and outcome.depth_residual < 1e-3
+
+
+def test_brick_set_down_on_the_studs_without_pressing_is_partial() -> None:
+    robot = SimRobot(make_scene("lego_stack"), seed=6)
+    script = ScriptedInsertion(robot, robot.ground_truth)
+    for phase in (script.pick, script.to_segment_start, script.align):
+        for _ in phase():
+            pass
+    # Lower until the stud tops carry the brick (|F_z| > 1 N in position control), then let go.
+    while abs(robot.state().wrench[2]) < 1.0:
+        for _ in script.move_to(Pose(script.target.p - np.array([0, 0, 2e-4]), script.target.q)):
+            pass
+    for _ in script.release():
+        pass
+    # On the 1.7 mm studs, not pressed: the domes engage partly; opening the fingers tips the
+    # 2.3 g brick a few degrees (the pads had sunk 0.7 mm into it), so it rests 1-1.7 mm proud.
+    outcome = script.outcome()
+    robot.close()
+    assert outcome.partial and not outcome.success, outcome
+    assert 0.5e-3 < outcome.depth_residual < 2e-3, outcome
