@@ -3,6 +3,7 @@
 import typer
 
 from crux.commands import perception, sim
+from crux.commands.eval import eval_command
 from crux.commands.run import run
 from crux.commands.schema import schema
 from crux.commands.show import show
@@ -13,6 +14,7 @@ app.command()(validate)
 app.command()(run)
 app.command()(show)
 app.command()(schema)
+app.command(name="eval")(eval_command)
 app.add_typer(sim.app, name="sim")
 app.add_typer(perception.app, name="perception")
 

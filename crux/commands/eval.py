@@ -1,0 +1,123 @@
+"""`crux eval TREE --task T --trials N --seed S`: seeded trials in sim, judged by ground truth.
+
+Exit codes: 0 all trials ran (whatever their outcome) and the success rate is at least
+`--fail-under`; 1 a trial raised an error or the rate is below `--fail-under`; 2 the tree,
+task or an option is invalid (nothing ran).
+"""
+
+from __future__ import annotations
+
+import shlex
+import sys
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+from crux.commands.loading import EXIT_INVALID, ParamOption, parse_params, report
+from crux.compiler import compile_tree
+from crux.problems import Problems, TreeInvalid
+from crux.task import load_task
+
+
+def parse_noise(text: str | None, distribution: str) -> dict[str, Any] | None:
+    """`MM,DEG` -> the oracle noise model the trials run under (None: as the task says)."""
+    if text is None:
+        return None
+    parts = text.split(",")
+    try:
+        mm, deg = (float(p) for p in parts)
+    except ValueError:
+        raise typer.BadParameter(
+            f"'{text}' is not MM,DEG (e.g. 2,2)", param_hint="--noise"
+        ) from None
+    if mm < 0 or deg < 0:
+        raise typer.BadParameter("noise must be >= 0", param_hint="--noise")
+    return {"distribution": distribution, "trans_mm": mm, "rot_deg": deg}
+
+
+def eval_command(
+    tree: Annotated[Path, typer.Argument(help="tree file")],
+    task: Annotated[str, typer.Option("--task", "-t", help="task spec: a file or NAME")],
+    trials: Annotated[int, typer.Option(min=1, help="number of trials")] = 10,
+    seed: Annotated[int, typer.Option(min=0, help="seed of trial 0; trial i uses seed + i")] = 0,
+    noise: Annotated[
+        str | None,
+        typer.Option(help="MM,DEG: perceive through the oracle with this pose noise"),
+    ] = None,
+    noise_dist: Annotated[
+        str, typer.Option(help="oracle noise distribution: gaussian or uniform")
+    ] = "gaussian",
+    workers: Annotated[int, typer.Option(min=1, max=64, help="worker processes")] = 1,
+    max_ticks: Annotated[int, typer.Option(min=1, help="tick budget per trial")] = 1800,
+    param: ParamOption = None,
+    out: Annotated[
+        Path | None, typer.Option(help="run folder [default: runs/<time>-<tree>]")
+    ] = None,
+    video: Annotated[bool, typer.Option(help="record overview+wrist video per trial")] = False,
+    trace: Annotated[bool, typer.Option(help="record the trace (trace.sqlite)")] = False,
+    fail_under: Annotated[
+        float, typer.Option(min=0.0, max=100.0, help="exit 1 below this success %")
+    ] = 0.0,
+) -> None:
+    """Evaluate TREE on TASK: per trial success, partial success, peak force, cycle time and
+    the node that failed; writes report.md, results.json and plots to the run folder."""
+    from crux.evaluation.campaign import Evaluation, evaluate, new_run_dir
+    from crux.evaluation.trial import TrialSpec, merge
+
+    if noise_dist not in ("gaussian", "uniform"):
+        raise typer.BadParameter("gaussian or uniform", param_hint="--noise-dist")
+    noise_model = parse_noise(noise, noise_dist)
+    params = parse_params(param)
+    overrides = {"perception": {"adapter": "oracle", "noise": noise_model}} if noise_model else {}
+    problems = Problems()
+    spec, task_file = load_task(task, problems)
+    if spec is None:
+        report(problems)
+        raise typer.Exit(EXIT_INVALID)
+    try:  # validate once here, before any worker starts
+        compile_tree(tree, task=merge(spec, overrides), task_file=task_file, params=params)
+    except TreeInvalid as err:
+        report(err.problems)
+        raise typer.Exit(EXIT_INVALID) from None
+    base = TrialSpec(
+        tree=str(tree),
+        task=task,
+        seed=seed,
+        params=params,
+        overrides=overrides,
+        max_ticks=max_ticks,
+        video=video,
+        trace=trace,
+    )
+    command = shlex.join(["crux", *sys.argv[1:]])
+    ev = Evaluation(base, trials, workers, noise_model, command)
+    run_dir = out if out is not None else new_run_dir(str(tree))
+    console = Console(stderr=True)
+    with Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("ok {task.fields[ok]}  partial {task.fields[partial]}"),
+        TimeElapsedColumn(),
+        console=console,
+    ) as progress:
+        bar = progress.add_task(f"{tree.stem}", total=trials, ok=0, partial=0)
+        counts = {"ok": 0, "partial": 0}
+
+        def done(result: Any) -> None:
+            counts["ok"] += result.success
+            counts["partial"] += result.partial
+            progress.update(bar, advance=1, **counts)
+
+        doc = evaluate(ev, run_dir, done)
+    s = doc["summary"]
+    typer.echo(
+        f"{s['success']}/{s['trials']} success, {s['partial']} partial, "
+        f"{s['errors']} error(s) -> {run_dir}/report.md"
+    )
+    rate = 100.0 * (s["success_rate"] or 0.0)
+    if s["errors"] or rate < fail_under:
+        raise typer.Exit(1)

@@ -1,0 +1,176 @@
+"""The human side of an evaluation: summary numbers, plots (matplotlib) and `report.md`.
+
+Rates carry a 95 % Wilson score interval: at 100 trials a rate is known to about +-10
+points, which is what a reader needs to compare two rows of a table.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only, no display
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+Z95 = 1.959964
+
+
+def wilson(k: int, n: int) -> tuple[float, float]:
+    """95 % Wilson score interval of a rate k/n (0..1)."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = k / n
+    centre = (p + Z95**2 / (2 * n)) / (1 + Z95**2 / n)
+    half = Z95 * math.sqrt(p * (1 - p) / n + Z95**2 / (4 * n * n)) / (1 + Z95**2 / n)
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def _stats(values: list[float]) -> dict[str, float | None]:
+    if not values:
+        return {"mean": None, "median": None, "max": None}
+    a = np.asarray(values, dtype=float)
+    return {
+        "mean": round(float(a.mean()), 4),
+        "median": round(float(np.median(a)), 4),
+        "max": round(float(a.max()), 4),
+    }
+
+
+def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """Success and partial-success rates (with intervals), force, time, failure causes."""
+    n = len(rows)
+    ok = sum(r["success"] for r in rows)
+    part = sum(r["partial"] for r in rows)
+    either = sum(r["success"] or r["partial"] for r in rows)
+    causes = Counter(
+        f"{r['failed_node']}: {r['failure_reason']}" if r["failed_node"] else r["failure_reason"]
+        for r in rows
+        if r["outcome"] != "success" and (r["failed_node"] or r["failure_reason"])
+    )
+    return {
+        "trials": n,
+        "success": ok,
+        "partial": part,
+        "success_rate": round(ok / n, 4) if n else None,
+        "success_ci95": [round(v, 4) for v in wilson(ok, n)],
+        "partial_rate": round(part / n, 4) if n else None,
+        # the paper's "(partial success)" figure: success or partial
+        "success_or_partial_rate": round(either / n, 4) if n else None,
+        "tree_outcomes": dict(Counter(r["outcome"] for r in rows)),
+        "errors": sum(r["outcome"] == "error" for r in rows),
+        "max_force_n": _stats([r["max_force_n"] for r in rows if r["outcome"] != "error"]),
+        "max_torque_nm": _stats([r["max_torque_nm"] for r in rows if r["outcome"] != "error"]),
+        "cycle_time_s": _stats([r["cycle_time_s"] for r in rows if r["outcome"] != "error"]),
+        "failure_causes": dict(causes.most_common()),
+    }
+
+
+def write_plots(rows: list[dict[str, Any]], run_dir: Path) -> list[str]:
+    """`plots/summary.png`: outcomes, peak force and cycle time per trial."""
+    plots = run_dir / "plots"
+    plots.mkdir(exist_ok=True)
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8), constrained_layout=True)
+    labels = ["success", "partial", "fail"]
+    counts = [
+        sum(r["success"] for r in rows),
+        sum(r["partial"] for r in rows),
+        sum(not (r["success"] or r["partial"]) for r in rows),
+    ]
+    axes[0].bar(labels, counts, color=["tab:green", "tab:orange", "tab:red"])
+    axes[0].set_title(f"ground-truth outcome ({len(rows)} trials)")
+    axes[0].set_ylabel("trials")
+    colour = ["tab:green" if r["success"] else "tab:orange" if r["partial"] else "tab:red"
+              for r in rows]  # fmt: skip
+    idx = [r["index"] for r in rows]
+    axes[1].scatter(idx, [r["max_force_n"] for r in rows], c=colour, s=14)
+    axes[1].set_title("peak |F| at the wrist per trial")
+    axes[1].set_xlabel("trial")
+    axes[1].set_ylabel("N")
+    axes[2].scatter(idx, [r["cycle_time_s"] for r in rows], c=colour, s=14)
+    axes[2].set_title("cycle time (robot clock)")
+    axes[2].set_xlabel("trial")
+    axes[2].set_ylabel("s")
+    fig.savefig(plots / "summary.png", dpi=100)
+    plt.close(fig)
+    return ["plots/summary.png"]
+
+
+def _pct(rate: float | None) -> str:
+    return "-" if rate is None else f"{100 * rate:.0f} %"
+
+
+def write_report(doc: dict[str, Any], plots: list[str], run_dir: Path) -> Path:
+    """`report.md`: what ran (tree, task, noise, seeds, command), the numbers, each trial."""
+    s = doc["summary"]
+    lo, hi = s["success_ci95"]
+    noise = doc["noise"]
+    noise_line = (
+        f"oracle adapter, {noise['distribution']} noise {noise['trans_mm']} mm / "
+        f"{noise['rot_deg']} deg per axis"
+        if noise
+        else "as the task spec says (see its `perception` section)"
+    )
+    seed = doc["seed"]
+    lines = [
+        f"# Evaluation: {Path(doc['tree']).stem} on {doc['task']}",
+        "",
+        f"- tree: `{doc['tree']}`, task: `{doc['task']}`, params: `{doc['params']}`",
+        f"- trials: {doc['trials']}, seeds {seed}..{seed + doc['trials'] - 1}, "
+        f"tick budget {doc['max_ticks']}",
+        f"- perception: {noise_line}",
+        f"- command: `{doc['command']}`",
+        f"- wall time: {doc['timing']['wall_s']} s with {doc['timing']['workers']} worker(s) "
+        f"on {doc['timing']['machine']}",
+        "",
+        "## Summary",
+        "",
+        "| metric | value |",
+        "|---|---|",
+        f"| success | {s['success']}/{s['trials']} = {_pct(s['success_rate'])} "
+        f"(95 % CI {_pct(lo)}-{_pct(hi)}) |",
+        f"| partial success | {s['partial']}/{s['trials']} = {_pct(s['partial_rate'])} |",
+        f"| success or partial | {_pct(s['success_or_partial_rate'])} |",
+        f"| tree outcomes | {s['tree_outcomes']} |",
+        f"| peak force, N (mean / median / max) | {_triple(s['max_force_n'])} |",
+        f"| peak torque, Nm (mean / median / max) | {_triple(s['max_torque_nm'])} |",
+        f"| cycle time, s (mean / median / max) | {_triple(s['cycle_time_s'])} |",
+        "",
+        "## Why trials failed",
+        "",
+    ]
+    causes = s["failure_causes"]
+    lines += [f"- {n} x {cause}" for cause, n in causes.items()] or ["- none"]
+    lines += ["", "## Plots", ""] + [f"![{p}]({p})" for p in plots]
+    lines += [
+        "",
+        "## Trials",
+        "",
+        "| # | seed | tree | success | partial | xy mm | depth mm | peak N | time s "
+        "| failed node: reason |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in doc["rows"]:
+        why = f"{r['failed_node']}: {r['failure_reason']}" if r["failed_node"] else (
+            r["failure_reason"] or "")  # fmt: skip
+        lines.append(
+            f"| {r['index']} | {r['seed']} | {r['outcome']} | {'yes' if r['success'] else 'no'} "
+            f"| {'yes' if r['partial'] else 'no'} | {_num(r['xy_error_mm'])} "
+            f"| {_num(r['depth_residual_mm'])} | {_num(r['max_force_n'])} "
+            f"| {_num(r['cycle_time_s'])} | {why.replace('|', '/')} |"
+        )
+    path = run_dir / "report.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def _num(v: float | None) -> str:
+    return "-" if v is None else f"{v:.2f}"
+
+
+def _triple(st: dict[str, float | None]) -> str:
+    return " / ".join(_num(st[k]) for k in ("mean", "median", "max"))

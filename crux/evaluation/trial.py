@@ -1,0 +1,188 @@
+"""One evaluation trial: a fresh simulated cell from a seed, the tree run to its end, and
+what ground truth says about the result.
+
+The trial seed places the scene's objects (`SimRobot(seed=...)`) and, through a separate
+stream derived from it, seeds perception (the task mapping's `perception.seed`), so one seed
+fixes one result whatever process runs it. Ground truth is read here, through `sim/`, after
+the run: success and partial success from `ground_truth.outcome()`, the start pose of the
+pick object. Force and torque maxima are the magnitudes of the tared wrist F/T at every tick.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+import traceback
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from behaviours.context import RunContext
+from crux.compiler import compile_tree
+from crux.problems import Problems, TreeInvalid
+from crux.runner import Runner
+from crux.task import load_task
+
+PERCEPTION_STREAM = 1  # SeedSequence key of the perception seed beside the scene's
+
+
+@dataclass(frozen=True)
+class TrialSpec:
+    """Everything a worker process needs to run trial `index` (plain data, picklable)."""
+
+    tree: str
+    task: str
+    seed: int
+    index: int = 0
+    params: dict[str, Any] = field(default_factory=dict)
+    overrides: dict[str, Any] = field(default_factory=dict)  # merged into the task mapping
+    max_ticks: int = 1800
+    run_dir: str | None = None
+    video: bool = False
+    trace: bool = False
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    """One row of results.json; every field is a function of the trial's seed."""
+
+    index: int
+    seed: int
+    outcome: str  # the runner's: success | failure | max_ticks | interrupted | error
+    success: bool  # ground truth
+    partial: bool  # ground truth
+    depth_residual_mm: float | None
+    xy_error_mm: float | None
+    yaw_error_deg: float | None
+    tilt_deg: float | None
+    max_force_n: float
+    max_torque_nm: float
+    cycle_time_s: float  # robot time from the first tick to the end
+    ticks: int
+    failed_node: str | None
+    failure_reason: str | None
+    pick_start: list[float] | None  # (x, y, yaw) of the pick object at the start
+
+    def row(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def perception_seed(seed: int) -> int:
+    """The perception stream's seed for a trial seed (independent of the scene's draws)."""
+    return int(np.random.SeedSequence([seed, PERCEPTION_STREAM]).generate_state(1)[0])
+
+
+def merge(base: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
+    """`base` with `overrides` merged in, mappings recursively (inputs untouched)."""
+    out = copy.deepcopy(base)
+    for key, value in overrides.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = merge(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def trial_task(spec: TrialSpec) -> dict[str, Any]:
+    """The task mapping of this trial: the file, the overrides, the perception seed."""
+    problems = Problems()
+    task, _ = load_task(spec.task, problems)
+    if task is None:
+        raise TreeInvalid(list(problems))
+    perception = {"perception": {"seed": perception_seed(spec.seed)}}
+    return merge(merge(task, spec.overrides), perception)
+
+
+def scene_of(task: dict[str, Any]) -> tuple[str, dict[str, Any], bool]:
+    """(scene name, config overrides, fixture mode) from the task's `scene` section."""
+    scene = task.get("scene")
+    if not isinstance(scene, dict) or not isinstance(scene.get("name"), str):
+        raise ValueError("the task spec names no sim scene (`scene: {name: ...}`)")
+    return scene["name"], dict(scene.get("config") or {}), bool(scene.get("fixture", False))
+
+
+def run_trial(spec: TrialSpec) -> TrialResult:
+    """Run one trial; exceptions become an `error` row (with the traceback's last line)."""
+    started = time.perf_counter()
+    try:
+        return _run(spec)
+    except Exception as err:  # a crashing trial must not take the whole evaluation down
+        last = traceback.format_exception_only(err)[-1].strip()
+        return TrialResult(
+            spec.index, spec.seed, "error", False, False, None, None, None, None, 0.0, 0.0,
+            0.0, 0, None, f"{last} (after {time.perf_counter() - started:.1f} s)", None,
+        )  # fmt: skip
+
+
+def _run(spec: TrialSpec) -> TrialResult:
+    from sim.scenes import make_scene  # the simulator only where a trial runs
+    from sim.sim_robot import SimRobot
+
+    task = trial_task(spec)
+    name, config, fixture = scene_of(task)
+    scene = make_scene(name, **config)
+    robot = SimRobot(scene, seed=spec.seed, fixture=fixture)
+    start = robot.ground_truth.object_pose(scene.pick_object)
+    context = RunContext(robot=robot, task=task)
+    compiled = compile_tree(spec.tree, task=task, task_file=spec.task, params=spec.params,
+                            context=context)  # fmt: skip
+    runner = Runner(compiled, max_ticks=spec.max_ticks)
+    t0 = robot.state().time
+    peaks = np.zeros(2)
+    observers = []
+    closers = []
+    run_dir = Path(spec.run_dir) if spec.run_dir else None
+    if run_dir is not None and spec.trace:
+        from crux.trace import TraceWriter
+
+        tracer = TraceWriter(
+            run_dir / "trace.sqlite",
+            runner,
+            spec.index,
+            {"tree": spec.tree, "task": spec.task, "seed": spec.seed},
+        )
+        observers.append(tracer.record)
+        closers.append(tracer.close)
+    if run_dir is not None and spec.video:
+        from crux.video import VideoRecorder
+
+        video = VideoRecorder(run_dir / f"video-{spec.index:03d}.mp4", robot, runner.rate)
+        observers.append(video.record)
+        closers.append(video.close)
+
+    def on_tick(r: Runner) -> None:
+        state = robot.state()
+        w = state.wrench
+        np.maximum(peaks, (np.linalg.norm(w[:3]), np.linalg.norm(w[3:])), out=peaks)
+        for observe in observers:
+            observe(r, state)
+
+    runner.on_tick = on_tick
+    try:
+        result = runner.run()
+        outcome = robot.ground_truth.outcome()
+    finally:
+        for close in closers:
+            close()
+        robot.close()
+    failure = result.failure
+    return TrialResult(
+        index=spec.index,
+        seed=spec.seed,
+        outcome=result.outcome.value,
+        success=bool(outcome.success),
+        partial=bool(outcome.partial),
+        depth_residual_mm=round(outcome.depth_residual * 1e3, 4),
+        xy_error_mm=round(outcome.xy_error * 1e3, 4),
+        yaw_error_deg=round(float(np.degrees(outcome.yaw_error)), 4),
+        tilt_deg=round(float(np.degrees(outcome.tilt)), 4),
+        max_force_n=round(float(peaks[0]), 4),
+        max_torque_nm=round(float(peaks[1]), 5),
+        cycle_time_s=round(result.time - t0, 4),
+        ticks=result.ticks,
+        failed_node=failure.path if failure else None,
+        failure_reason=failure.reason if failure else None,
+        pick_start=[round(float(v), 6) for v in (*start.p[:2], start.yaw)],
+    )
