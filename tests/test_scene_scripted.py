@@ -43,8 +43,8 @@ def test_brick_set_down_on_the_studs_without_pressing_is_partial() -> None:
             pass
     for _ in script.release():
         pass
-    # On the 1.7 mm studs, not pressed: the domes engage partly; opening the fingers tips the
-    # 2.3 g brick a few degrees (the pads had sunk 0.7 mm into it), so it rests 1-1.7 mm proud.
+    # On the 1.7 mm studs, not pressed: the domes engage partly and the released brick rests
+    # 1-1.7 mm proud (here rolled ~7 degrees about its long axis, one side further down).
     outcome = script.outcome()
     robot.close()
     assert outcome.partial and not outcome.success, outcome
