@@ -225,6 +225,11 @@ class LegoStack(Scene):
         )
 
     def object_mesh(self, name: str) -> trimesh.Trimesh:
+        """The outer shape: body box and full-height cylindrical studs.
+
+        The studs' 0.5 mm domes and the hidden tubes and walls are left out: they are below what
+        a pose estimator resolves and invisible from outside.
+        """
         if name == "base_plate":
             return box_mesh(PLATE, (0, 0, PLATE[2]))
         if name not in ("brick", "base_brick"):
