@@ -1,0 +1,142 @@
+"""crux eval on a small robot-free tree in the real simulated Lego cell: determinism across
+runs and worker counts, the run folder, failure causes, exit codes, trace and video."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import imageio.v3 as iio
+import pytest
+
+from crux.evaluation.campaign import Evaluation, evaluate
+from crux.evaluation.trial import TrialSpec, run_trial
+from crux.trace import read_table
+
+ROOT = Path(__file__).resolve().parents[1]
+TASK = str(ROOT / "tasks" / "lego_stack" / "task.yaml")
+SETTLE_TICKS = 8  # wait 0.5 s at 15 Hz: ceil(0.5 * 15) = 8 ticks RUNNING
+WORK_TICKS = 4
+
+TREE = f"""
+tree: tiny
+root:
+  sequence:
+    name: main
+    children:
+      - wait: {{name: settle, seconds: 0.5}}
+      - running: {{name: work, ticks: {WORK_TICKS}}}
+      - fail: {{name: broken, reason: "the part is not there"}}
+"""
+
+
+@pytest.fixture
+def tree(tmp_path: Path) -> str:
+    path = tmp_path / "tiny.yaml"
+    path.write_text(TREE)
+    return str(path)
+
+
+def _rows(doc_path: Path) -> list[dict]:
+    return json.loads(doc_path.read_text())["rows"]
+
+
+def test_same_seed_same_rows_whatever_the_workers(tree: str, tmp_path: Path) -> None:
+    base = TrialSpec(tree=tree, task=TASK, seed=11)
+    a = evaluate(Evaluation(base, trials=2), tmp_path / "a")
+    b = evaluate(Evaluation(base, trials=2, workers=2), tmp_path / "b")
+    c = evaluate(Evaluation(TrialSpec(tree=tree, task=TASK, seed=12), trials=2), tmp_path / "c")
+    assert _rows(tmp_path / "a" / "results.json") == _rows(tmp_path / "b" / "results.json")
+    assert a["rows"] == b["rows"]
+    # trial i uses seed + i: seed 12's first trial is seed 11's second one
+    assert c["rows"][0] | {"index": 1} == a["rows"][1]
+    assert a["rows"][0]["pick_start"] != a["rows"][1]["pick_start"]
+
+
+def test_report_names_the_failing_node_and_reason(tree: str, tmp_path: Path) -> None:
+    doc = evaluate(Evaluation(TrialSpec(tree=tree, task=TASK, seed=0), trials=1), tmp_path)
+    row = doc["rows"][0]
+    assert row["outcome"] == "failure" and not row["success"] and not row["partial"]
+    assert row["failed_node"] == "main/broken"
+    assert row["failure_reason"] == "the part is not there"
+    assert row["ticks"] == SETTLE_TICKS + WORK_TICKS + 1
+    # the brick still lies where the scene put it: far from the goal on the base brick
+    assert row["xy_error_mm"] > 50.0
+    assert row["cycle_time_s"] == pytest.approx(row["ticks"] / 15.0, abs=1e-3)
+    for key in ("success_rate", "success_ci95", "partial_rate", "max_force_n", "cycle_time_s"):
+        assert key in doc["summary"]
+    report = (tmp_path / "report.md").read_text()
+    assert "main/broken: the part is not there" in report
+    assert "success | 0/1" in report and "plots/summary.png" in report
+    assert (tmp_path / "plots" / "summary.png").stat().st_size > 10_000
+
+
+def test_a_crashing_trial_is_an_error_row(tree: str) -> None:
+    spec = TrialSpec(tree=tree, task=TASK, seed=0, overrides={"scene": {"name": "nowhere"}})
+    row = run_trial(spec)
+    assert row.outcome == "error" and "unknown scene 'nowhere'" in (row.failure_reason or "")
+
+
+def test_trace_and_video_of_a_small_run(tree: str, tmp_path: Path) -> None:
+    spec = TrialSpec(tree=tree, task=TASK, seed=3, video=True, trace=True)
+    doc = evaluate(Evaluation(spec, trials=1), tmp_path)
+    ticks = doc["rows"][0]["ticks"]
+    trace = tmp_path / "trace.sqlite"
+    rows = read_table(trace, "ticks")
+    assert [r["tick"] for r in rows] == list(range(ticks))
+    assert all(r["sim_time"] > r["tree_time"] for r in rows)  # the clock after the period
+    assert rows[-1]["status"] == "FAILURE" and rows[0]["status"] == "RUNNING"
+    assert rows[0]["gripper_width"] == pytest.approx(0.08, abs=1e-3)  # opened at reset
+    assert 0.2 < rows[0]["ee_z"] < 0.8
+    changes = read_table(trace, "status_changes")
+    settle = [c for c in changes if c["path"] == "main/settle"]
+    assert [(c["old"], c["new"]) for c in settle] == [
+        ("INVALID", "RUNNING"),
+        ("RUNNING", "SUCCESS"),
+    ]
+    assert settle[1]["duration"] == pytest.approx(
+        SETTLE_TICKS / 15.0, abs=1e-3
+    )  # 1 ms physics steps
+    broken = [c for c in changes if c["path"] == "main/broken"]
+    assert broken[0]["new"] == "FAILURE" and broken[0]["feedback"] == "the part is not there"
+    assert [n["path"] for n in read_table(trace, "nodes")] == [
+        "main",
+        "main/settle",
+        "main/work",
+        "main/broken",
+    ]
+    frames = iio.imread(tmp_path / "video-000.mp4")
+    # overview 320x240 beside the 224x224 wrist view scaled to 240x240
+    assert frames.shape == (ticks, 240, 560, 3)
+    assert frames[:, :, :320].mean() > 30  # a rendered cell, not a black frame
+
+
+def _crux(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
+    env = {**os.environ, "MUJOCO_GL": "egl"}
+    cli = [sys.executable, "-c", "from crux.cli import app; app()"]
+    return subprocess.run([*cli, *args], capture_output=True, text=True, cwd=cwd, env=env)
+
+
+def test_crux_eval_exit_codes(tree: str, tmp_path: Path) -> None:
+    ok = _crux("eval", tree, "--task", TASK, "--trials", "1", "--out", str(tmp_path / "ok"))
+    assert ok.returncode == 0, ok.stderr
+    assert "0/1 success" in ok.stdout and (tmp_path / "ok" / "report.md").is_file()
+    below = _crux(
+        "eval", tree, "--task", TASK, "--trials", "1", "--fail-under", "50",
+        "--noise", "2,2", "--out", str(tmp_path / "below"),
+    )  # fmt: skip
+    assert below.returncode == 1
+    noise = json.loads((tmp_path / "below" / "results.json").read_text())["noise"]
+    assert noise == {"distribution": "gaussian", "trans_mm": 2.0, "rot_deg": 2.0}
+    bad_tree = tmp_path / "bad.yaml"
+    bad_tree.write_text("root:\n  teleport: {}\n")
+    invalid = _crux("eval", str(bad_tree), "--task", TASK, "--out", str(tmp_path / "x"))
+    assert invalid.returncode == 2 and "bad.yaml:2:3" in invalid.stderr
+    assert not (tmp_path / "x").exists()  # nothing ran
+    bad_noise = _crux("eval", tree, "--task", TASK, "--noise", "2mm")
+    assert bad_noise.returncode == 2 and "MM,DEG" in bad_noise.stderr
