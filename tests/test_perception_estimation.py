@@ -98,6 +98,22 @@ def test_a_prior_that_leads_nowhere_falls_back_to_the_full_search(
     assert est.accepted and ps.within(ps.pose_error(est.pose, view.truth, obj.symmetries))
 
 
+def test_an_upside_down_prior_is_not_kept(
+    scene: ps.FineViewScene, estimator: ClassicalPoseEstimator
+) -> None:
+    """A coarse view can take a brick for upside down (notes: the stud flip); the fine view
+    must not keep that just because it was the prior: it sinks the studs into the table."""
+    obj = scene.target
+    view = scene.random_view(44)
+    centre = obj.mesh.bounds.mean(axis=0)
+    flip = Pose.from_rotation(np.diag([1.0, -1.0, -1.0]), 2 * centre * [0, 0, 1])
+    prior = view.truth @ flip
+    est = estimator.estimate(view.frame, _mask(view, obj), obj.mesh, prior=prior)
+    assert est.accepted and ps.within(ps.pose_error(est.pose, view.truth, obj.symmetries))
+    if obj.name == "brick":  # for the peg the flip is a symmetry: the prior was right
+        assert "into the surface below; searched globally" in est.reason
+
+
 def test_an_occluded_mask_is_flagged(
     scene: ps.FineViewScene, estimator: ClassicalPoseEstimator
 ) -> None:

@@ -11,12 +11,13 @@ the twin nearest the prior; a prior that leads nowhere falls back to the full se
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
 import trimesh
 
 from skills.perception.colour_segmentation import ColourSegmenter
-from skills.perception.depth_cloud import masked_points
+from skills.perception.depth_cloud import masked_points, support_height
 from skills.perception.mesh_model import MeshModel, MeshModelCache
 from skills.perception.registration import Mat, icp_point_to_plane, refine
 from skills.perception.silhouette import OutlineTarget, iou, render_silhouette
@@ -28,6 +29,7 @@ COARSE_POINTS, FINE_POINTS = 150, 1000
 CANDIDATES = 16  # distinct coarse results whose silhouettes are checked
 KEEP = 4  # of those, how many go on to the fine stage
 MIN_POINTS = 50
+SINK_TOLERANCE = 0.0008  # m below the surface around the mask: depth noise at ~30 cm
 
 
 def _rot_z(angle: float) -> Mat:
@@ -51,6 +53,47 @@ def _gaps(a: Mat, stack: Mat) -> Mat:
     dp = np.linalg.norm(stack[:, :3, 3] - a[:3, 3], axis=1) * 1e3
     c = (np.einsum("ij,nij->n", a[:3, :3], stack[:, :3, :3]) - 1) / 2
     return dp + np.degrees(np.arccos(np.clip(c, -1, 1))) / 3
+
+
+@dataclass(frozen=True)
+class _Found:
+    T_bo: Mat
+    rms: float
+    iou: float
+    sunk: float  # m the object's lowest point lies below the surface under it (0: none seen)
+    cost: float
+
+
+class _View:
+    """One estimate's inputs, prepared once: the cloud's subsamples, the mask's outline, the
+    surface the object stands on; `judge` scores a candidate pose against all of them."""
+
+    def __init__(self, frame: RGBDFrame, mask: Mask, model: MeshModel, cloud: Mat) -> None:
+        rng = np.random.default_rng(0)
+        self.model, self.mask, self.K = model, mask.mask, frame.K
+        self.data = _subsample(cloud, FINE_POINTS, rng)
+        self.coarse = _subsample(self.data, COARSE_POINTS, rng)
+        self.outline = OutlineTarget(mask.mask)
+        self.T_cam_base = frame.camera_pose.inv().matrix()
+        self.support = support_height(frame, mask.mask)
+
+    def judge(self, T_bo: Mat, rms: float) -> _Found:
+        """0.5 mm of RMS depth residual costs as much as 2 % of silhouette IoU, and as much as
+        0.5 mm of sinking into the surface below (beyond the tolerance)."""
+        sil = render_silhouette(
+            self.model.triangles,
+            self.model.face_normals,
+            self.T_cam_base @ T_bo,
+            self.K,
+            self.mask.shape,
+        )
+        overlap = iou(sil, self.mask)
+        sunk = 0.0
+        if self.support is not None:
+            lowest = float((self.model.hull @ T_bo[:3, :3].T)[:, 2].min() + T_bo[2, 3])
+            sunk = max(0.0, self.support - lowest)
+        cost = rms / 0.0005 + (1.0 - overlap) / 0.02 + max(0.0, sunk - SINK_TOLERANCE) / 0.0005
+        return _Found(T_bo=T_bo, rms=rms, iou=overlap, sunk=sunk, cost=cost)
 
 
 class ClassicalPoseEstimator:
@@ -82,35 +125,14 @@ class ClassicalPoseEstimator:
         T_bo = prior.matrix()
         return np.array([np.linalg.inv(T_bo @ S) for S in model.symmetries])
 
-    def _search(
-        self,
-        starts: Mat,
-        data: Mat,
-        coarse: Mat,
-        model: MeshModel,
-        frame: RGBDFrame,
-        mask: Mask,
-    ) -> tuple[Mat, float, float]:
-        """Coarse ICP from all starts, fine stage on the best few; (T_base_object, rms, iou).
+    def _search(self, starts: Mat, view: _View) -> _Found:
+        """Coarse ICP from all starts, fine stage on the best few.
 
         Distinct coarse results are ranked by depth residual and silhouette together: a flat
         face fits the cloud equally well on any side of a box, only the outline tells which.
         """
-        T, cost = icp_point_to_plane(starts, coarse, model, iterations=12)
-        T_cam_base = frame.camera_pose.inv().matrix()
-
-        def quality(T_ob: Mat, rms: float) -> tuple[float, float]:
-            sil = render_silhouette(
-                model.triangles,
-                model.face_normals,
-                T_cam_base @ np.linalg.inv(T_ob),
-                frame.K,
-                mask.mask.shape,
-            )
-            overlap = iou(sil, mask.mask)
-            # 0.5 mm of RMS residual weighs as much as 2 % of silhouette IoU.
-            return rms / 0.0005 + (1.0 - overlap) / 0.02, overlap
-
+        model = view.model
+        T, cost = icp_point_to_plane(starts, view.coarse, model, iterations=12)
         # Distinct up to symmetry: a box's upright pose appears once per twin among the starts.
         T_bo = np.linalg.inv(T)
         syms = np.array(model.symmetries)
@@ -122,16 +144,15 @@ class ClassicalPoseEstimator:
                 twins = np.concatenate([twins, T_bo[i] @ syms])
             if len(distinct) == CANDIDATES:
                 break
-        ranked = sorted(distinct, key=lambda i: quality(T[i], float(np.sqrt(cost[i])))[0])
-        outline = OutlineTarget(mask.mask)
-        best: tuple[float, Mat, float, float] | None = None
+        ranked = sorted(distinct, key=lambda i: view.judge(T_bo[i], float(np.sqrt(cost[i]))).cost)
+        best: _Found | None = None
         for i in ranked[:KEEP]:
-            T_ob, rms = refine(T[i], data, model, outline, frame.K, T_cam_base)
-            score, overlap = quality(T_ob, rms)
-            if best is None or score < best[0]:
-                best = (score, np.linalg.inv(T_ob), rms, overlap)
+            T_ob, rms = refine(T[i], view.data, model, view.outline, view.K, view.T_cam_base)
+            found = view.judge(np.linalg.inv(T_ob), rms)
+            if best is None or found.cost < best.cost:
+                best = found
         assert best is not None
-        return best[1], best[2], best[3]
+        return best
 
     def estimate(
         self, frame: RGBDFrame, mask: Mask, mesh: trimesh.Trimesh, prior: Pose | None = None
@@ -153,30 +174,32 @@ class ClassicalPoseEstimator:
                 accepted=False,
                 reason=f"only {len(cloud)} valid depth points in the mask (need {MIN_POINTS})",
             )
-        rng = np.random.default_rng(0)
-        data = _subsample(cloud, FINE_POINTS, rng)
-        coarse = _subsample(data, COARSE_POINTS, rng)
+        view = _View(frame, mask, model, cloud)
         reason = ""
         if prior is not None:
-            starts = self._prior_starts(model, prior)
-            T_bo, rms, overlap = self._search(starts, data, coarse, model, frame, mask)
-            if overlap < MIN_SILHOUETTE_IOU:
-                reason = f"the prior led to silhouette IoU {overlap:.2f}; searched globally"
+            found = self._search(self._prior_starts(model, prior), view)
+            if found.iou < MIN_SILHOUETTE_IOU:
+                reason = f"the prior led to silhouette IoU {found.iou:.2f}; searched globally"
+            elif found.sunk > SINK_TOLERANCE:
+                reason = (
+                    f"the prior led {found.sunk * 1e3:.1f} mm into the surface below; "
+                    "searched globally"
+                )
         if prior is None or reason:
-            starts = self._table_top_starts(model, mesh, data)
-            T_bo, rms, overlap = self._search(starts, data, coarse, model, frame, mask)
+            found = self._search(self._table_top_starts(model, mesh, view.data), view)
+        T_bo = found.T_bo
         if prior is not None:
             # Of the symmetric twins, report the one nearest the prior.
             P = prior.matrix()
             T_bo = min((T_bo @ S for S in model.symmetries), key=lambda T: _pose_gap(T, P))
-        accepted = overlap >= MIN_SILHOUETTE_IOU
+        accepted = found.iou >= MIN_SILHOUETTE_IOU
         if not accepted:
-            reason = f"silhouette IoU {overlap:.3f} < {MIN_SILHOUETTE_IOU}"
+            reason = f"silhouette IoU {found.iou:.3f} < {MIN_SILHOUETTE_IOU}"
         return PoseEstimate(
             pose=Pose.from_matrix(T_bo),
-            score=float(overlap * max(0.0, 1.0 - rms / 0.002)),
-            iou=overlap,
-            residual=rms,
+            score=float(found.iou * max(0.0, 1.0 - found.rms / 0.002)),
+            iou=found.iou,
+            residual=found.rms,
             elapsed=time.perf_counter() - t0,
             accepted=accepted,
             reason=reason,

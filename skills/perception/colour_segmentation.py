@@ -44,7 +44,7 @@ class ColourRange:
     """An HSV box in OpenCV units; `hue[0] > hue[1]` wraps through 0 (red)."""
 
     hue: tuple[int, int]
-    sat: tuple[int, int] = (90, 255)
+    sat: tuple[int, int] = (130, 255)  # plastics are saturated; wood and grey are not
     val: tuple[int, int] = (20, 255)
 
     def __post_init__(self) -> None:
@@ -73,7 +73,7 @@ def _range_around_rgb(r: int, g: int, b: int) -> ColourRange:
     if s < 60:
         raise ValueError(f"rgb({r}, {g}, {b}) is too grey to separate by hue")
     return ColourRange(
-        hue=((h - 8) % 180, (h + 8) % 180), sat=(int(s * 0.45), 255), val=(int(v * 0.2), 255)
+        hue=((h - 8) % 180, (h + 8) % 180), sat=(int(s * 0.6), 255), val=(int(v * 0.2), 255)
     )
 
 

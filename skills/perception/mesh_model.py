@@ -61,6 +61,7 @@ class MeshModel:
     tree: cKDTree  # over `samples`
     triangles: Mat  # (F, 3, 3) for silhouettes
     face_normals: Mat  # (F, 3)
+    hull: Mat  # (V, 3) convex hull vertices: the lowest point of the mesh at a pose
     grid: NearestGrid  # nearest sample by voxel, for the coarse search
     rest_rotations: list[Mat]  # 3x3: object frame -> upright on a horizontal table
     symmetries: list[Mat]  # 4x4 T with mesh(T x) == mesh(x); identity first
@@ -120,6 +121,7 @@ def build_mesh_model(mesh: trimesh.Trimesh, samples: int = 6000) -> MeshModel:
         grid=NearestGrid.build(points, tree),
         triangles=np.asarray(mesh.triangles),
         face_normals=np.asarray(mesh.face_normals),
+        hull=np.asarray(mesh.convex_hull.vertices),
         rest_rotations=rest_rotations or [np.eye(3)],
         symmetries=find_symmetries(mesh),
         diameter=float(np.linalg.norm(mesh.extents)),
