@@ -15,8 +15,11 @@ $(STAMP): pyproject.toml
 	@command -v dot >/dev/null || (apt-get update -qq && apt-get install -y -qq graphviz >/dev/null)
 	touch $(STAMP)
 
+# The Lego MP & PE tree end to end in sim, perceiving with the classical adapter (no ground
+# truth); writes runs/<time>-lego_stack_mppe/ with report.md, video-000.mp4 and trace.sqlite.
 demo: $(STAMP)
-	MUJOCO_GL=egl $(VENV)/bin/crux run trees/demo.yaml
+	MUJOCO_GL=egl $(VENV)/bin/crux eval trees/lego_stack_mppe.yaml --task lego_stack \
+		--trials 1 --seed 0 --video --trace
 
 test: $(STAMP)
 	MUJOCO_GL=egl $(PY) -m pytest -q

@@ -1,9 +1,5 @@
 """Evaluation: seeded trials in the simulated cell, judged by ground truth, and their reports.
 
-Trials render (the oracle's segmentation, videos) in headless worker processes: EGL is set
-here, before anything imports mujoco, unless the caller chose a backend.
+Trials render (the oracle's segmentation, videos): run headless with MUJOCO_GL=egl set
+before Python starts (the Makefile does), as mujoco picks its GL backend on import.
 """
-
-import os
-
-os.environ.setdefault("MUJOCO_GL", "egl")
