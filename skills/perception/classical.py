@@ -2,10 +2,12 @@
 
 Pipeline (notes/perception.md, measured on MuJoCo renders): back-project the masked depth;
 without a prior, start ICP from every table-top resting orientation of the mesh at 24 yaws
-and keep the few best; refine those with depth plus the mask outline; choose by depth residual and
-rendered-silhouette IoU, and flag results below `MIN_SILHOUETTE_IOU`. With a prior (a coarse
-estimate) the search starts only from the prior and its symmetric twins, and the result is
-the twin nearest the prior; a prior that leads nowhere falls back to the full search.
+and keep the few best; refine those with depth plus the mask outline; choose by depth
+residual, rendered-silhouette IoU and whether the pose sinks into the level surface seen
+around the mask; flag results below `MIN_SILHOUETTE_IOU`. With a prior (a coarse estimate)
+the search starts only from the prior and its symmetric twins, and the result is the twin
+nearest the prior; a prior that leads nowhere (or into the table) falls back to the full
+search.
 """
 
 from __future__ import annotations
@@ -41,15 +43,8 @@ def _subsample(points: Mat, count: int, rng: np.random.Generator) -> Mat:
     return points if len(points) <= count else points[rng.choice(len(points), count, replace=False)]
 
 
-def _pose_gap(a: Mat, b: Mat) -> float:
-    """A single distance between two 4x4 poses: mm of translation plus degrees / 3."""
-    dp = np.linalg.norm(a[:3, 3] - b[:3, 3]) * 1e3
-    c = (np.trace(a[:3, :3].T @ b[:3, :3]) - 1) / 2
-    return float(dp + np.degrees(np.arccos(np.clip(c, -1, 1))) / 3)
-
-
 def _gaps(a: Mat, stack: Mat) -> Mat:
-    """`_pose_gap` from one pose to each of a stack of poses."""
+    """One distance from a 4x4 pose to each of a stack: mm of translation plus degrees / 3."""
     dp = np.linalg.norm(stack[:, :3, 3] - a[:3, 3], axis=1) * 1e3
     c = (np.einsum("ij,nij->n", a[:3, :3], stack[:, :3, :3]) - 1) / 2
     return dp + np.degrees(np.arccos(np.clip(c, -1, 1))) / 3
@@ -191,7 +186,9 @@ class ClassicalPoseEstimator:
         if prior is not None:
             # Of the symmetric twins, report the one nearest the prior.
             P = prior.matrix()
-            T_bo = min((T_bo @ S for S in model.symmetries), key=lambda T: _pose_gap(T, P))
+            T_bo = min(
+                (T_bo @ S for S in model.symmetries), key=lambda T: float(_gaps(T, P[None])[0])
+            )
         accepted = found.iou >= MIN_SILHOUETTE_IOU
         if not accepted:
             reason = f"silhouette IoU {found.iou:.3f} < {MIN_SILHOUETTE_IOU}"
