@@ -152,7 +152,8 @@ def test_serve_command_runs_the_service_in_a_subprocess(view: ps.View) -> None:
         [
             sys.executable,
             "-c",
-            "from crux.commands.perception import app; app()",
+            "from crux.cli import app; app()",
+            "perception",
             "serve",
             "--backend",
             "classical",
@@ -160,7 +161,7 @@ def test_serve_command_runs_the_service_in_a_subprocess(view: ps.View) -> None:
             "127.0.0.1",
             "--port",
             "0",
-        ],
+        ],  # fmt: skip
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
