@@ -2,7 +2,7 @@
 
 import typer
 
-from crux.commands import perception, sim
+from crux.commands import demo, perception, sim
 from crux.commands.eval import eval_command
 from crux.commands.run import run
 from crux.commands.schema import schema
@@ -17,6 +17,7 @@ app.command()(schema)
 app.command(name="eval")(eval_command)
 app.add_typer(sim.app, name="sim")
 app.add_typer(perception.app, name="perception")
+app.add_typer(demo.app, name="demo")
 
 
 @app.callback()

@@ -1,21 +1,30 @@
-"""Task specs as the executive sees them for now: any YAML mapping, found by path or name.
+"""Task specs: found by path or name, validated against `skills.task_spec.TaskSpec`.
 
 `--task T` is a path to a YAML file, or a name resolved to `tasks/<T>/task.yaml` under the
-current directory. The leaf-skills issue adds the real task schema; here the spec is only
-the namespace `${task...}` references resolve against.
+current directory. Waypoints live in the demonstration's `waypoints.yaml` (written by
+`crux demo record`) unless the task file gives them itself. Every problem (YAML, unknown keys,
+wrong types, missing files) is reported as `file:line:col: message`, like tree problems.
+The returned mapping is what `${task...}` references resolve against; file names in it
+(meshes, robot description, demonstration dir) are made absolute so leaves can open them.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import yaml
+from pydantic import ValidationError
 
 from crux.problems import Problems, did_you_mean
 from crux.yaml_source import compose_file, to_python
+from skills.task_spec import TaskSpec
+
+if TYPE_CHECKING:
+    from skills.robot import Robot
 
 TASKS_DIR = Path("tasks")
+WAYPOINTS_FILE = "waypoints.yaml"
 
 
 def task_path(spec: str) -> Path:
@@ -26,8 +35,121 @@ def task_path(spec: str) -> Path:
     return TASKS_DIR / spec / "task.yaml"
 
 
-def load_task(spec: str, problems: Problems) -> tuple[dict[str, Any] | None, str]:
-    """(task mapping, file shown in messages); None with problems when unusable."""
+def _compose_mapping(path: Path, shown: str, problems: Problems) -> yaml.MappingNode | None:
+    node = compose_file(path, shown, problems)
+    if node is None:
+        return None
+    if not isinstance(node, yaml.MappingNode):
+        problems.at(shown, node.start_mark, f"{path.name} must be a mapping")
+        return None
+    return node
+
+
+def _child(node: yaml.Node, key: str | int) -> tuple[yaml.Node | None, yaml.Node | None]:
+    """(key node, value node) of `key` in a mapping / index in a list; Nones when absent."""
+    if isinstance(node, yaml.MappingNode):
+        for k, v in node.value:
+            if k.value == key:
+                return k, v
+    if isinstance(node, yaml.SequenceNode) and isinstance(key, int) and key < len(node.value):
+        return None, node.value[key]
+    return None, None
+
+
+def _locate(root: yaml.Node, loc: tuple[str | int, ...], extra: bool) -> yaml.Mark:
+    """The mark of the deepest node on `loc` (the key itself for an unknown key)."""
+    node, mark = root, root.start_mark
+    for i, part in enumerate(loc):
+        knode, vnode = _child(node, part)
+        if vnode is None:
+            break
+        last = i == len(loc) - 1
+        mark = knode.start_mark if (extra and last and knode is not None) else vnode.start_mark
+        node = vnode
+    return mark
+
+
+def _report(err: ValidationError, roots: dict[str, tuple[yaml.Node, str]], problems: Problems):
+    """Pydantic errors as located problems; `roots` maps a top-level key to (node, file)."""
+    main_node, main_file = roots[""]
+    for e in err.errors(include_url=False):
+        loc = tuple(e["loc"])
+        node, file = main_node, main_file
+        if loc and str(loc[0]) in roots:
+            node, file = roots[str(loc[0])]
+            loc = loc[1:]
+        where = ".".join(str(p) for p in e["loc"])
+        extra = e["type"] == "extra_forbidden"
+        if extra:
+            message = f"unknown key '{where}'"
+        elif e["type"] == "missing":
+            message = f"'{where}' is required"
+        else:
+            message = f"'{where}': {e['msg']}" if where else e["msg"]
+            if not isinstance(e["input"], dict | list):
+                message += f", got {e['input']!r}"
+        hint = ""
+        if extra and len(e["loc"]) >= 1:
+            fields = _fields_at(tuple(e["loc"][:-1]))
+            hint = did_you_mean(str(e["loc"][-1]), fields) if fields else ""
+        problems.at(file, _locate(node, loc, extra), message, hint=hint)
+
+
+def _fields_at(loc: tuple[str | int, ...]) -> list[str]:
+    """Known keys of the model at `loc` (for did-you-mean on unknown keys)."""
+    model: Any = TaskSpec
+    for part in loc:
+        field = getattr(model, "model_fields", {}).get(str(part))
+        if field is None:
+            return []
+        model = field.annotation
+        args = getattr(model, "__args__", ())
+        if not hasattr(model, "model_fields"):
+            model = next((a for a in args if hasattr(a, "model_fields")), None)
+            if model is None:
+                return []
+    return list(getattr(model, "model_fields", {}))
+
+
+def _absolute(data: dict[str, Any], base: Path) -> None:
+    """Make file names in the spec absolute (relative to the task file's folder)."""
+    for obj in data.get("objects", {}).values():
+        if isinstance(obj, dict) and isinstance(obj.get("mesh"), str):
+            obj["mesh"] = str((base / obj["mesh"]).resolve())
+    robot = data.get("robot")
+    if isinstance(robot, dict) and isinstance(robot.get("description"), str):
+        robot["description"] = str((base / robot["description"]).resolve())
+    demo = data.get("demonstration")
+    if isinstance(demo, dict):
+        demo["dir"] = str((base / demo.get("dir", "demo")).resolve())
+
+
+def _check_files(spec: TaskSpec, node: yaml.Node, shown: str, problems: Problems) -> None:
+    for name, obj in spec.objects.items():
+        if not Path(obj.mesh).is_file():
+            _, objects = _child(node, "objects")
+            _, entry = _child(objects, name) if objects is not None else (None, None)
+            _, mesh = _child(entry, "mesh") if entry is not None else (None, None)
+            problems.at(
+                shown,
+                (mesh or node).start_mark,
+                f"object '{name}': no mesh file {obj.mesh}",
+                hint=f"run `crux demo record {spec.task}` to export the scene's meshes",
+            )
+    if not Path(spec.robot.description).is_file():
+        _, robot = _child(node, "robot")
+        problems.at(
+            shown, (robot or node).start_mark, f"no robot description {spec.robot.description}"
+        )
+
+
+def load_task(
+    spec: str, problems: Problems, check_files: bool = True
+) -> tuple[dict[str, Any] | None, str]:
+    """(task mapping, file shown in messages); None with problems when unusable.
+
+    `check_files=False` skips the mesh check (for `crux demo record`, which exports them).
+    """
     path = task_path(spec)
     shown = str(path)
     if not path.is_file():
@@ -35,10 +157,46 @@ def load_task(spec: str, problems: Problems) -> tuple[dict[str, Any] | None, str
         hint = did_you_mean(spec, known) if known else ""
         problems.at(shown, None, f"no task spec '{spec}' (looked for {shown})", hint=hint)
         return None, shown
-    node = compose_file(path, shown, problems)
+    node = _compose_mapping(path, shown, problems)
     if node is None:
         return None, shown
-    if not isinstance(node, yaml.MappingNode):
-        problems.at(shown, node.start_mark, "a task spec must be a mapping")
+    data = to_python(node, lambda s: s.value)
+    roots: dict[str, tuple[yaml.Node, str]] = {"": (node, shown)}
+    _absolute(data, path.parent)
+    if "waypoints" not in data and isinstance(data.get("demonstration"), dict):
+        wp_path = Path(data["demonstration"]["dir"]) / WAYPOINTS_FILE
+        wp_shown = str(path.parent / Path(data["demonstration"]["dir"]).name / WAYPOINTS_FILE)
+        if wp_path.is_file():
+            wp_node = _compose_mapping(wp_path, wp_shown, problems)
+            if wp_node is None:
+                return None, shown
+            data["waypoints"] = to_python(wp_node, lambda s: s.value)
+            roots["waypoints"] = (wp_node, wp_shown)
+    try:
+        parsed = TaskSpec.model_validate(data)
+    except ValidationError as err:
+        _report(err, roots, problems)
         return None, shown
-    return to_python(node, lambda s: s.value), shown
+    before = len(problems)
+    if check_files:
+        _check_files(parsed, node, shown, problems)
+    if len(problems) > before:
+        return None, shown
+    return data, shown
+
+
+def parse_task(data: dict[str, Any]) -> TaskSpec:
+    """The typed spec of a mapping returned by `load_task`."""
+    return TaskSpec.model_validate(data)
+
+
+def make_sim_robot(data: dict[str, Any], seed: int | None) -> Robot:
+    """A SimRobot in the task's scene (only tasks with a `scene` have one)."""
+    from sim.scenes import make_scene  # the simulator only when a run needs it
+    from sim.sim_robot import SimRobot
+
+    spec = parse_task(data)
+    if spec.scene is None:
+        raise ValueError(f"task '{spec.task}' has no simulated scene")
+    scene = make_scene(spec.scene.name, **spec.scene.config)
+    return SimRobot(scene, seed=seed, fixture=spec.scene.fixture)

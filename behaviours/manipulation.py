@@ -1,0 +1,341 @@
+"""Motion, gripper and force leaves of the MP & PE pipeline (thin: the skills do the work).
+
+Targets are waypoints from the task spec (`${task.waypoints.NAME}`) composed with detected
+object poses from the blackboard and, for place moves, the grasp offset measured at the grasp.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from py_trees.common import Status
+from pydantic import Field, model_validator
+
+from behaviours.leaf import LeafConfig
+from behaviours.registry import leaf
+from behaviours.skill_leaf import SkillLeaf, nearest_twin, offset_key
+from skills.contact import GuardedApproach
+from skills.grasp import Grasp, Release
+from skills.insert import PlannedInsert
+from skills.motion import CartesianMove
+from skills.push_down import PushDown
+from skills.robot import Pose
+from skills.skill import Skill
+from skills.spiral import SpiralSearch
+from skills.task_spec import Waypoint
+
+
+class MoveLeaf(SkillLeaf):
+    """A leaf that computes a goal once at start; `_error` fails the first tick."""
+
+    skill: Skill | None = None
+
+    def make(self) -> Skill:
+        raise NotImplementedError
+
+    def begin(self) -> str:
+        """Start the skill; an error message instead when the goal cannot be computed."""
+        raise NotImplementedError
+
+    def initialise(self) -> None:
+        if self.skill is None:
+            self.skill = self.make()
+        self._error = self.begin()
+
+    def update(self) -> Status:
+        if self._error:
+            return self.fail(self._error)
+        assert self.skill is not None
+        return self.to_status(self.skill.tick())  # type: ignore[attr-defined]
+
+    def held_goal(self, target: str, held: str, waypoint: Waypoint) -> Pose | str:
+        """TCP goal that puts the held object at `waypoint` in the target's frame."""
+        frame = self.object_pose(target)
+        if frame is None:
+            return f"'{target}' has not been detected (no {target} pose on the blackboard)"
+        try:
+            offset: Pose = self.read(offset_key(held))
+        except KeyError:
+            return f"'{held}' is not held (no grasp offset on the blackboard)"
+        sym = self.spec.objects[target].yaw_symmetry_deg
+        now = self.robot.state().ee_pose
+
+        def tcp_of(obj: Pose) -> Pose:
+            return obj @ offset.inv()
+
+        return nearest_twin(frame, sym, waypoint.pose, tcp_of, now)
+
+
+def _frame_matches(object_name: str, waypoint: Waypoint, role: str) -> None:
+    if waypoint.frame != object_name:
+        raise ValueError(
+            f"waypoint is relative to '{waypoint.frame}' but {role} is '{object_name}'"
+        )
+
+
+class ApproachConfig(LeafConfig):
+    object: str = Field(min_length=1, description="detected object the waypoint is relative to")
+    waypoint: Waypoint = Field(description="TCP pose in the object's frame")
+    speed: float = Field(0.1, gt=0.0, le=0.5, description="m/s")
+    tolerance: float = Field(0.001, gt=0.0, le=0.02, description="m at the end")
+
+    @model_validator(mode="after")
+    def _frame(self) -> ApproachConfig:
+        _frame_matches(self.object, self.waypoint, "the object")
+        return self
+
+
+@leaf("approach")
+class Approach(MoveLeaf):
+    """Smooth Cartesian move to a waypoint relative to a detected object (IK-checked)."""
+
+    Config = ApproachConfig
+
+    def make(self) -> Skill:
+        return CartesianMove(self.robot, self.checker)
+
+    def begin(self) -> str:
+        c = self.config
+        frame = self.object_pose(c.object)
+        if frame is None:
+            return f"'{c.object}' has not been detected (no pose on the blackboard)"
+        sym = self.spec.objects[c.object].yaw_symmetry_deg
+        now = self.robot.state().ee_pose
+        goal = nearest_twin(frame, sym, c.waypoint.pose, lambda t: t, now)
+        self.skill.start(goal, speed=c.speed, tolerance=c.tolerance)  # type: ignore[union-attr]
+        return ""
+
+
+class TransportConfig(LeafConfig):
+    target: str = Field(min_length=1, description="object the waypoint is relative to")
+    held: str = Field(min_length=1, description="the grasped object")
+    waypoint: Waypoint = Field(description="held object's pose in the target's frame")
+    speed: float = Field(0.1, gt=0.0, le=0.5)
+    tolerance: float = Field(0.001, gt=0.0, le=0.02)
+
+    @model_validator(mode="after")
+    def _frame(self) -> TransportConfig:
+        _frame_matches(self.target, self.waypoint, "the target")
+        return self
+
+
+@leaf("transport")
+class Transport(MoveLeaf):
+    """Carry the held object to a waypoint relative to the target (grasp offset applied)."""
+
+    Config = TransportConfig
+
+    def make(self) -> Skill:
+        return CartesianMove(self.robot, self.checker)
+
+    def begin(self) -> str:
+        c = self.config
+        goal = self.held_goal(c.target, c.held, c.waypoint)
+        if isinstance(goal, str):
+            return goal
+        self.skill.start(goal, speed=c.speed, tolerance=c.tolerance)  # type: ignore[union-attr]
+        return ""
+
+
+class RetreatConfig(LeafConfig):
+    height: float = Field(0.08, gt=0.0, le=0.4, description="m straight up")
+    speed: float = Field(0.1, gt=0.0, le=0.5)
+
+
+@leaf("retreat")
+class Retreat(MoveLeaf):
+    """Move the TCP straight up by `height` (IK-checked)."""
+
+    Config = RetreatConfig
+
+    def make(self) -> Skill:
+        return CartesianMove(self.robot, self.checker)
+
+    def begin(self) -> str:
+        now = self.robot.state().ee_pose
+        goal = Pose(now.p + np.array([0.0, 0.0, self.config.height]), now.q)
+        self.skill.start(goal, speed=self.config.speed, tolerance=0.002)  # type: ignore[union-attr]
+        return ""
+
+
+class GraspConfig(LeafConfig):
+    object: str = Field(min_length=1, description="the object between the fingers")
+    force: float = Field(40.0, gt=0.0, le=70.0, description="N squeeze")
+    min_width: float = Field(0.003, ge=0.0, le=0.08, description="narrower is 'closed on nothing'")
+
+
+@leaf("grasp")
+class GraspLeaf(MoveLeaf):
+    """Close with a force; FAILURE when the fingers close on nothing. Writes the grasp offset."""
+
+    Config = GraspConfig
+
+    def make(self) -> Skill:
+        return Grasp(self.robot)
+
+    def begin(self) -> str:
+        c = self.config
+        self.skill.start(c.force, c.min_width)  # type: ignore[union-attr]
+        return ""
+
+    def update(self) -> Status:
+        status = super().update()
+        if status == Status.SUCCESS:
+            obj = self.object_pose(self.config.object)
+            if obj is None:
+                return self.fail(f"'{self.config.object}' was never detected: grasp offset unknown")
+            # The offset actually obtained: where the TCP is now relative to the part.
+            self.write(offset_key(self.config.object), self.robot.state().ee_pose.inv() @ obj)
+        return status
+
+
+class ReleaseConfig(LeafConfig):
+    width: float = Field(0.07, gt=0.0, le=0.08, description="m between the pads")
+    force: float = Field(40.0, gt=0.0, le=70.0)
+
+
+@leaf("release")
+class ReleaseLeaf(MoveLeaf):
+    """Open the fingers to `width`; FAILURE when they cannot open."""
+
+    Config = ReleaseConfig
+
+    def make(self) -> Skill:
+        return Release(self.robot)
+
+    def begin(self) -> str:
+        self.skill.start(self.config.width, self.config.force)  # type: ignore[union-attr]
+        return ""
+
+
+class GuardedConfig(LeafConfig):
+    direction: tuple[float, float, float] = Field((0.0, 0.0, -1.0), description="base frame")
+    speed: float = Field(0.02, gt=0.0, le=0.1, description="m/s (notes: 2 cm/s)")
+    force_threshold: float = Field(3.0, gt=0.0, le=100.0, description="N: contact")
+    max_travel: float = Field(0.03, gt=0.0, le=0.3, description="m before giving up")
+
+    @model_validator(mode="after")
+    def _direction(self) -> GuardedConfig:
+        if np.linalg.norm(self.direction) < 1e-6:
+            raise ValueError("direction must not be zero")
+        return self
+
+
+@leaf("approach_until_contact")
+class ApproachUntilContact(MoveLeaf):
+    """Guarded move: SUCCESS at |F| >= threshold, FAILURE when the travel is exhausted."""
+
+    Config = GuardedConfig
+
+    def make(self) -> Skill:
+        return GuardedApproach(self.robot)
+
+    def begin(self) -> str:
+        c = self.config
+        self.skill.start(np.array(c.direction), c.speed, c.force_threshold, c.max_travel)  # type: ignore[union-attr]
+        return ""
+
+
+class InsertConfig(LeafConfig):
+    target: str = Field(min_length=1)
+    held: str = Field(min_length=1)
+    waypoint: Waypoint = Field(description="held object's pose in the target frame when inserted")
+    force: float = Field(10.0, gt=0.0, le=70.0, description="N pressed along -z after contact")
+    speed: float = Field(0.02, gt=0.0, le=0.1, description="m/s descent before contact")
+    contact_force: float = Field(3.0, gt=0.0, le=50.0, description="|F_z| that switches to force")
+    epsilon: float = Field(0.0005, gt=0.0, le=0.01, description="m above the goal that counts")
+    timeout: float = Field(4.0, gt=0.0, le=60.0, description="s")
+
+    @model_validator(mode="after")
+    def _frame(self) -> InsertConfig:
+        _frame_matches(self.target, self.waypoint, "the target")
+        return self
+
+
+@leaf("planned_insert")
+class PlannedInsertLeaf(MoveLeaf):
+    """The baseline insert: to the goal from the pose estimates, under hybrid force control."""
+
+    Config = InsertConfig
+
+    def make(self) -> Skill:
+        return PlannedInsert(self.robot)
+
+    def begin(self) -> str:
+        c = self.config
+        goal = self.held_goal(c.target, c.held, c.waypoint)
+        if isinstance(goal, str):
+            return goal
+        self.skill.start(goal, c.force, c.speed, c.contact_force, c.epsilon, c.timeout)  # type: ignore[union-attr]
+        return ""
+
+
+class SpiralConfig(LeafConfig):
+    target: str = Field(min_length=1)
+    held: str = Field(min_length=1)
+    waypoint: Waypoint = Field(description="held object's pose in the target frame when inserted")
+    force: float = Field(8.0, gt=0.0, le=70.0, description="N pressed along -z while searching")
+    pitch: float = Field(0.0005, gt=0.0, le=0.01, description="m between spiral turns")
+    max_radius: float = Field(0.003, gt=0.0, le=0.02, description="m")
+    speed: float = Field(0.005, gt=0.0, le=0.05, description="m/s along the spiral")
+    epsilon: float = Field(0.001, gt=0.0, le=0.01, description="m above the goal: found")
+
+    @model_validator(mode="after")
+    def _frame(self) -> SpiralConfig:
+        _frame_matches(self.target, self.waypoint, "the target")
+        return self
+
+
+@leaf("spiral_search")
+class SpiralSearchLeaf(MoveLeaf):
+    """Classic fallback: press and spiral around the planned goal until the part drops in."""
+
+    Config = SpiralConfig
+
+    def make(self) -> Skill:
+        return SpiralSearch(self.robot)
+
+    def begin(self) -> str:
+        c = self.config
+        goal = self.held_goal(c.target, c.held, c.waypoint)
+        if isinstance(goal, str):
+            return goal
+        self.skill.start(goal, c.force, c.pitch, c.max_radius, c.speed, c.epsilon)  # type: ignore[union-attr]
+        return ""
+
+
+class PushDownConfig(LeafConfig):
+    force: float = Field(gt=0.0, le=70.0, description="N: the demonstration's press force")
+    duration: float = Field(1.0, gt=0.0, le=10.0, description="s at the force")
+    timeout: float = Field(3.0, gt=0.0, le=30.0, description="s to reach it")
+
+
+@leaf("push_down")
+class PushDownLeaf(MoveLeaf):
+    """Press along -z with the demonstration's force for `duration`; FAILURE if it never builds."""
+
+    Config = PushDownConfig
+
+    def make(self) -> Skill:
+        return PushDown(self.robot)
+
+    def begin(self) -> str:
+        c = self.config
+        self.skill.start(c.force, c.duration, c.timeout)  # type: ignore[union-attr]
+        return ""
+
+
+class ContactGuardConfig(LeafConfig):
+    max_force: float = Field(gt=0.0, le=500.0, description="N: |F| above this halts the child")
+
+
+@leaf("contact_guard")
+class ContactGuard(SkillLeaf[ContactGuardConfig]):
+    """Guard condition: SUCCESS while |F| <= max_force; use as `guard: {condition: ...}`."""
+
+    Config = ContactGuardConfig
+
+    def update(self) -> Status:
+        force = float(np.linalg.norm(self.robot.state().wrench[:3]))
+        if force > self.config.max_force:
+            return self.fail(f"contact force {force:.1f} N > {self.config.max_force:.1f} N")
+        return Status.SUCCESS

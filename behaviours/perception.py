@@ -1,0 +1,66 @@
+"""The detect leaf: find an object (coarse then fine view), put its pose on the blackboard."""
+
+from __future__ import annotations
+
+import numpy as np
+import trimesh
+from py_trees.common import Status
+from pydantic import Field
+
+from behaviours.leaf import LeafConfig
+from behaviours.registry import leaf
+from behaviours.skill_leaf import SkillLeaf, pose_key, score_key
+from skills.detect import Detect
+from skills.motion import CartesianMove
+from skills.perception.adapters import make_perception
+
+
+class DetectConfig(LeafConfig):
+    object: str = Field(min_length=1, description="object name in the task spec")
+    coarse_height: float = Field(0.15, ge=0.05, le=0.6, description="TCP above the search area, m")
+    fine_height: float = Field(0.07, ge=0.03, le=0.3, description="TCP above the estimate, m")
+    min_score: float = Field(0.5, ge=0.0, le=1.0, description="reject weaker estimates")
+    speed: float = Field(0.15, gt=0.0, le=0.5, description="m/s between views")
+
+
+@leaf("detect")
+class DetectLeaf(SkillLeaf[DetectConfig]):
+    """Find an object with a coarse then a fine wrist view; FAILURE when nothing is found."""
+
+    Config = DetectConfig
+    skill: Detect | None = None
+
+    def initialise(self) -> None:
+        spec = self.spec
+        obj = spec.objects.get(self.config.object)
+        if obj is None:
+            self._error = f"no object '{self.config.object}' in the task spec"
+            return
+        self._error = ""
+        if self.skill is None:
+            seg, est = self._resource(
+                "perception", lambda: make_perception(spec, self.robot, spec.perception.seed)
+            )
+            self.skill = Detect(self.robot, CartesianMove(self.robot, self.checker), seg, est)
+        mesh = self._resource(f"mesh:{obj.mesh}", lambda: trimesh.load_mesh(obj.mesh))
+        c = self.config
+        self.skill.start(
+            obj.prompt,
+            mesh,
+            np.array(obj.search.centre),
+            c.coarse_height,
+            c.fine_height,
+            c.min_score,
+            c.speed,
+        )
+
+    def update(self) -> Status:
+        if self._error:
+            return self.fail(self._error)
+        assert self.skill is not None
+        status = self.to_status(self.skill.tick())
+        if status == Status.SUCCESS:
+            assert self.skill.pose is not None and self.skill.estimate is not None
+            self.write(pose_key(self.config.object), self.skill.pose)
+            self.write(score_key(self.config.object), self.skill.estimate.score)
+        return status

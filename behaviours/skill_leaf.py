@@ -1,0 +1,91 @@
+"""The base of robot leaves: run one skill, map its result to a status, share run resources.
+
+A robot leaf builds its skill on first use from the run context (robot, typed task spec, the
+IK checker and the perception pair, each built once per run and kept in
+`context.resources`), starts it in `initialise`, ticks it in `update` and halts it in `halt`
+(the robot holds its pose). Object poses and grasp offsets live on the blackboard:
+`/objects/<name>/pose`, `/objects/<name>/score`, `/grasp/<name>/offset`.
+"""
+
+from __future__ import annotations
+
+from typing import Any, TypeVar
+
+import numpy as np
+from py_trees.common import Status
+
+from behaviours.leaf import C, Leaf
+from skills.reach import ReachabilityChecker
+from skills.robot import Pose, Robot
+from skills.skill import Result, Skill
+from skills.skill import Status as SkillStatus
+from skills.task_spec import TaskSpec
+
+S = TypeVar("S", bound=Skill)
+
+
+def pose_key(name: str) -> str:
+    return f"/objects/{name}/pose"
+
+
+def score_key(name: str) -> str:
+    return f"/objects/{name}/score"
+
+
+def offset_key(name: str) -> str:
+    return f"/grasp/{name}/offset"
+
+
+class SkillLeaf(Leaf[C]):
+    """A leaf driving one skill (see module docstring)."""
+
+    skill: Skill | None = None
+
+    @property
+    def robot(self) -> Robot:
+        if self.context.robot is None:
+            raise RuntimeError(f"{self.path}: this leaf needs a robot (run with a task `scene`)")
+        return self.context.robot
+
+    @property
+    def spec(self) -> TaskSpec:
+        return self._resource("spec", lambda: TaskSpec.model_validate(self.context.task))
+
+    @property
+    def checker(self) -> ReachabilityChecker:
+        robot = self.spec.robot
+        return self._resource("ik", lambda: ReachabilityChecker(robot.description, robot.tcp_site))
+
+    def _resource(self, key: str, build: Any) -> Any:
+        found = self.context.resources.get(key)
+        if found is None:
+            found = self.context.resources[key] = build()
+        return found
+
+    def object_pose(self, name: str) -> Pose | None:
+        try:
+            return self.read(pose_key(name))
+        except KeyError:
+            return None
+
+    def to_status(self, result: Result) -> Status:
+        if result.status is SkillStatus.RUNNING:
+            return Status.RUNNING
+        self.feedback_message = result.reason
+        return Status.SUCCESS if result.status is SkillStatus.SUCCESS else Status.FAILURE
+
+    def halt(self) -> None:
+        if self.skill is not None:
+            self.skill.halt()
+
+
+def yaw_turn(angle: float) -> Pose:
+    return Pose.from_xyz_rpy(np.zeros(3), (0.0, 0.0, angle))
+
+
+def nearest_twin(frame: Pose, symmetry_deg: float, place: Pose, tcp_of: Any, current: Pose) -> Pose:
+    """Of the object's symmetric twins (turned by k * symmetry about its z), the TCP goal
+    `tcp_of(twin @ place)` whose orientation is nearest the current TCP's."""
+    n = max(1, round(360.0 / symmetry_deg))
+    goals = [tcp_of(frame @ yaw_turn(np.radians(symmetry_deg) * k) @ place) for k in range(n)]
+    return min(goals, key=lambda g: g.distance(current)[1])

@@ -1,0 +1,154 @@
+"""The task spec (`tasks/<task>/task.yaml`) as a typed model: what one task needs beyond a tree.
+
+Objects (prompt, mesh, colour, where to look for them), the simulated scene (read by the sim
+runner only), the perception adapter and its noise model, waypoints relative to object frames
+(derived from the recorded demonstration), the critical-segment parameters and the push-down
+force. Trees reference it as `${task.waypoints.preinsert}`; `crux.task.load_task` validates
+files against this model with `file:line:col` errors.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from skills.robot import Pose
+
+Vec3 = tuple[float, float, float]
+Quat = tuple[float, float, float, float]
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class SearchArea(Strict):
+    """Where a part is expected: the coarse view looks down on `centre` (base frame, m)."""
+
+    centre: Vec3
+    radius: float = Field(0.08, gt=0.0, le=0.5, description="m; the coarse view must cover it")
+
+
+class ObjectSpec(Strict):
+    prompt: str = Field(min_length=1, description="what the segmenter is asked for")
+    mesh: str = Field(min_length=1, description="mesh file (STL/OBJ/PLY), relative to task.yaml")
+    colour: str = Field(min_length=1, description="a colour name, for people and reports")
+    search: SearchArea
+    yaw_symmetry_deg: float = Field(
+        360.0, gt=0.0, le=360.0, description="the part looks the same turned by this about z"
+    )
+
+
+class SceneSpec(Strict):
+    """The simulated scene (sim runner only; skills never read it)."""
+
+    name: str = Field(min_length=1)
+    config: dict[str, object] = Field(default_factory=dict)
+    fixture: bool = Field(False, description="pick object at the fixture pose, not randomised")
+
+
+class NoiseSpec(Strict):
+    """Pose noise of the `oracle` adapter: every report states what it ran under."""
+
+    distribution: Literal["uniform", "gaussian"] = "gaussian"
+    trans_mm: float = Field(0.0, ge=0.0, le=100.0)
+    rot_deg: float = Field(0.0, ge=0.0, le=180.0)
+    bias_mm: float = Field(0.0, ge=0.0, le=100.0)
+    bias_deg: float = Field(0.0, ge=0.0, le=180.0)
+
+
+class PerceptionSpec(Strict):
+    adapter: Literal["classical", "oracle", "service"] = "classical"
+    url: str | None = Field(None, description="service adapter: base URL of the server")
+    noise: NoiseSpec = Field(default_factory=NoiseSpec)
+    seed: int = Field(0, ge=0, description="seeds the oracle's noise (eval sets it per trial)")
+
+    @model_validator(mode="after")
+    def _service_needs_url(self) -> PerceptionSpec:
+        if self.adapter == "service" and not self.url:
+            raise ValueError("the service adapter needs `url`")
+        return self
+
+
+class Waypoint(Strict):
+    """A pose relative to an object's frame (`frame: base` for the robot base).
+
+    For pick waypoints it is the TCP pose in the pick object's frame; for place waypoints
+    (`preinsert`, `insert`) the held object's pose in the target object's frame.
+    """
+
+    frame: str = Field(min_length=1)
+    p: Vec3
+    q: Quat = (1.0, 0.0, 0.0, 0.0)
+
+    @property
+    def pose(self) -> Pose:
+        return Pose(np.array(self.p), np.array(self.q))
+
+
+class SafeSphere(Strict):
+    """The region of the critical segment, centred relative to the target object (m)."""
+
+    centre: Vec3
+    radius: float = Field(gt=0.0, le=0.5)
+
+
+class ActionBounds(Strict):
+    translation: float = Field(gt=0.0, le=0.05, description="m per step")
+    rotation: float = Field(gt=0.0, le=0.5, description="rad per step")
+
+
+class CriticalSegment(Strict):
+    safe_sphere: SafeSphere
+    success_epsilon: float = Field(gt=0.0, le=0.01, description="m from the goal that counts")
+    force_threshold: float = Field(gt=0.0, le=100.0, description="N: contact detected")
+    max_force: float = Field(40.0, gt=0.0, le=200.0, description="N: the contact guard halts")
+    insert_force: float = Field(gt=0.0, le=70.0, description="N pressed along -z when inserting")
+    max_steps: int = Field(gt=0, le=10_000)
+    action_bounds: ActionBounds
+    velocity: float = Field(gt=0.0, le=0.2, description="m/s descent before contact")
+
+
+class PushDown(Strict):
+    force: float = Field(gt=0.0, le=70.0, description="N, the demonstration's press force")
+    duration: float = Field(1.0, gt=0.0, le=10.0, description="s at the force")
+
+
+class Demonstration(Strict):
+    """Where `crux demo record` stored the demonstration (relative to task.yaml)."""
+
+    dir: str = "demo"
+    pick_object: str
+    target_object: str
+
+
+class RobotSpec(Strict):
+    description: str = Field(description="MJCF of the arm, relative to task.yaml (IK checks)")
+    tcp_site: str = "tcp"
+
+
+class TaskSpec(Strict):
+    task: str = Field(min_length=1)
+    description: str = ""
+    robot: RobotSpec
+    scene: SceneSpec | None = None
+    objects: dict[str, ObjectSpec] = Field(min_length=1)
+    perception: PerceptionSpec = Field(default_factory=PerceptionSpec)
+    demonstration: Demonstration
+    waypoints: dict[str, Waypoint] = Field(default_factory=dict)
+    critical_segment: CriticalSegment
+    push_down: PushDown
+
+    @model_validator(mode="after")
+    def _frames_exist(self) -> TaskSpec:
+        names = set(self.objects)
+        for role in ("pick_object", "target_object"):
+            obj = getattr(self.demonstration, role)
+            if obj not in names:
+                raise ValueError(f"demonstration.{role} '{obj}' is not one of the objects")
+        for key, wp in self.waypoints.items():
+            if wp.frame != "base" and wp.frame not in names:
+                raise ValueError(f"waypoint '{key}': frame '{wp.frame}' is not an object or base")
+        return self

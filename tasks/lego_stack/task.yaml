@@ -1,0 +1,42 @@
+# Stack a red 2x4 LEGO brick onto the blue brick fixed on the green base plate.
+task: lego_stack
+description: Pick the red 2x4 brick, carry it over the blue brick and press it on (MP & PE).
+robot:
+  description: ../../sim/assets/fr3.xml  # MJCF of the arm, for IK reachability checks
+  tcp_site: tcp
+scene:  # sim runner only; skills never read it
+  name: lego_stack
+  config: {}
+  fixture: false
+objects:
+  brick:
+    prompt: red lego brick
+    mesh: meshes/brick.stl
+    colour: red
+    search: {centre: [0.47, -0.13, 0.0], radius: 0.08}
+    yaw_symmetry_deg: 180
+  base_brick:
+    prompt: blue lego brick
+    mesh: meshes/base_brick.stl
+    colour: blue
+    search: {centre: [0.5, 0.08, 0.0032], radius: 0.03}
+    yaw_symmetry_deg: 180
+perception:
+  adapter: classical
+  noise: {distribution: gaussian, trans_mm: 0.0, rot_deg: 0.0, bias_mm: 0.0, bias_deg: 0.0}
+demonstration:  # `crux demo record lego_stack` writes demo/ (waypoints.yaml among it)
+  dir: demo
+  pick_object: brick
+  target_object: base_brick
+critical_segment:
+  safe_sphere: {centre: [0.0, 0.0, 0.0146], radius: 0.02}  # target frame, m
+  success_epsilon: 0.0005
+  force_threshold: 3.0
+  max_force: 40.0
+  insert_force: 15.0
+  max_steps: 60
+  action_bounds: {translation: 0.002, rotation: 0.02}
+  velocity: 0.01
+push_down:
+  force: 15.0  # the demonstration's press force (demo/summary.json: press_force)
+  duration: 1.0

@@ -1,0 +1,35 @@
+tree: mppe_insert
+description: Planned insert under a contact guard, spiral search if it fails, then push down.
+params:
+  target: {description: the object inserted into}
+  held: {description: the grasped object}
+  preinsert: {description: held object's pose above the target (target frame)}
+  insert: {description: held object's pose when inserted (target frame)}
+root:
+  sequence:
+    name: insert
+    children:
+      - transport: {name: to_preinsert, target: "${params.target}", held: "${params.held}", waypoint: "${params.preinsert}"}
+      - fallback:
+          name: seat
+          children:
+            - guard:
+                name: guarded
+                condition: {contact_guard: {max_force: "${task.critical_segment.max_force}"}}
+                child:
+                  planned_insert:
+                    target: "${params.target}"
+                    held: "${params.held}"
+                    waypoint: "${params.insert}"
+                    force: "${task.critical_segment.insert_force}"
+                    speed: "${task.critical_segment.velocity}"
+                    contact_force: "${task.critical_segment.force_threshold}"
+                    epsilon: "${task.critical_segment.success_epsilon}"
+            - spiral_search:
+                target: "${params.target}"
+                held: "${params.held}"
+                waypoint: "${params.insert}"
+                force: "${task.critical_segment.insert_force}"
+      - push_down: {force: "${task.push_down.force}", duration: "${task.push_down.duration}"}
+      - release: {name: let_go}
+      - retreat: {name: back_off, height: 0.08}
