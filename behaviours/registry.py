@@ -20,7 +20,11 @@ from behaviours.leaf import Leaf, LeafConfig
 
 ENTRY_POINT_GROUP = "crux.behaviours"
 # Modules of this repository that define leaves; later issues append theirs.
-PROJECT_MODULES: tuple[str, ...] = ("behaviours.basic",)
+PROJECT_MODULES: tuple[str, ...] = (
+    "behaviours.basic",
+    "behaviours.manipulation",
+    "behaviours.perception",
+)
 # Words the tree language uses for composites, decorators and includes; never leaf names.
 RESERVED: frozenset[str] = frozenset(
     {
