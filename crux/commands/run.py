@@ -17,6 +17,7 @@ from rich.table import Table
 from behaviours.context import RunContext
 from crux.commands.loading import ParamOption, TaskOption, load
 from crux.runner import Outcome, Runner, RunResult
+from crux.task import make_sim_robot
 
 
 def run(
@@ -31,8 +32,10 @@ def run(
     realtime: Annotated[
         bool, typer.Option("--realtime/--fast", help="pace ticks on the wall clock, or not")
     ] = True,
+    seed: Annotated[int, typer.Option(help="seed of the simulated scene (tasks with a scene)")] = 0,
 ) -> None:
-    """Run a tree without a robot; progress on stdout, leaf logs on stderr, stats at the end."""
+    """Run a tree (in the simulated cell when the task has a `scene`); progress on stdout,
+    leaf logs on stderr, stats at the end."""
     out = Console(highlight=False)
     if not out.is_terminal:
         out.width = 160  # piped output: do not squeeze node paths into 80 columns
@@ -44,6 +47,8 @@ def run(
     )
     logging.basicConfig(level=logging.INFO, format="%(message)s", handlers=[handler], force=True)
     compiled = load(tree, task, param, RunContext())
+    if compiled.context.task.get("scene"):
+        compiled.context.robot = make_sim_robot(dict(compiled.context.task), seed)
     state = {"tip": ""}
 
     def progress(runner: Runner) -> None:
