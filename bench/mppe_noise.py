@@ -41,11 +41,12 @@ def run(args: argparse.Namespace) -> None:
                 print(f"skip {folder} (done)", flush=True)
                 continue
             noise = {"distribution": "gaussian", "trans_mm": level, "rot_deg": level}
+            perception = {"adapter": "oracle", "noise": noise}
             base = TrialSpec(
                 tree=TREES[task],
                 task=task,
                 seed=args.seed,
-                overrides={"perception": {"adapter": "oracle", "noise": noise}},
+                overrides={"perception": perception},
                 max_ticks=args.max_ticks,
             )
             command = (
@@ -53,7 +54,7 @@ def run(args: argparse.Namespace) -> None:
                 f"--workers {args.workers} (task {task}, level {level:g})"
             )
             t = time.perf_counter()
-            doc = evaluate(Evaluation(base, args.trials, args.workers, noise, command), folder)
+            doc = evaluate(Evaluation(base, args.trials, args.workers, perception, command), folder)
             s = doc["summary"]
             print(
                 f"{task} {level:g} mm: {s['success']}/{s['trials']} success, "

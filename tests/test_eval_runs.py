@@ -15,7 +15,7 @@ import imageio.v3 as iio
 import pytest
 
 from crux.evaluation.campaign import Evaluation, evaluate
-from crux.evaluation.trial import TrialSpec, run_trial
+from crux.evaluation.trial import TrialSpec, run_trial, trial_task
 from crux.trace import read_table
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -76,6 +76,13 @@ def test_report_names_the_failing_node_and_reason(tree: str, tmp_path: Path) -> 
     assert (tmp_path / "plots" / "summary.png").stat().st_size > 10_000
 
 
+def test_each_trial_seeds_perception_from_its_own_seed(tree: str) -> None:
+    seed_of = [trial_task(TrialSpec(tree=tree, task=TASK, seed=s))["perception"]["seed"]
+               for s in (3, 3, 4)]  # fmt: skip
+    assert seed_of[0] == seed_of[1] != seed_of[2]
+    assert seed_of[0] != 3  # its own stream, not the scene generator's seed
+
+
 def test_a_crashing_trial_is_an_error_row(tree: str) -> None:
     spec = TrialSpec(tree=tree, task=TASK, seed=0, overrides={"scene": {"name": "nowhere"}})
     row = run_trial(spec)
@@ -131,8 +138,13 @@ def test_crux_eval_exit_codes(tree: str, tmp_path: Path) -> None:
         "--noise", "2,2", "--out", str(tmp_path / "below"),
     )  # fmt: skip
     assert below.returncode == 1
-    noise = json.loads((tmp_path / "below" / "results.json").read_text())["noise"]
-    assert noise == {"distribution": "gaussian", "trans_mm": 2.0, "rot_deg": 2.0}
+    doc = json.loads((tmp_path / "below" / "results.json").read_text())
+    assert doc["perception"]["adapter"] == "oracle"
+    assert doc["noise"] | {"bias_mm": 0.0, "bias_deg": 0.0} == {
+        "distribution": "gaussian", "trans_mm": 2.0, "rot_deg": 2.0, "bias_mm": 0.0, "bias_deg": 0.0
+    }  # fmt: skip
+    report = (tmp_path / "below" / "report.md").read_text()
+    assert "oracle adapter (ground truth + noise): gaussian 2.0 mm / 2.0 deg" in report
     bad_tree = tmp_path / "bad.yaml"
     bad_tree.write_text("root:\n  teleport: {}\n")
     invalid = _crux("eval", str(bad_tree), "--task", TASK, "--out", str(tmp_path / "x"))

@@ -93,7 +93,8 @@ def eval_command(
         trace=trace,
     )
     command = shlex.join(["crux", *sys.argv[1:]])
-    ev = Evaluation(base, trials, workers, noise_model, command)
+    perception = merge(spec, overrides).get("perception")
+    ev = Evaluation(base, trials, workers, perception, command)
     run_dir = out if out is not None else new_run_dir(str(tree))
     console = Console(stderr=True)
     with Progress(

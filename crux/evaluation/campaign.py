@@ -32,7 +32,7 @@ class Evaluation:
     base: TrialSpec
     trials: int
     workers: int = 1
-    noise: dict[str, Any] | None = None  # the oracle noise the trials ran under, if forced
+    perception: dict[str, Any] | None = None  # the task's perception section as run
     command: str = ""
     extra: dict[str, Any] = field(default_factory=dict)
 
@@ -41,6 +41,13 @@ class Evaluation:
             replace(self.base, index=i, seed=self.base.seed + i, run_dir=str(run_dir))
             for i in range(self.trials)
         ]
+
+
+def oracle_noise(perception: dict[str, Any] | None) -> dict[str, Any] | None:
+    """The noise model the oracle ran under; None when another adapter perceived."""
+    if not perception or perception.get("adapter") != "oracle":
+        return None
+    return perception.get("noise") or {}
 
 
 def new_run_dir(tree: str, root: Path = RUNS_DIR) -> Path:
@@ -90,7 +97,8 @@ def evaluate(
         "seed": ev.base.seed,
         "trials": ev.trials,
         "max_ticks": ev.base.max_ticks,
-        "noise": ev.noise,
+        "perception": ev.perception,
+        "noise": oracle_noise(ev.perception),
         "summary": summarise(rows),
         "rows": rows,
         "timing": {

@@ -100,6 +100,21 @@ def write_plots(rows: list[dict[str, Any]], run_dir: Path) -> list[str]:
     return ["plots/summary.png"]
 
 
+def perception_line(perception: dict[str, Any] | None) -> str:
+    """Which adapter perceived, and for the oracle the noise it ran under."""
+    if not perception:
+        return "not stated by the task spec"
+    adapter = perception.get("adapter", "classical")
+    if adapter != "oracle":
+        return f"{adapter} adapter (no ground truth)"
+    n = perception.get("noise") or {}
+    bias = f", bias {n['bias_mm']} mm / {n['bias_deg']} deg" if "bias_mm" in n else ""
+    return (
+        f"oracle adapter (ground truth + noise): {n.get('distribution', 'gaussian')} "
+        f"{n.get('trans_mm', 0)} mm / {n.get('rot_deg', 0)} deg per axis{bias}"
+    )
+
+
 def _pct(rate: float | None) -> str:
     return "-" if rate is None else f"{100 * rate:.0f} %"
 
@@ -108,13 +123,7 @@ def write_report(doc: dict[str, Any], plots: list[str], run_dir: Path) -> Path:
     """`report.md`: what ran (tree, task, noise, seeds, command), the numbers, each trial."""
     s = doc["summary"]
     lo, hi = s["success_ci95"]
-    noise = doc["noise"]
-    noise_line = (
-        f"oracle adapter, {noise['distribution']} noise {noise['trans_mm']} mm / "
-        f"{noise['rot_deg']} deg per axis"
-        if noise
-        else "as the task spec says (see its `perception` section)"
-    )
+    noise_line = perception_line(doc.get("perception"))
     seed = doc["seed"]
     lines = [
         f"# Evaluation: {Path(doc['tree']).stem} on {doc['task']}",
