@@ -4,7 +4,8 @@ Fine views (camera 9-11 cm from the object) of a LEGO-2x4-like brick and a 20 mm
 in random upright poses, MuJoCo renders with D405-like depth noise (tests/perception_scene).
 Issue 4's bar: within 1 mm and 3.3 degrees in >= 90 % of trials, <= 1 s per estimate.
 Rows: no prior; a prior off by 3 mm / 5 degrees (a coarse estimate); coarse views at 30 cm
-for context; the same fine estimates through the HTTP service on loopback.
+for context; the same fine estimates through the HTTP service on loopback; and the simulated
+cell's own wrist camera (sim/, 224x224) with the hand above the pick object.
 
     MUJOCO_GL=egl .venv/bin/python bench/perception_speed.py [--trials 25] [--seed 0]
 """
@@ -88,6 +89,48 @@ def run_row(
     }
 
 
+def run_sim_cell(scene_name: str, obj: str, prompt: str, height: float, trials: int) -> str:
+    """The same estimate on the simulated cell's wrist camera, hand `height` above the object."""
+    from sim.scenes import make_scene
+    from sim.sim_robot import SimRobot
+    from skills.perception.mesh_model import build_mesh_model
+    from skills.robot import CartesianCommand
+
+    scene = make_scene(scene_name)
+    robot = SimRobot(scene=scene, seed=0)
+    mesh = scene.object_mesh(obj)
+    syms = [Pose.from_matrix(S) for S in build_mesh_model(mesh).symmetries]
+    estimator, seg = ClassicalPoseEstimator(), ColourSegmenter()
+    errs, times, dists = [], [], []
+    for seed in range(trials + 1):
+        robot.reset(seed=seed)
+        truth = robot.ground_truth.object_pose(obj)
+        robot.command(
+            CartesianCommand(target=Pose(truth.p + [0, 0, height], robot.state().ee_pose.q))
+        )
+        for _ in range(30):
+            robot.step()
+        frame = robot.capture("wrist")
+        masks = seg.segment(frame.rgb, prompt)
+        t0 = time.perf_counter()
+        est = estimator.estimate(frame, masks[0], mesh) if masks else None
+        if seed == 0:
+            continue  # the first call builds the mesh model
+        times.append(time.perf_counter() - t0)
+        dists.append(np.linalg.norm(frame.camera_pose.p - truth.p))
+        errs.append(ps.pose_error(est.pose, truth, syms) if est else (np.inf, np.inf))
+    robot.close()
+    e = np.array(errs)
+    hit = np.mean([ps.within(tuple(x)) for x in e])
+    return (
+        f"| {obj} | classical | sim cell wrist 224x224, {np.mean(dists) * 100:.0f} cm | none "
+        f"| {trials} | {hit * 100:.0f} % | {np.median(e[:, 0]) * 1e3:.3f} "
+        f"| {np.percentile(e[:, 0], 90) * 1e3:.3f} | {np.degrees(np.median(e[:, 1])):.2f} "
+        f"| {np.degrees(np.percentile(e[:, 1], 90)):.2f} | - | {np.median(times):.2f} "
+        f"| {np.percentile(times, 95):.2f} | {np.max(times):.2f} |"
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--trials", type=int, default=25)
@@ -136,6 +179,11 @@ def main() -> None:
                 f"| {r['flagged']} | {r['t50']:.2f} | {r['t95']:.2f} | {r['tmax']:.2f} |",
                 flush=True,
             )
+    for args_cell in (
+        ("lego_stack", "brick", "red brick", 0.05),
+        ("peg_in_hole", "peg", "orange peg", 0.08),
+    ):
+        print(run_sim_cell(*args_cell, trials=max(args.trials // 3, 3)), flush=True)
     print(
         "first estimate of a new mesh (builds its model): "
         + ", ".join(f"{k} {v:.2f} s" for k, v in warmup.items())
