@@ -146,6 +146,16 @@ def test_foundationpose_backend_says_what_to_install() -> None:
         make_server("magic", "127.0.0.1", 0)
 
 
+def test_serve_command_with_an_unavailable_backend_exits_2_saying_why() -> None:
+    done = subprocess.run(
+        [sys.executable, "-c", "from crux.cli import app; app()",
+         "perception", "serve", "--backend", "foundationpose", "--port", "0"],
+        capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert done.returncode == 2
+    assert "FoundationPose" in done.stderr and "listening" not in done.stdout
+
+
 def test_serve_command_runs_the_service_in_a_subprocess(view: ps.View) -> None:
     """`crux perception serve` as a process: the port it prints answers health and segment."""
     proc = subprocess.Popen(

@@ -86,9 +86,8 @@ class FoundationPoseEstimator:
             )
         else:
             T_cam_prior = (frame.camera_pose.inv() @ prior).matrix()
-            est.pose_last = self._api["torch"].as_tensor(
-                T_cam_prior, dtype=self._api["torch"].float32
-            )
+            torch = self._api["torch"]
+            est.pose_last = torch.as_tensor(T_cam_prior, dtype=torch.float32, device="cuda")
             T_cam_obj = est.track_one(
                 rgb=frame.rgb, depth=depth, K=frame.K, iteration=TRACK_ITERATIONS
             )
