@@ -23,7 +23,7 @@ from behaviours.context import RunContext
 from crux.compiler import compile_tree
 from crux.problems import Problems, TreeInvalid
 from crux.runner import Runner
-from crux.task import load_task
+from crux.task import load_task, make_sim_robot
 
 PERCEPTION_STREAM = 1  # SeedSequence key of the perception seed beside the scene's
 
@@ -95,14 +95,6 @@ def trial_task(spec: TrialSpec) -> dict[str, Any]:
     return merge(merge(task, spec.overrides), perception)
 
 
-def scene_of(task: dict[str, Any]) -> tuple[str, dict[str, Any], bool]:
-    """(scene name, config overrides, fixture mode) from the task's `scene` section."""
-    scene = task.get("scene")
-    if not isinstance(scene, dict) or not isinstance(scene.get("name"), str):
-        raise ValueError("the task spec names no sim scene (`scene: {name: ...}`)")
-    return scene["name"], dict(scene.get("config") or {}), bool(scene.get("fixture", False))
-
-
 def run_trial(spec: TrialSpec) -> TrialResult:
     """Run one trial; exceptions become an `error` row (with the traceback's last line)."""
     started = time.perf_counter()
@@ -117,14 +109,10 @@ def run_trial(spec: TrialSpec) -> TrialResult:
 
 
 def _run(spec: TrialSpec) -> TrialResult:
-    from sim.scenes import make_scene  # the simulator only where a trial runs
-    from sim.sim_robot import SimRobot
-
     task = trial_task(spec)
-    name, config, fixture = scene_of(task)
-    scene = make_scene(name, **config)
-    robot = SimRobot(scene, seed=spec.seed, fixture=fixture)
-    start = robot.ground_truth.object_pose(scene.pick_object)
+    robot = make_sim_robot(task, spec.seed)  # the cell `crux run` builds: a SimRobot
+    truth = robot.ground_truth  # type: ignore[attr-defined]
+    start = truth.object_pose(truth.scene.pick_object)
     context = RunContext(robot=robot, task=task)
     compiled = compile_tree(spec.tree, task=task, task_file=spec.task, params=spec.params,
                             context=context)  # fmt: skip
@@ -162,11 +150,11 @@ def _run(spec: TrialSpec) -> TrialResult:
     runner.on_tick = on_tick
     try:
         result = runner.run()
-        outcome = robot.ground_truth.outcome()
+        outcome = truth.outcome()
     finally:
         for close in closers:
             close()
-        robot.close()
+        robot.close()  # type: ignore[attr-defined]
     failure = result.failure
     return TrialResult(
         index=spec.index,
