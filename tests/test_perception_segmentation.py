@@ -25,6 +25,7 @@ def test_named_colours_and_explicit_specs_parse() -> None:
     # Pure green is hue 60 in OpenCV units; the band is +-8 around it, whichever syntax.
     assert parse_colour("rgb(0, 255, 0)").hue == (52, 68)
     assert parse_colour("#00ff00 part").hue == (52, 68)
+    assert parse_colour("rgb(0.0, 1.0, 0.0)").hue == (52, 68)  # MJCF-style 0-1 floats
     # Pure red sits at hue 0: its band must wrap.
     assert parse_colour("rgb(255,0,0)").hue == (172, 8)
 
@@ -35,6 +36,7 @@ def test_named_colours_and_explicit_specs_parse() -> None:
         ("grey bracket", "cannot be separated by hue"),
         ("a brick", "no colour in prompt"),
         ("rgb(120, 120, 125)", "too grey"),
+        ("rgb(1.5, 0.2, 0.2)", "must lie in 0-1"),
         ("hsv(10-200, 0-255, 0-255)", "outside 0-179"),
     ],
 )

@@ -1,9 +1,10 @@
 """Colour-prompt segmentation: a weight-free Segmenter (HSV threshold + connected components).
 
-Task objects in the cell are coloured plastic on a grey table, so hue separates them; the
-notes measured mask IoU 0.97-0.99 against MuJoCo's segmentation render. A prompt names a
-colour ("red lego brick") or gives one explicitly: `rgb(200, 30, 30)`, `#c81e1e`, or
-`hsv(h0-h1, s0-s1, v0-v1)` in OpenCV units (H 0-179, S and V 0-255; h0 > h1 wraps round red).
+Task objects in the cell are saturated plastic on a grey or wooden table, so hue and
+saturation separate them; the notes measured mask IoU 0.97-0.99 against MuJoCo's segmentation
+render. A prompt names a colour ("red lego brick") or gives one explicitly: `rgb(200, 30, 30)`
+(or 0-1 floats as in MJCF, `rgb(0.8, 0.1, 0.1)`), `#c81e1e`, or `hsv(h0-h1, s0-s1, v0-v1)` in
+OpenCV units (H 0-179, S and V 0-255; h0 > h1 wraps round red).
 """
 
 from __future__ import annotations
@@ -35,7 +36,8 @@ UNSEPARABLE = ("white", "black", "grey", "gray", "silver")
 _HSV_RE = re.compile(
     r"hsv\(\s*(\d+)\s*-\s*(\d+)\s*,\s*(\d+)\s*-\s*(\d+)\s*,\s*(\d+)\s*-\s*(\d+)\s*\)"
 )
-_RGB_RE = re.compile(r"rgb\(\s*(\d+)\s*,\s*(\d+)\s*,\s*(\d+)\s*\)")
+_NUM = r"\s*(\d+(?:\.\d*)?)\s*"
+_RGB_RE = re.compile(rf"rgb\({_NUM},{_NUM},{_NUM}\)")
 _HEX_RE = re.compile(r"#([0-9a-f]{6})\b")
 
 
@@ -69,7 +71,7 @@ def _range_around_rgb(r: int, g: int, b: int) -> ColourRange:
     """A hue band of +-8 units around the colour, saturation and value well below its own."""
     if max(r, g, b) > 255:
         raise ValueError(f"rgb({r}, {g}, {b}) has a channel above 255")
-    h, s, v = cv2.cvtColor(np.uint8([[[r, g, b]]]), cv2.COLOR_RGB2HSV)[0, 0].astype(int)
+    h, s, v = (int(c) for c in cv2.cvtColor(np.uint8([[[r, g, b]]]), cv2.COLOR_RGB2HSV)[0, 0])
     if s < 60:
         raise ValueError(f"rgb({r}, {g}, {b}) is too grey to separate by hue")
     return ColourRange(
@@ -84,7 +86,12 @@ def parse_colour(prompt: str) -> ColourRange:
         h0, h1, s0, s1, v0, v1 = (int(x) for x in m.groups())
         return ColourRange(hue=(h0, h1), sat=(s0, s1), val=(v0, v1))
     if m := _RGB_RE.search(text):
-        return _range_around_rgb(*(int(x) for x in m.groups()))
+        values = [float(x) for x in m.groups()]
+        if any("." in x for x in m.groups()):  # MJCF-style 0-1 floats
+            if max(values) > 1.0:
+                raise ValueError(f"rgb{m.group(0)[3:]}: fractional channels must lie in 0-1")
+            values = [v * 255 for v in values]
+        return _range_around_rgb(*(round(v) for v in values))
     if m := _HEX_RE.search(text):
         hx = m.group(1)
         return _range_around_rgb(int(hx[0:2], 16), int(hx[2:4], 16), int(hx[4:6], 16))
