@@ -211,7 +211,7 @@ class GuardedConfig(LeafConfig):
     direction: tuple[float, float, float] = Field((0.0, 0.0, -1.0), description="base frame")
     speed: float = Field(0.02, gt=0.0, le=0.1, description="m/s (notes: 2 cm/s)")
     force_threshold: float = Field(3.0, gt=0.0, le=100.0, description="N: contact")
-    max_travel: float = Field(0.03, gt=0.0, le=0.3, description="m before giving up")
+    max_travel: float = Field(0.03, gt=0.0, le=1.0, description="m before giving up")
 
     @model_validator(mode="after")
     def _direction(self) -> GuardedConfig:

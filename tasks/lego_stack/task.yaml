@@ -32,7 +32,7 @@ critical_segment:
   safe_sphere: {centre: [0.0, 0.0, 0.0146], radius: 0.02}  # target frame, m
   success_epsilon: 0.0005
   force_threshold: 3.0
-  max_force: 40.0
+  max_force: 60.0  # the demonstration peaked at 50 N when the brick snapped on
   insert_force: 15.0
   max_steps: 60
   action_bounds: {translation: 0.002, rotation: 0.02}

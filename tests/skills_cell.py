@@ -1,0 +1,52 @@
+"""Shared set-up for the skills tests: the real simulated cell and task specs from disk."""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from collections.abc import Callable  # noqa: E402
+from pathlib import Path  # noqa: E402
+from typing import Any  # noqa: E402
+
+from crux.problems import Problems  # noqa: E402
+from crux.task import load_task, make_sim_robot, parse_task  # noqa: E402
+from sim.sim_robot import SimRobot  # noqa: E402
+from skills.reach import ReachabilityChecker  # noqa: E402
+from skills.skill import Result, Skill  # noqa: E402
+from skills.task_spec import TaskSpec  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def task(name: str) -> tuple[dict[str, Any], TaskSpec]:
+    problems = Problems()
+    data, _ = load_task(str(ROOT / "tasks" / name / "task.yaml"), problems)
+    assert data is not None, problems
+    return data, parse_task(data)
+
+
+def robot(name: str, seed: int = 0) -> SimRobot:
+    data, _ = task(name)
+    made = make_sim_robot(data, seed)
+    assert isinstance(made, SimRobot)
+    return made
+
+
+def checker(spec: TaskSpec) -> ReachabilityChecker:
+    return ReachabilityChecker(spec.robot.description, spec.robot.tcp_site)
+
+
+def run(
+    skill: Skill, robot: SimRobot, max_ticks: int, each: Callable[[], None] | None = None
+) -> tuple[Result, int]:
+    """Tick `skill` (one control period per tick) until it finishes; (result, ticks)."""
+    for tick in range(1, max_ticks + 1):
+        result = skill.tick()  # type: ignore[attr-defined]
+        if result.done:
+            return result, tick
+        robot.step()
+        if each is not None:
+            each()
+    raise AssertionError(f"{type(skill).__name__} still running after {max_ticks} ticks")

@@ -1,0 +1,71 @@
+"""Detect, pick, planned insert and push-down as skills on the Lego scene, perceiving with the
+oracle adapter at zero noise (ground truth enters only through that adapter)."""
+
+from __future__ import annotations
+
+import numpy as np
+import trimesh
+from skills_cell import checker, robot, run, task
+
+from skills.detect import Detect
+from skills.grasp import Grasp
+from skills.insert import PlannedInsert
+from skills.motion import CartesianMove
+from skills.perception.adapters import make_perception
+from skills.push_down import PushDown
+from skills.robot import Pose
+
+
+def test_planned_insert_and_push_down_seat_the_brick() -> None:
+    data, spec = task("lego_stack")
+    data["perception"] = {**data["perception"], "adapter": "oracle"}
+    spec = type(spec).model_validate(data)
+    cell = robot("lego_stack", seed=4)
+    seg, est = make_perception(spec, cell, seed=0)
+    move = CartesianMove(cell, checker(spec))
+    poses: dict[str, Pose] = {}
+    for name in ("base_brick", "brick"):
+        obj = spec.objects[name]
+        detect = Detect(cell, move, seg, est)
+        detect.start(obj.prompt, trimesh.load_mesh(obj.mesh), np.array(obj.search.centre))
+        result, _ = run(detect, cell, 300)
+        assert result.status == "success", result.reason
+        assert detect.pose is not None
+        poses[name] = detect.pose
+    wp = spec.waypoints
+    for name, speed in (("pregrasp", 0.1), ("grasp", 0.03)):
+        move.start(poses["brick"] @ wp[name].pose, speed=speed)
+        assert run(move, cell, 200)[0].status == "success"
+    grasp = Grasp(cell)
+    grasp.start(force=70.0)
+    assert run(grasp, cell, 40)[0].status == "success"
+    offset = cell.state().ee_pose.inv() @ poses["brick"]
+    target = poses["base_brick"]
+    move.start(target @ wp["preinsert"].pose @ offset.inv())
+    assert run(move, cell, 200)[0].status == "success"
+    cs = spec.critical_segment
+    insert = PlannedInsert(cell)
+    goal = target @ wp["insert"].pose @ offset.inv()
+    insert.start(goal, cs.insert_force, cs.velocity, cs.force_threshold, cs.success_epsilon)
+    result, _ = run(insert, cell, 120)
+    assert result.status == "success", result.reason
+    assert insert.pressing  # it finished in force mode
+    outcome = cell.ground_truth.outcome()
+    assert outcome.success or outcome.partial
+    assert outcome.xy_error < 0.5e-3
+    push = PushDown(cell)
+    push.start(spec.push_down.force, spec.push_down.duration)
+    result, _ = run(push, cell, 60)
+    assert result.status == "success", result.reason
+    assert push.peak >= 0.8 * spec.push_down.force
+    assert cell.ground_truth.outcome().success
+
+
+def test_push_down_fails_with_nothing_underneath() -> None:
+    cell = robot("lego_stack")
+    push = PushDown(cell)
+    push.start(force=10.0, duration=0.5, timeout=1.0)
+    result, ticks = run(push, cell, 40)
+    assert result.status == "failure"
+    assert "nothing underneath" in result.reason
+    assert ticks == 16  # the 1 s timeout at 15 Hz, plus the tick that reports it

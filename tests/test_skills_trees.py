@@ -1,0 +1,94 @@
+"""The MP & PE trees end to end in the simulated cell, the retry path, and the contact guard."""
+
+from __future__ import annotations
+
+import subprocess
+import textwrap
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from skills_cell import ROOT, robot, task
+
+from behaviours.context import RunContext
+from crux.compiler import compile_tree
+from crux.runner import Outcome, Runner
+from sim.sim_robot import SimRobot
+
+CRUX = str(ROOT / ".venv" / "bin" / "crux")
+LEGO_TREE = ROOT / "trees" / "lego_stack_mppe.yaml"
+
+
+def _runner(tree: Path, data: dict[str, Any], cell: SimRobot, **kw: Any) -> Runner:
+    context = RunContext(robot=cell)
+    compiled = compile_tree(tree, task=data, task_file="task.yaml", context=context)
+    return Runner(compiled, max_ticks=1500, **kw)
+
+
+def test_crux_run_stacks_the_brick_with_classical_perception() -> None:
+    done = subprocess.run(
+        [CRUX, "run", str(LEGO_TREE), "--task", "lego_stack", "--fast", "--seed", "3"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+        env={"MUJOCO_GL": "egl", "PATH": "/usr/bin:/bin"},
+    )
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    assert "SUCCESS after" in done.stdout
+    assert "mppe/place/insert/seat/guarded/planned_insert" in done.stdout
+
+
+def test_a_failed_grasp_is_retried_with_a_fresh_detection() -> None:
+    data, _ = task("lego_stack")
+    data["perception"] = {**data["perception"], "adapter": "oracle"}
+    cell = robot("lego_stack", seed=5)
+    scene, moved = cell.scene, []
+
+    def nudge(runner: Runner) -> None:
+        # After the first detection, the brick is taken away (5 cm along x): the first grasp
+        # closes on nothing; the retry must look again and pick it where it now lies.
+        if not moved and runner.tip() == "mppe/pick/try/pick/pregrasp":
+            old = cell.ground_truth.object_pose("brick")
+            assert scene is not None
+            scene.set_pick_pose(cell.model, cell.data, old.p + [0.05, 0.0, 0.0], old.yaw)
+            moved.append(old)
+
+    result = _runner(LEGO_TREE, data, cell, on_tick=nudge).run()
+    assert moved
+    assert result.outcome == Outcome.SUCCESS, result.failure
+    close = next(s for s in result.stats if s.path == "mppe/pick/try/pick/close")
+    find = next(s for s in result.stats if s.path == "mppe/pick/try/pick/find")
+    failed = [(s.path, s.failures) for s in result.stats if s.failures]
+    assert close.failures == 1 and close.successes == 1, failed
+    assert find.successes == 2
+    assert cell.ground_truth.outcome().success
+
+
+def test_contact_guard_halts_its_child_and_the_robot_holds(tmp_path: Path) -> None:
+    tree = tmp_path / "guarded.yaml"
+    tree.write_text(
+        textwrap.dedent(
+            """
+            root:
+              guard:
+                name: guarded
+                condition: {contact_guard: {max_force: 4.0}}
+                child:
+                  approach_until_contact:
+                    {name: press, speed: 0.05, force_threshold: 30.0, max_travel: 0.6}
+            """
+        )
+    )
+    data, _ = task("lego_stack")
+    cell = robot("lego_stack")
+    result = _runner(tree, data, cell).run()
+    assert result.outcome == Outcome.FAILURE
+    assert result.failure is not None
+    assert result.failure.path == "guarded/contact_guard"
+    assert "contact force" in result.failure.reason
+    # The guarded approach was halted: the pose is held, the force does not build to 30 N.
+    for _ in range(15):
+        cell.step()
+    assert np.linalg.norm(cell.state().wrench[:3]) < 10.0
