@@ -8,6 +8,7 @@ import socket
 import subprocess
 import sys
 from collections.abc import Iterator
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import perception_scene as ps
@@ -82,6 +83,19 @@ def test_remote_results_equal_in_process_results(
     assert ps.within(ps.pose_error(remote.pose, view.truth, obj.symmetries))
     with_prior = client.estimate(view.frame, remote_masks[0], obj.mesh, prior=remote.pose)
     assert with_prior.pose.distance(remote.pose)[0] < 0.5e-3
+
+
+def test_concurrent_clients_get_the_same_answer(
+    server: PerceptionHTTPServer, view: ps.View
+) -> None:
+    """Requests are served in threads that share one estimator and its mesh cache."""
+    client = PerceptionClient(server.url)
+    obj = ps.brick()
+    mask = client.segment(view.frame.rgb, obj.prompt)[0]
+    with ThreadPoolExecutor(max_workers=3) as pool:
+        results = list(pool.map(lambda _: client.estimate(view.frame, mask, obj.mesh), range(3)))
+    for r in results[1:]:
+        assert np.array_equal(r.pose.p, results[0].pose.p) and r.iou == results[0].iou
 
 
 @pytest.mark.parametrize(
