@@ -4,8 +4,8 @@
 it above the goal with a random offset, the start of the critical segment. `step` takes the
 paper's 4-DoF action (x, y, z, yaw velocities in [-1, 1], scaled to `max_speed` and
 `max_yaw_rate`) at the robot's 15 Hz through the hybrid controller, with the command shape
-the learned insert uses (`move_target`, `insert_command`): x, y and yaw move the impedance
-target; z moves the target in free space and, once the F/T has felt contact
+the learned insert uses (`skills.insert_action`: `move_target`, `insert_command`): x, y and
+yaw move the impedance target; z moves the target in free space and, once the F/T has felt contact
 (|F_z| > `contact_force`, latched for the episode), becomes a force axis pressing with
 `press_force * (1 - a_z) / 2` along -z (a_z = +1 floats, a_z = -1 presses fully).
 Reward: `success_reward` when the TCP is within `eps` of the TCP goal (the TCP pose that puts
@@ -28,7 +28,8 @@ from pydantic import BaseModel, ConfigDict, Field
 from sim.scenes import make_scene
 from sim.scripted import ScriptedConfig, ScriptedInsertion
 from sim.sim_robot import SimRobot
-from skills.robot import CartesianCommand, Pose, RobotState
+from skills.insert_action import insert_command, move_target
+from skills.robot import Pose, RobotState
 
 # Observation bounds: F/T in N / Nm (a real FR3 wrist sensor saturates well below), controller
 # error in m / rad (the controller clips it to 0.1 m / 0.5 rad), TCP twist in m/s / rad/s.
@@ -60,31 +61,6 @@ class InsertEnvConfig(BaseModel):
         "ground_truth: the scene's outcome (no reward for a slipped, half-pressed brick)",
     )
     fixture: bool = Field(True, description="fixed pick pose (data collection)")
-
-
-def move_target(
-    target: Pose, action: np.ndarray, in_contact: bool, config: InsertEnvConfig, period: float
-) -> Pose:
-    """The impedance target after one period of `action` (z frozen once in force mode)."""
-    a = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
-    v = a[:3] * config.max_speed * period
-    if in_contact:
-        v[2] = 0.0
-    turn = Pose.from_xyz_rpy(np.zeros(3), (0.0, 0.0, a[3] * config.max_yaw_rate * period))
-    return Pose(target.p + v, (turn @ Pose(np.zeros(3), target.q)).q)
-
-
-def insert_command(
-    target: Pose, action: np.ndarray, in_contact: bool, press_force: float
-) -> CartesianCommand:
-    """The hybrid command: impedance to `target`, and z pressing along -z once in contact."""
-    if not in_contact:
-        return CartesianCommand(target=target)
-    a_z = float(np.clip(action[2], -1.0, 1.0))
-    fz = -press_force * (1.0 - a_z) / 2.0
-    return CartesianCommand(
-        target=target, force_axes=(2,), wrench=np.array([0.0, 0.0, fz, 0.0, 0.0, 0.0])
-    )
 
 
 class InsertEnv(gym.Env):
