@@ -22,7 +22,7 @@ from skills.perception.colour_segmentation import ColourSegmenter
 from skills.perception.depth_cloud import masked_points, support_height
 from skills.perception.mesh_model import MeshModel, MeshModelCache
 from skills.perception.registration import Mat, icp_point_to_plane, refine
-from skills.perception.silhouette import OutlineTarget, iou, render_silhouette
+from skills.perception.silhouette import OutlineTarget, iou
 from skills.perception.types import MIN_SILHOUETTE_IOU, Mask, PoseEstimate
 from skills.robot import Pose, RGBDFrame
 
@@ -75,13 +75,7 @@ class _View:
     def judge(self, T_bo: Mat, rms: float) -> _Found:
         """0.5 mm of RMS depth residual costs as much as 2 % of silhouette IoU, and as much as
         0.5 mm of sinking into the surface below (beyond the tolerance)."""
-        sil = render_silhouette(
-            self.model.triangles,
-            self.model.face_normals,
-            self.T_cam_base @ T_bo,
-            self.K,
-            self.mask.shape,
-        )
+        sil = self.model.silhouette.render(self.T_cam_base @ T_bo, self.K, self.mask.shape)
         overlap = iou(sil, self.mask)
         sunk = 0.0
         if self.support is not None:

@@ -15,7 +15,7 @@ import numpy as np
 import trimesh
 
 from skills.perception.mesh_model import mesh_key
-from skills.perception.silhouette import iou, render_silhouette
+from skills.perception.silhouette import SilhouetteShape, iou
 from skills.perception.types import MIN_SILHOUETTE_IOU, Mask, PoseEstimate
 from skills.robot import Pose, RGBDFrame
 
@@ -56,10 +56,11 @@ class FoundationPoseEstimator:
         self._scorer = self._api["ScorePredictor"]()
         self._refiner = self._api["PoseRefinePredictor"]()
         self._estimators: dict[str, Any] = {}
+        self._silhouettes: dict[str, SilhouetteShape] = {}
 
-    def _for_mesh(self, mesh: trimesh.Trimesh) -> Any:
-        key = mesh_key(mesh)
+    def _for_mesh(self, mesh: trimesh.Trimesh, key: str) -> Any:
         if key not in self._estimators:
+            self._silhouettes[key] = SilhouetteShape.from_mesh(mesh)
             self._estimators[key] = self._api["FoundationPose"](
                 model_pts=np.asarray(mesh.vertices),
                 model_normals=np.asarray(mesh.vertex_normals),
@@ -74,7 +75,8 @@ class FoundationPoseEstimator:
         self, frame: RGBDFrame, mask: Mask, mesh: trimesh.Trimesh, prior: Pose | None = None
     ) -> PoseEstimate:
         t0 = time.perf_counter()
-        est = self._for_mesh(mesh)
+        key = mesh_key(mesh)
+        est = self._for_mesh(mesh, key)
         depth = frame.depth.astype(np.float32)
         if prior is None:
             T_cam_obj = est.register(
@@ -92,13 +94,7 @@ class FoundationPoseEstimator:
                 rgb=frame.rgb, depth=depth, K=frame.K, iteration=TRACK_ITERATIONS
             )
         T_cam_obj = np.asarray(T_cam_obj, dtype=float).reshape(4, 4)
-        sil = render_silhouette(
-            np.asarray(mesh.triangles),
-            np.asarray(mesh.face_normals),
-            T_cam_obj,
-            frame.K,
-            mask.mask.shape,
-        )
+        sil = self._silhouettes[key].render(T_cam_obj, frame.K, mask.mask.shape)
         overlap = iou(sil, mask.mask)
         accepted = overlap >= MIN_SILHOUETTE_IOU
         return PoseEstimate(

@@ -18,6 +18,8 @@ import trimesh
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
+from skills.perception.silhouette import SilhouetteShape
+
 Mat = NDArray[np.float64]
 
 
@@ -59,8 +61,7 @@ class MeshModel:
     samples: Mat  # (N, 3) surface points, object frame, m
     normals: Mat  # (N, 3) outward unit normals
     tree: cKDTree  # over `samples`
-    triangles: Mat  # (F, 3, 3) for silhouettes
-    face_normals: Mat  # (F, 3)
+    silhouette: SilhouetteShape
     hull: Mat  # (V, 3) convex hull vertices: the lowest point of the mesh at a pose
     grid: NearestGrid  # nearest sample by voxel, for the coarse search
     rest_rotations: list[Mat]  # 3x3: object frame -> upright on a horizontal table
@@ -119,8 +120,7 @@ def build_mesh_model(mesh: trimesh.Trimesh, samples: int = 6000) -> MeshModel:
         normals=normals,
         tree=tree,
         grid=NearestGrid.build(points, tree),
-        triangles=np.asarray(mesh.triangles),
-        face_normals=np.asarray(mesh.face_normals),
+        silhouette=SilhouetteShape.from_mesh(mesh),
         hull=np.asarray(mesh.convex_hull.vertices),
         rest_rotations=rest_rotations or [np.eye(3)],
         symmetries=find_symmetries(mesh),

@@ -12,7 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from skills.perception.mesh_model import MeshModel
-from skills.perception.silhouette import OutlineTarget, render_silhouette
+from skills.perception.silhouette import OutlineTarget
 
 Mat = NDArray[np.float64]
 
@@ -130,7 +130,7 @@ def refine(
         pm = model.samples[seen]
         pc = pm @ R_co.T + T_co[:3, 3]
         uv = pc[:, :2] / pc[:, 2:3] * K[[0, 1], [0, 1]] + K[[0, 1], [2, 2]]
-        rendered = render_silhouette(model.triangles, model.face_normals, T_co, K, shape)
+        rendered = model.silhouette.render(T_co, K, shape)
         own = outline.own_offset(rendered, uv)
         band = (own > -2.5) & (own < 0.5)
         value, grad = outline.sample(uv[band])

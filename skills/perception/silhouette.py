@@ -6,8 +6,11 @@ faces (notes); the outline tells those apart.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import cv2
 import numpy as np
+import trimesh
 from numpy.typing import NDArray
 
 SUBPIXEL_BITS = 4
@@ -16,25 +19,58 @@ RASTER_BIAS_PX = 0.5
 pixel outside the true one; measured on the bench views, correcting it halves the error."""
 
 
-def render_silhouette(
-    triangles: NDArray,
-    face_normals: NDArray,
-    T_camera_object: NDArray,
-    K: NDArray,
-    shape: tuple[int, int],
-) -> NDArray[np.bool_]:
-    """Pixels covered by the mesh. Front faces of a closed mesh cover its silhouette, so only
-    those are drawn; each triangle is filled on its own (cv2.fillPoly XORs overlaps)."""
-    R, t = T_camera_object[:3, :3], T_camera_object[:3, 3]
-    cam = triangles @ R.T + t  # (F, 3, 3)
-    facing = np.einsum("fj,fj->f", face_normals @ R.T, cam.mean(axis=1)) < 0
-    cam = cam[facing & (cam[:, :, 2] > 1e-3).all(axis=1)]
-    uv = cam[:, :, :2] / cam[:, :, 2:3] * K[[0, 1], [0, 1]] + K[[0, 1], [2, 2]]
-    pts = np.round(uv * (1 << SUBPIXEL_BITS)).astype(np.int32)
-    image = np.zeros(shape, np.uint8)
-    for tri in pts:
-        cv2.fillConvexPoly(image, tri, 1, lineType=cv2.LINE_8, shift=SUBPIXEL_BITS)
-    return image.astype(bool)
+@dataclass(frozen=True)
+class SilhouetteShape:
+    """A mesh cut into what is cheap to rasterise: the vertices of each convex closed part
+    (its outline is the convex hull of its projected vertices: one fill) and the triangles of
+    everything else (one fill per front face). A brick of a box and eight studs is nine fills
+    instead of ~500."""
+
+    convex_parts: list[NDArray]  # (V_i, 3) vertices, object frame
+    triangles: NDArray  # (F, 3, 3) of the non-convex rest
+    face_normals: NDArray  # (F, 3)
+
+    @staticmethod
+    def from_mesh(mesh: trimesh.Trimesh) -> SilhouetteShape:
+        convex: list[NDArray] = []
+        rest: list[trimesh.Trimesh] = []
+        for part in mesh.split(only_watertight=False):
+            closed = part.is_watertight and part.volume > 0
+            if closed and part.volume >= 0.999 * part.convex_hull.volume:
+                convex.append(np.asarray(part.convex_hull.vertices))
+            else:
+                rest.append(part)
+        tris = np.concatenate([p.triangles for p in rest]) if rest else np.empty((0, 3, 3))
+        normals = np.concatenate([p.face_normals for p in rest]) if rest else np.empty((0, 3))
+        return SilhouetteShape(convex, np.asarray(tris), np.asarray(normals))
+
+    def render(
+        self, T_camera_object: NDArray, K: NDArray, shape: tuple[int, int]
+    ) -> NDArray[np.bool_]:
+        """Pixels covered by the mesh at T_camera_object (OpenCV camera, intrinsics K)."""
+        R, t = T_camera_object[:3, :3], T_camera_object[:3, 3]
+        image = np.zeros(shape, np.uint8)
+        for vertices in self.convex_parts:
+            cam = vertices @ R.T + t
+            if (cam[:, 2] > 1e-3).all():
+                hull = cv2.convexHull(_to_fixed(cam, K))
+                cv2.fillConvexPoly(image, hull, 1, lineType=cv2.LINE_8, shift=SUBPIXEL_BITS)
+        if len(self.triangles):
+            # Front faces of a closed mesh cover its silhouette; each triangle is filled on its
+            # own, as cv2.fillPoly XORs overlaps.
+            cam = self.triangles @ R.T + t  # (F, 3, 3)
+            facing = np.einsum("fj,fj->f", self.face_normals @ R.T, cam.mean(axis=1)) < 0
+            for tri in cam[facing & (cam[:, :, 2] > 1e-3).all(axis=1)]:
+                cv2.fillConvexPoly(
+                    image, _to_fixed(tri, K), 1, lineType=cv2.LINE_8, shift=SUBPIXEL_BITS
+                )
+        return image.astype(bool)
+
+
+def _to_fixed(cam: NDArray, K: NDArray) -> NDArray[np.int32]:
+    """Camera-frame points -> pixel coordinates in cv2's fixed point (SUBPIXEL_BITS)."""
+    uv = cam[:, :2] / cam[:, 2:3] * K[[0, 1], [0, 1]] + K[[0, 1], [2, 2]]
+    return np.round(uv * (1 << SUBPIXEL_BITS)).astype(np.int32)
 
 
 def iou(a: NDArray[np.bool_], b: NDArray[np.bool_]) -> float:
