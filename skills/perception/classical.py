@@ -91,7 +91,7 @@ class ClassicalPoseEstimator:
     def __init__(self, cache: MeshModelCache | None = None) -> None:
         self._cache = cache or MeshModelCache()
 
-    def _table_top_starts(self, model: MeshModel, mesh: trimesh.Trimesh, data: Mat) -> Mat:
+    def _table_top_starts(self, model: MeshModel, data: Mat) -> Mat:
         """T_object_base for each resting orientation x yaw, placed on the cloud: centred in
         x-y on it and with the mesh's top at the cloud's top."""
         top = np.percentile(data[:, 2], 98)
@@ -100,7 +100,7 @@ class ClassicalPoseEstimator:
         for R_rest in model.rest_rotations:
             for k in range(YAW_STEPS):
                 R = _rot_z(2 * np.pi * k / YAW_STEPS) @ R_rest
-                v = mesh.vertices @ R.T
+                v = model.hull @ R.T  # the hull has the mesh's extremes
                 t = np.empty(3)
                 t[:2] = centre_xy - (v[:, :2].min(0) + v[:, :2].max(0)) / 2
                 t[2] = top - v[:, 2].max()
@@ -175,7 +175,7 @@ class ClassicalPoseEstimator:
                     "searched globally"
                 )
         if prior is None or reason:
-            found = self._search(self._table_top_starts(model, mesh, view.data), view)
+            found = self._search(self._table_top_starts(model, view.data), view)
         T_bo = found.T_bo
         if prior is not None:
             # Of the symmetric twins, report the one nearest the prior.
