@@ -111,6 +111,15 @@ class CriticalSegment(Strict):
     velocity: float = Field(gt=0.0, le=0.2, description="m/s descent before contact")
 
 
+class Spiral(Strict):
+    """The spiral-search fallback: press lightly and spiral until the part drops in."""
+
+    force: float = Field(gt=0.0, le=70.0, description="N along -z: low, or friction drags")
+    pitch: float = Field(gt=0.0, le=0.01, description="m between turns: <= 2x the clearance")
+    max_radius: float = Field(gt=0.0, le=0.02, description="m: the pose uncertainty")
+    speed: float = Field(gt=0.0, le=0.05, description="m/s along the spiral")
+
+
 class PushDown(Strict):
     force: float = Field(gt=0.0, le=70.0, description="N, the demonstration's press force")
     duration: float = Field(1.0, gt=0.0, le=10.0, description="s at the force")
@@ -139,6 +148,7 @@ class TaskSpec(Strict):
     demonstration: Demonstration
     waypoints: dict[str, Waypoint] = Field(default_factory=dict)
     critical_segment: CriticalSegment
+    spiral: Spiral
     push_down: PushDown
 
     @model_validator(mode="after")

@@ -92,3 +92,22 @@ def test_contact_guard_halts_its_child_and_the_robot_holds(tmp_path: Path) -> No
     for _ in range(15):
         cell.step()
     assert np.linalg.norm(cell.state().wrench[:3]) < 10.0
+
+
+def test_both_mppe_trees_validate_against_their_tasks_and_not_across() -> None:
+    def validate(tree: str, task_name: str) -> subprocess.CompletedProcess[str]:
+        return subprocess.run(
+            [CRUX, "validate", f"trees/{tree}", "--task", task_name],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            timeout=60,
+            check=False,
+        )
+
+    assert validate("lego_stack_mppe.yaml", "lego_stack").returncode == 0
+    assert validate("peg_insert_mppe.yaml", "peg_in_hole").returncode == 0
+    # The Lego waypoints are relative to the bricks: the peg tree rejects them at load time.
+    crossed = validate("peg_insert_mppe.yaml", "lego_stack")
+    assert crossed.returncode == 2
+    assert "waypoint is relative to 'brick' but the object is 'peg'" in crossed.stderr

@@ -37,6 +37,7 @@ critical_segment:
   max_steps: 60
   action_bounds: {translation: 0.002, rotation: 0.02}
   velocity: 0.01
+spiral: {force: 8.0, pitch: 0.0005, max_radius: 0.003, speed: 0.005}  # studs have lead-in domes
 push_down:
   force: 15.0  # the demonstration's press force (demo/summary.json: press_force)
   duration: 1.0

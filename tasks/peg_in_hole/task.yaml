@@ -37,6 +37,7 @@ critical_segment:
   max_steps: 60
   action_bounds: {translation: 0.002, rotation: 0.02}
   velocity: 0.01
+spiral: {force: 3.0, pitch: 0.00015, max_radius: 0.0015, speed: 0.002}  # 0.1 mm clearance, no chamfer
 push_down:
   force: 10.0
   duration: 1.0

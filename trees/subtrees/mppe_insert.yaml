@@ -29,7 +29,10 @@ root:
                 target: "${params.target}"
                 held: "${params.held}"
                 waypoint: "${params.insert}"
-                force: "${task.critical_segment.insert_force}"
+                force: "${task.spiral.force}"
+                pitch: "${task.spiral.pitch}"
+                max_radius: "${task.spiral.max_radius}"
+                speed: "${task.spiral.speed}"
       - push_down: {force: "${task.push_down.force}", duration: "${task.push_down.duration}"}
       - release: {name: let_go}
       - retreat: {name: back_off, height: 0.08}
