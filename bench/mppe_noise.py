@@ -9,6 +9,12 @@ Each (task, level, seed) batch is one `crux eval` run folder under `--out`; tria
 batch uses seed + i, so batches with disjoint seed ranges add up (the second command above
 brings each cell to 100 trials) and a finished batch is skipped when rerun. `--summarise`
 merges every batch into one table (markdown, for bench/RESULTS.md) and `noise_sweep.png`.
+Others edit the working tree while a sweep runs and every batch spawns fresh workers that
+import the code then: run it from an export of one commit and say which in RESULTS.md:
+
+    git archive HEAD | tar -x -C /tmp/src && cd /tmp/src && PYTHONPATH=$PWD MUJOCO_GL=egl \
+        /work/main/.venv/bin/python bench/mppe_noise.py --out /work/main/runs/mppe_noise-$COMMIT
+
 Noise level L means Gaussian noise with sigma L mm per translation axis and L degrees per
 rotation axis (rotation vector, base frame).
 """

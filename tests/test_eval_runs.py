@@ -83,6 +83,17 @@ def test_each_trial_seeds_perception_from_its_own_seed(tree: str) -> None:
     assert seed_of[0] != 3  # its own stream, not the scene generator's seed
 
 
+def test_a_tree_success_that_ground_truth_denies_is_reported(tmp_path: Path) -> None:
+    liar = tmp_path / "liar.yaml"
+    liar.write_text("root:\n  succeed: {name: claims_done}\n")
+    doc = evaluate(Evaluation(TrialSpec(tree=str(liar), task=TASK, seed=0), trials=1), tmp_path)
+    row = doc["rows"][0]
+    assert row["outcome"] == "success" and not row["success"] and row["failed_node"] is None
+    cause = "tree SUCCESS but ground truth: not on the goal"
+    assert doc["summary"]["failure_causes"] == {cause: 1}
+    assert cause in (tmp_path / "report.md").read_text()
+
+
 def test_a_crashing_trial_is_an_error_row(tree: str) -> None:
     spec = TrialSpec(tree=tree, task=TASK, seed=0, overrides={"scene": {"name": "nowhere"}})
     row = run_trial(spec)

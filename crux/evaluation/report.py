@@ -41,17 +41,26 @@ def _stats(values: list[float]) -> dict[str, float | None]:
     }
 
 
+def failure_cause(row: dict[str, Any]) -> str | None:
+    """Why a trial did not succeed: the tree's failing node and reason, or, when the tree
+    reported SUCCESS, what ground truth says instead; None for a real success."""
+    if row["success"]:
+        return None
+    if row["outcome"] == "success":
+        state = "partial (on the goal, not seated)" if row["partial"] else "not on the goal"
+        return f"tree SUCCESS but ground truth: {state}"
+    if row["failed_node"]:
+        return f"{row['failed_node']}: {row['failure_reason']}"
+    return row["failure_reason"] or row["outcome"]
+
+
 def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
     """Success and partial-success rates (with intervals), force, time, failure causes."""
     n = len(rows)
     ok = sum(r["success"] for r in rows)
     part = sum(r["partial"] for r in rows)
     either = sum(r["success"] or r["partial"] for r in rows)
-    causes = Counter(
-        f"{r['failed_node']}: {r['failure_reason']}" if r["failed_node"] else r["failure_reason"]
-        for r in rows
-        if r["outcome"] != "success" and (r["failed_node"] or r["failure_reason"])
-    )
+    causes = Counter(cause for r in rows if (cause := failure_cause(r)))
     return {
         "trials": n,
         "success": ok,
@@ -164,8 +173,7 @@ def write_report(doc: dict[str, Any], plots: list[str], run_dir: Path) -> Path:
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in doc["rows"]:
-        why = f"{r['failed_node']}: {r['failure_reason']}" if r["failed_node"] else (
-            r["failure_reason"] or "")  # fmt: skip
+        why = failure_cause(r) or ""
         lines.append(
             f"| {r['index']} | {r['seed']} | {r['outcome']} | {'yes' if r['success'] else 'no'} "
             f"| {'yes' if r['partial'] else 'no'} | {_num(r['xy_error_mm'])} "
