@@ -1,0 +1,210 @@
+"""Leaves and the `record` decorator of the autonomous data-collection trees.
+
+A collection tree is one episode: `reset_scene` (fixture state, fixture poses on the
+blackboard), `draw_grasp_offset` (ds_grasp), the demonstration replayed by the MP & PE leaves
+(`approach_offset` shifts the grasp by ds_grasp), then `record: {child: explore_insert}`.
+`crux collect` runs it once per episode. The run's shared resources (`context.resources`)
+carry what the collector provides: `reset_scene` (a callable returning the fixture poses by
+object name; the sim resets the cell, hardware would reverse the demonstration), `rng` (the
+episode's generator) and `episodes` (the list `record` appends finished episodes to).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import numpy as np
+import py_trees
+from py_trees.behaviour import Behaviour
+from py_trees.common import Status
+from pydantic import Field
+
+from behaviours.context import RunContext
+from behaviours.leaf import Leaf, LeafConfig, NoParams
+from behaviours.manipulation import Approach, ApproachConfig, MoveLeaf, _frame_matches
+from behaviours.registry import leaf
+from behaviours.skill_leaf import SkillLeaf, nearest_twin, pose_key, score_key
+from skills.explore import Explore, ExploreConfig, Segment
+from skills.learning.dataset import Episode
+from skills.robot import Pose
+from skills.skill import Skill
+from skills.task_spec import Waypoint
+
+
+def ds_key(name: str) -> str:
+    return f"/collect/{name}/ds_grasp"
+
+
+def episode_rng(context: RunContext) -> np.random.Generator:
+    """The episode's generator (set by the collector; a fixed seed when run by hand)."""
+    rng = context.resources.get("rng")
+    if rng is None:
+        rng = context.resources["rng"] = np.random.default_rng(0)
+    return rng
+
+
+@leaf("reset_scene")
+class ResetScene(SkillLeaf[NoParams]):
+    """Back to the fixture state and write the fixture poses as the objects' poses."""
+
+    def update(self) -> Status:
+        reset: Callable[[], dict[str, Pose]] | None = self.context.resources.get("reset_scene")
+        if reset is None:
+            return self.fail("no scene reset in this run (run the tree with `crux collect`)")
+        for name, pose in reset().items():
+            self.write(pose_key(name), pose)
+            self.write(score_key(name), 1.0)
+        return Status.SUCCESS
+
+
+class GraspOffsetConfig(LeafConfig):
+    object: str = Field(min_length=1, description="the part to be grasped")
+    x: float = Field(0.0, ge=0.0, le=0.02, description="dx uniform in +-x, part frame, m")
+    y: float = Field(0.0, ge=0.0, le=0.02, description="dy uniform in +-y, part frame, m")
+    yaw: float = Field(0.0, ge=0.0, le=0.5, description="dyaw uniform in +-yaw, rad")
+
+
+@leaf("draw_grasp_offset")
+class DrawGraspOffset(Leaf[GraspOffsetConfig]):
+    """Draw ds_grasp (dx, dy, dyaw in the part frame) for this episode's grasp."""
+
+    Config = GraspOffsetConfig
+
+    def update(self) -> Status:
+        c = self.config
+        rng = episode_rng(self.context)
+        ds = rng.uniform(-1.0, 1.0, 3) * np.array([c.x, c.y, c.yaw])
+        self.write(ds_key(c.object), ds)
+        return Status.SUCCESS
+
+
+def offset_pose(ds: np.ndarray) -> Pose:
+    return Pose.from_xyz_rpy(np.array([ds[0], ds[1], 0.0]), (0.0, 0.0, float(ds[2])))
+
+
+@leaf("approach_offset")
+class ApproachOffset(Approach):
+    """`approach` to the waypoint shifted by the drawn ds_grasp (part frame)."""
+
+    Config = ApproachConfig
+
+    def begin(self) -> str:
+        c = self.config
+        frame = self.object_pose(c.object)
+        if frame is None:
+            return f"'{c.object}' has not been detected (no pose on the blackboard)"
+        try:
+            ds = self.read(ds_key(c.object))
+        except KeyError:
+            return f"no ds_grasp drawn for '{c.object}' (draw_grasp_offset first)"
+        sym = self.spec.objects[c.object].yaw_symmetry_deg
+        now = self.robot.state().ee_pose
+        place = offset_pose(ds) @ c.waypoint.pose
+        goal = nearest_twin(frame, sym, place, lambda t: t, now)
+        self.skill.start(goal, speed=c.speed, tolerance=c.tolerance)  # type: ignore[union-attr]
+        return ""
+
+
+class ExploreInsertConfig(LeafConfig):
+    target: str = Field(min_length=1, description="the object inserted into")
+    held: str = Field(min_length=1, description="the grasped object")
+    waypoint: Waypoint = Field(description="held object's pose in the target frame, inserted")
+    safe_centre: tuple[float, float, float] = Field(
+        description="held object's position at the sphere centre, target frame (m)"
+    )
+    safe_radius: float = Field(gt=0.0, le=0.5, description="m")
+    epsilon: float = Field(gt=0.0, le=0.01, description="m of the TCP to its goal: success")
+    p: float = Field(0.8, ge=0.0, le=1.0, description="probability of a random action")
+    velocity: float = Field(0.01, gt=0.0, le=0.2, description="greedy speed, m/s")
+    translation_bound: float = Field(0.002, gt=0.0, le=0.05, description="m per step at |a|=1")
+    rotation_bound: float = Field(0.02, gt=0.0, le=0.5, description="rad per step at |a|=1")
+    max_steps: int = Field(150, gt=0, le=10_000, description="truncation")
+    success_reward: float = Field(10.0, gt=0.0)
+    force_threshold: float = Field(3.0, gt=0.0, le=100.0, description="N: contact")
+    insert_force: float = Field(15.0, gt=0.0, le=70.0, description="N pressed at a_z = -1")
+    crop_px: int = Field(64, ge=8, le=448, description="side of the stored wrist crop, px")
+
+
+@leaf("explore_insert")
+class ExploreInsert(MoveLeaf):
+    """pi_explore over the critical segment: SUCCESS on reaching the goal, FAILURE truncated."""
+
+    Config = ExploreInsertConfig
+
+    def make(self) -> Skill:
+        return Explore(self.robot)
+
+    def begin(self) -> str:
+        c = self.config
+        _frame_matches(c.target, c.waypoint, "the target")
+        goal = self.held_goal(c.target, c.held, c.waypoint)
+        if isinstance(goal, str):
+            return goal
+        centre = Waypoint(frame=c.target, p=c.safe_centre, q=c.waypoint.q)
+        safe = self.held_goal(c.target, c.held, centre)
+        assert not isinstance(safe, str)  # same target and held object as the goal
+        frame = self.object_pose(c.target)
+        assert frame is not None
+        try:
+            ds = np.asarray(self.read(ds_key(c.held)), float)
+        except KeyError:
+            ds = np.zeros(3)
+        period = self.robot.period
+        config = ExploreConfig(
+            p=c.p,
+            velocity=c.velocity,
+            max_speed=c.translation_bound / period,
+            max_yaw_rate=c.rotation_bound / period,
+            safe_radius=c.safe_radius,
+            epsilon=c.epsilon,
+            success_reward=c.success_reward,
+            max_steps=c.max_steps,
+            contact_force=c.force_threshold,
+            press_force=c.insert_force,
+            crop_px=c.crop_px,
+        )
+        segment = Segment(goal, safe.p, frame.apply(np.array(c.safe_centre)), ds)
+        self.skill.start(segment, config, episode_rng(self.context))  # type: ignore[union-attr]
+        return ""
+
+    def episode(self) -> Episode | None:
+        return self.skill.episode() if isinstance(self.skill, Explore) else None
+
+
+def recordables(node: Behaviour) -> Iterator[ExploreInsert]:
+    if isinstance(node, ExploreInsert):
+        yield node
+    for child in node.children:
+        yield from recordables(child)
+
+
+class Record(py_trees.decorators.Decorator):
+    """Pass the child's status through; when it ends, append its episode to the dataset.
+
+    Only episodes that ended on their own (terminated or truncated) are recorded; a halted
+    child (a guard fired, a timeout) has no complete episode and records nothing.
+    """
+
+    def __init__(self, name: str, child: Behaviour, context: RunContext):
+        super().__init__(name=name, child=child)
+        self.context = context
+
+    def tick(self) -> Iterator[Behaviour]:
+        if self.status != Status.RUNNING:
+            self.initialise()
+        yield from self.decorated.tick()
+        status = self.decorated.status
+        if status in (Status.SUCCESS, Status.FAILURE):
+            sink: list[Any] = self.context.resources.setdefault("episodes", [])
+            for node in recordables(self.decorated):
+                episode = node.episode()
+                if episode is not None:
+                    sink.append(episode)
+            self.stop(status)
+        self.status = status
+        yield self
+
+    def update(self) -> Status:
+        """Abstract in py_trees; unused, since `tick` decides."""
+        return self.decorated.status

@@ -1,0 +1,218 @@
+"""Autonomous data collection: run a collection tree once per episode, append to a dataset.
+
+Each worker owns one simulated cell (fixture mode: the pick part at its fixture pose) and the
+compiled tree; an episode is one run of the tree with a fresh blackboard and the episode's
+seed (which seeds the scene reset, ds_grasp and pi_explore). The `reset_scene` leaf calls the
+worker's reset: the cell back to the fixture state, and the fixture poses (known by
+construction of the fixture, as the demonstration's poses are on hardware) written for the
+replay. Workers are spawned processes; the parent is the only writer of the dataset, so an
+episode is committed (fsync'd and renamed, `skills.learning.dataset`) the moment it arrives.
+A run that ends without a recorded episode (the replay failed: a missed grasp) is counted
+as aborted and its seed skipped. Resume: committed seeds are never rerun; new seeds continue
+after the largest committed one.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import time
+from collections.abc import Callable, Iterator
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from behaviours.context import RunContext
+from crux.compiler import compile_tree
+from crux.problems import Problems, TreeInvalid
+from crux.runner import Runner
+from crux.task import load_task
+from skills.learning.dataset import DatasetWriter, Episode
+
+
+@dataclass(frozen=True)
+class CollectSpec:
+    """What a worker needs (plain data, picklable)."""
+
+    tree: str
+    task: str
+    params: dict[str, Any] = field(default_factory=dict)
+    max_ticks: int = 3000  # per episode run: replay + exploration stay far below
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    seed: int
+    episode: Episode | None
+    reason: str  # why no episode was recorded ("" when one was)
+    wall_s: float
+
+
+class EpisodeRunner:
+    """One simulated cell and the compiled collection tree, reused across episodes."""
+
+    def __init__(self, spec: CollectSpec) -> None:
+        from sim.scenes import make_scene  # the simulator only where episodes run
+        from sim.sim_robot import SimRobot
+
+        problems = Problems()
+        task, _ = load_task(spec.task, problems)
+        if task is None:
+            raise TreeInvalid(list(problems))
+        scene_spec = task.get("scene") or {}
+        if not scene_spec.get("name"):
+            raise ValueError(f"task {spec.task} has no simulated scene to collect in")
+        scene = make_scene(scene_spec["name"], **dict(scene_spec.get("config") or {}))
+        self.robot = SimRobot(scene, seed=0, fixture=True)
+        self.objects = list(task["objects"])
+        self.context = RunContext(robot=self.robot, task=task)
+        self.tree = compile_tree(
+            spec.tree, task=task, task_file=spec.task, params=spec.params, context=self.context
+        )
+        self.max_ticks = spec.max_ticks
+        self._seed = 0
+
+    def _reset(self) -> dict[str, Any]:
+        self.robot.reset(self._seed)
+        truth = self.robot.ground_truth
+        return {name: truth.object_pose(name) for name in self.objects}
+
+    def run(self, seed: int) -> EpisodeResult:
+        started = time.perf_counter()
+        self._seed = seed
+        resources = self.context.resources
+        resources.update(rng=np.random.default_rng(seed), reset_scene=self._reset, episodes=[])
+        result = Runner(self.tree, max_ticks=self.max_ticks).run()
+        recorded: list[Episode] = resources["episodes"]
+        wall = time.perf_counter() - started
+        if not recorded:
+            why = result.failure.reason if result.failure else result.outcome.value
+            where = f"{result.failure.path}: " if result.failure else ""
+            return EpisodeResult(seed, None, f"{where}{why}", wall)
+        episode = recorded[-1]
+        episode.attrs.update(seed=seed, wall_s=round(wall, 4))
+        return EpisodeResult(seed, episode, "", wall)
+
+    def close(self) -> None:
+        self.robot.close()
+
+
+_WORKER: EpisodeRunner | None = None
+
+
+def _init_worker(spec: CollectSpec) -> None:
+    global _WORKER
+    _WORKER = EpisodeRunner(spec)
+
+
+def _run_in_worker(seed: int) -> EpisodeResult:
+    assert _WORKER is not None
+    return _WORKER.run(seed)
+
+
+@dataclass
+class Progress:
+    """Live counters of one collection run (this session's and the dataset's)."""
+
+    target: int
+    episodes: int = 0  # committed, in the dataset
+    successes: int = 0
+    datapoints: int = 0
+    aborted: int = 0
+    session_episodes: int = 0
+    started: float = field(default_factory=time.monotonic)
+    last_reason: str = ""
+
+    @property
+    def elapsed(self) -> float:
+        return time.monotonic() - self.started
+
+    @property
+    def success_rate(self) -> float:
+        return self.successes / self.episodes if self.episodes else 0.0
+
+    @property
+    def eta(self) -> float | None:
+        if not self.session_episodes:
+            return None
+        return self.elapsed / self.session_episodes * max(0, self.target - self.episodes)
+
+
+def _results(
+    spec: CollectSpec, seeds: Iterator[int], workers: int, wanted: Callable[[], int]
+) -> Iterator[EpisodeResult]:
+    """Episode results as they finish, keeping `workers` runs in flight while more are wanted."""
+    if workers == 1:
+        runner = EpisodeRunner(spec)
+        try:
+            while wanted() > 0:
+                yield runner.run(next(seeds))
+        finally:
+            runner.close()
+        return
+    spawn = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(workers, mp_context=spawn, initializer=_init_worker,
+                             initargs=(spec,)) as pool:  # fmt: skip
+        flying: set[Future[EpisodeResult]] = set()
+        while True:
+            while len(flying) < min(workers, wanted()):  # never more in flight than wanted
+                flying.add(pool.submit(_run_in_worker, next(seeds)))
+            if not flying:
+                return
+            finished, flying = wait(flying, return_when=FIRST_COMPLETED)
+            for future in finished:
+                yield future.result()
+
+
+def collect(
+    spec: CollectSpec,
+    out: Path,
+    episodes: int,
+    *,
+    workers: int = 1,
+    resume: bool = False,
+    first_seed: int = 0,
+    on_progress: Callable[[Progress], None] | None = None,
+) -> Progress:
+    """Collect until the dataset at `out` holds `episodes` episodes; see module docstring."""
+    out = Path(out)
+    exists = (out / "data" / "metadata.json").exists()
+    if exists and not resume:
+        raise FileExistsError(f"{out} already holds a dataset: pass --resume to continue it")
+    writer = DatasetWriter.open(out) if exists else None
+    done = writer.episodes if writer is not None else []
+    progress = Progress(
+        target=episodes,
+        episodes=len(done),
+        successes=sum(bool(e.get("success")) for e in done),
+        datapoints=sum(int(e["total_steps"]) for e in done),
+    )
+    start = max((int(e["seed"]) for e in done), default=first_seed - 1) + 1
+    seeds = iter(range(start, start + 10**9))
+    max_aborted = max(10, episodes)
+
+    def wanted() -> int:
+        return episodes - progress.episodes
+
+    for result in _results(spec, seeds, workers, wanted):
+        if result.episode is None:
+            progress.aborted += 1
+            progress.last_reason = f"seed {result.seed}: {result.reason}"
+            if progress.aborted > max_aborted:
+                raise RuntimeError(f"{progress.aborted} runs recorded nothing; last: "
+                                   f"{progress.last_reason}")  # fmt: skip
+        elif progress.episodes < episodes:
+            if writer is None:
+                crop = int(result.episode.observations["wrist"].shape[1])
+                extra = {"tree": spec.tree, "task": spec.task, "params": spec.params}
+                writer = DatasetWriter.create(out, crop, f"crux/{out.name}-v0", extra)
+            writer.append(result.episode)
+            progress.episodes += 1
+            progress.session_episodes += 1
+            progress.successes += int(result.episode.success)
+            progress.datapoints += result.episode.steps
+        if on_progress is not None:
+            on_progress(progress)
+    return progress

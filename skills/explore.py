@@ -1,0 +1,209 @@
+"""pi_explore: the paper's mixed greedy-random exploration of the critical segment.
+
+Each tick (15 Hz): with probability `p` a uniform random action a ~ U([-1, 1]^4), otherwise
+the greedy action towards the goal g = s_g + ds_grasp at speed `velocity` (never overshooting
+it within one period; yaw turned towards the goal's). Safety filter: when the TCP is farther
+than `safe_radius` from the safe-sphere centre, the action becomes `velocity` straight back
+towards the centre; the impedance target is also kept inside the sphere, so the TCP leaves
+it by at most the controller's tracking error. Sparse reward R * 1(||s - g|| <= eps), which
+terminates; truncation after `max_steps`. Actions go through the deployment mapping
+(`skills.insert_action`), so the data matches what the learned insert will command.
+
+Observations (no absolute pose: the policy is local): a crop of the wrist image around the
+critical region (the safe sphere projected into the image), F/T, controller error, TCP
+twist, previous action. Infos: the TCP relative to the goal (dx, dy, dz, dyaw) and to the
+safe centre, ds_grasp, contact flags, whether the safety filter acted.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+from pydantic import BaseModel, ConfigDict, Field
+
+from skills.insert_action import insert_command, move_target
+from skills.learning.dataset import FT_LIMIT, Episode
+from skills.robot import Pose, RGBDFrame, Robot, RobotState
+from skills.skill import RUNNING, Result, Skill, failure, success
+
+
+class ExploreConfig(BaseModel):
+    """pi_explore's parameters (SI units); the task spec's critical segment supplies most."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    p: float = Field(0.8, ge=0.0, le=1.0, description="probability of a random action")
+    velocity: float = Field(0.01, gt=0.0, le=0.2, description="greedy / pull-back speed, m/s")
+    max_speed: float = Field(0.03, gt=0.0, le=0.5, description="m/s at |a| = 1")
+    max_yaw_rate: float = Field(0.3, gt=0.0, le=5.0, description="rad/s at |a| = 1")
+    safe_radius: float = Field(0.02, gt=0.0, le=0.5, description="m")
+    epsilon: float = Field(0.0005, gt=0.0, le=0.01, description="m to the goal: success")
+    success_reward: float = Field(10.0, gt=0.0)
+    max_steps: int = Field(150, gt=0, le=10_000, description="truncation")
+    contact_force: float = Field(3.0, gt=0.0, le=100.0, description="|F_z| that latches force")
+    press_force: float = Field(15.0, gt=0.0, le=70.0, description="N along -z at a_z = -1")
+    crop_px: int = Field(64, ge=8, le=448, description="side of the stored wrist crop")
+
+
+@dataclass
+class Segment:
+    """Where the segment is: the TCP goal, the safe centre (TCP space) and the image centre."""
+
+    goal: Pose  # s_g + ds_grasp, TCP
+    safe_centre: NDArray  # TCP position the sphere is centred on, base frame
+    region: NDArray  # world point the wrist crop is centred on (the target's critical region)
+    ds_grasp: NDArray = field(default_factory=lambda: np.zeros(3))  # dx, dy (m), dyaw (rad)
+
+
+def wrap(angle: float) -> float:
+    return float((angle + np.pi) % (2 * np.pi) - np.pi)
+
+
+def crop_region(frame: RGBDFrame, centre: NDArray, radius: float, px: int) -> NDArray[np.uint8]:
+    """The square of the image that shows a sphere of `radius` at `centre`, resized to px."""
+    pc = frame.camera_pose.inv().apply(centre)
+    h, w = frame.rgb.shape[:2]
+    z = max(float(pc[2]), 1e-3)
+    u = frame.K[0, 0] * pc[0] / z + frame.K[0, 2]
+    v = frame.K[1, 1] * pc[1] / z + frame.K[1, 2]
+    half = int(np.clip(radius * frame.K[0, 0] / z, 4, min(h, w) // 2))
+    u0 = int(np.clip(round(u) - half, 0, w - 2 * half))
+    v0 = int(np.clip(round(v) - half, 0, h - 2 * half))
+    patch = frame.rgb[v0 : v0 + 2 * half, u0 : u0 + 2 * half]
+    return cv2.resize(patch, (px, px), interpolation=cv2.INTER_AREA)
+
+
+class Explore(Skill):
+    """pi_explore for one episode (see module docstring); `episode()` once it has ended."""
+
+    def __init__(self, robot: Robot) -> None:
+        super().__init__(robot)
+        self._done = False
+
+    def start(self, segment: Segment, config: ExploreConfig, rng: np.random.Generator) -> None:
+        self.seg = segment
+        self.cfg = config
+        self.rng = rng
+        self._target = self.robot.state().ee_pose
+        self._contact = False
+        self._prev = np.zeros(4, np.float32)
+        self._steps = 0
+        self._done = False
+        self._obs: dict[str, list[NDArray]] = {}
+        self._infos: dict[str, list[NDArray]] = {}
+        self._actions: list[NDArray] = []
+        self._rewards: list[float] = []
+        self._terms: list[bool] = []
+        self._truncs: list[bool] = []
+        self._safety = False
+
+    # ---- the policy --------------------------------------------------------------------
+    def greedy(self, state: RobotState) -> NDArray:
+        """v towards the goal (at most the remaining distance per period), yaw towards its yaw."""
+        c, period = self.cfg, self.robot.period
+        d = self.seg.goal.p - state.ee_pose.p
+        dist = float(np.linalg.norm(d))
+        speed = min(c.velocity, dist / period)
+        a = np.zeros(4)
+        if dist > 1e-9:
+            a[:3] = d / dist * speed / c.max_speed
+        dyaw = wrap(self.seg.goal.yaw - state.ee_pose.yaw)
+        a[3] = np.clip(dyaw / (c.max_yaw_rate * period), -1.0, 1.0)
+        return a
+
+    def action(self, state: RobotState) -> tuple[NDArray, bool]:
+        """(action, safety filter acted)."""
+        c = self.cfg
+        out = self.seg.safe_centre - state.ee_pose.p
+        dist = float(np.linalg.norm(out))
+        if dist > c.safe_radius:
+            a = np.zeros(4)
+            a[:3] = out / dist * c.velocity / c.max_speed
+            return a, True
+        if self.rng.random() < c.p:
+            return self.rng.uniform(-1.0, 1.0, 4), False
+        return self.greedy(state), False
+
+    # ---- the episode -------------------------------------------------------------------
+    def tick(self) -> Result:
+        c = self.cfg
+        state = self.robot.state()
+        if self._steps > 0:
+            dist = float(np.linalg.norm(state.ee_pose.p - self.seg.goal.p))
+            reached = dist <= c.epsilon
+            self._rewards.append(c.success_reward if reached else 0.0)
+            self._terms.append(reached)
+            self._truncs.append(self._steps >= c.max_steps and not reached)
+        self._contact = self._contact or abs(state.wrench[2]) > c.contact_force
+        self._observe(state)
+        if self._terms and self._terms[-1]:
+            self._done = True
+            return success(f"reached the goal in {self._steps} steps")
+        if self._truncs and self._truncs[-1]:
+            self._done = True
+            return failure(f"truncated after {self._steps} steps")
+        a, self._safety = self.action(state)
+        a = np.clip(a, -1.0, 1.0).astype(np.float32)
+        target = move_target(self._target, a, self._contact, c, self.robot.period)
+        # Keep the impedance target inside the sphere: a hard bound whatever the action.
+        off = target.p - self.seg.safe_centre
+        n = float(np.linalg.norm(off))
+        if n > c.safe_radius:
+            target = Pose(self.seg.safe_centre + off * (c.safe_radius / n), target.q)
+        self._target = target
+        self.robot.command(insert_command(target, a, self._contact, c.press_force))
+        self._actions.append(a)
+        self._prev = a
+        self._steps += 1
+        return RUNNING
+
+    def _observe(self, state: RobotState) -> None:
+        c, seg = self.cfg, self.seg
+        frame = self.robot.capture("wrist")
+        rel = state.ee_pose.p - seg.goal.p
+        dyaw = wrap(state.ee_pose.yaw - seg.goal.yaw)
+        force = float(np.linalg.norm(state.wrench[:3]))
+        values = {
+            "wrist": crop_region(frame, seg.region, c.safe_radius, c.crop_px),
+            "ft": np.clip(state.wrench, -FT_LIMIT, FT_LIMIT).astype(np.float32),
+            "ctrl_error": np.clip(state.ctrl_error, -1.0, 1.0).astype(np.float32),
+            "ee_velocity": np.clip(state.ee_twist, -10.0, 10.0).astype(np.float32),
+            "prev_action": self._prev.copy(),
+        }
+        infos = {
+            "tcp_rel_goal": np.r_[rel, dyaw].astype(np.float32),
+            "tcp_rel_safe": (state.ee_pose.p - seg.safe_centre).astype(np.float32),
+            "ds_grasp": seg.ds_grasp.astype(np.float32),
+            "in_contact": np.bool_(self._contact),
+            "force_contact": np.bool_(force > c.contact_force),
+            "safety_active": np.bool_(self._safety),
+        }
+        for key, value in values.items():
+            self._obs.setdefault(key, []).append(value)
+        for key, value in infos.items():
+            self._infos.setdefault(key, []).append(value)
+
+    def episode(self) -> Episode | None:
+        """The finished episode (None while running or after a halt)."""
+        if not self._done:
+            return None
+        return Episode(
+            observations={k: np.stack(v) for k, v in self._obs.items()},
+            actions=np.stack(self._actions).astype(np.float32),
+            rewards=np.asarray(self._rewards, np.float64),
+            terminations=np.asarray(self._terms, bool),
+            truncations=np.asarray(self._truncs, bool),
+            infos={k: np.stack(v) for k, v in self._infos.items()},
+            attrs={
+                "success": bool(self._terms[-1]),
+                "ds_grasp": [float(v) for v in self.seg.ds_grasp],
+                "p": self.cfg.p,
+            },
+        )
+
+    def halt(self) -> None:
+        self._done = False  # a preempted episode is not a complete one: never recorded
+        super().halt()

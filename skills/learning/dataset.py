@@ -1,0 +1,228 @@
+"""Minari-compatible HDF5 datasets written one episode at a time, crash-safe.
+
+Layout (a Minari dataset directory, loadable with `minari.load_dataset` or
+`minari.MinariDataset(path / "data")`):
+
+    NAME/data/metadata.json          Minari metadata (spaces, counts, dataset_id) + collection
+    NAME/data/main_data.hdf5         groups `episode_<k>`: HDF5 external links to the shards
+    NAME/data/episodes/<k>.hdf5      one complete episode per file (the source of truth)
+
+Why shards: HDF5 is not crash-safe; a SIGKILL while a group is being written can leave the
+whole file unreadable. Each episode is written to `<k>.hdf5.tmp`, fsync'd and renamed (atomic on
+POSIX), then the small link file and metadata.json are rewritten the same way. A crash at any
+point leaves either the previous or the new consistent state; `DatasetWriter.open` rebuilds the
+link file and the counts from the shards, so a resumed run continues from every completed
+episode. Images are stored raw (`jpeg_encoding: false`, lossless), Gymnasium conventions: T+1
+observations and infos, T actions, rewards, terminations, truncations.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import h5py
+import minari
+import numpy as np
+from minari.serialization import serialize_space
+from numpy.typing import NDArray
+
+SHARDS = "episodes"
+MAIN_FILE = "main_data.hdf5"
+METADATA_FILE = "metadata.json"
+FT_LIMIT = 500.0  # N / Nm bound of the F/T observation space
+
+
+def observation_space(crop_px: int) -> gym.spaces.Dict:
+    """The observation of the critical segment (no absolute pose: the policy is local)."""
+    return gym.spaces.Dict(
+        {
+            "wrist": gym.spaces.Box(0, 255, (crop_px, crop_px, 3), np.uint8),
+            "ft": gym.spaces.Box(-FT_LIMIT, FT_LIMIT, (6,), np.float32),
+            "ctrl_error": gym.spaces.Box(-1.0, 1.0, (6,), np.float32),
+            "ee_velocity": gym.spaces.Box(-10.0, 10.0, (6,), np.float32),
+            "prev_action": gym.spaces.Box(-1.0, 1.0, (4,), np.float32),
+        }
+    )
+
+
+ACTION_SPACE = gym.spaces.Box(-1.0, 1.0, (4,), np.float32)  # x, y, z, yaw in [-1, 1]
+
+
+@dataclass
+class Episode:
+    """One episode in Gymnasium layout; `attrs` are per-episode scalars (seed, ds_grasp...)."""
+
+    observations: dict[str, NDArray]  # each (T+1, ...)
+    actions: NDArray  # (T, 4)
+    rewards: NDArray  # (T,)
+    terminations: NDArray  # (T,) bool
+    truncations: NDArray  # (T,) bool
+    infos: dict[str, NDArray]  # each (T+1, ...)
+    attrs: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def steps(self) -> int:
+        return int(len(self.actions))
+
+    @property
+    def success(self) -> bool:
+        return bool(self.steps and self.terminations[-1])
+
+
+def _fsync_dir(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _replace(tmp: Path, final: Path) -> None:
+    """Make `tmp` durable and move it onto `final` in one atomic step."""
+    with open(tmp, "rb+") as f:
+        os.fsync(f.fileno())
+    os.replace(tmp, final)
+    _fsync_dir(final.parent)
+
+
+def _write_json(path: Path, value: dict[str, Any]) -> None:
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(value, indent=1))
+    _replace(tmp, path)
+
+
+def _shard_name(k: int) -> str:
+    return f"{k:06d}.hdf5"
+
+
+class DatasetWriter:
+    """Appends episodes to a dataset directory; see the module docstring for the guarantees."""
+
+    def __init__(self, root: Path, metadata: dict[str, Any], totals: list[dict[str, Any]]):
+        self.root = Path(root)
+        self.data = self.root / "data"
+        self.shards = self.data / SHARDS
+        self.metadata = metadata
+        self.episodes = totals  # per committed episode: attrs (seed, steps, success, wall_s)
+        self._session_start = time.monotonic()
+        self._time_before = float(metadata.get("collection_time_s", 0.0))
+
+    @classmethod
+    def create(
+        cls, root: Path, crop_px: int, dataset_id: str, extra: dict[str, Any] | None = None
+    ) -> DatasetWriter:
+        """A new, empty dataset at `root`; refuses an existing one (use `open`)."""
+        data = Path(root) / "data"
+        if (data / METADATA_FILE).exists():
+            raise FileExistsError(f"{root} already holds a dataset (resume it instead)")
+        (data / SHARDS).mkdir(parents=True, exist_ok=True)
+        metadata = {
+            "dataset_id": dataset_id,
+            "minari_version": minari.__version__,
+            "data_format": "hdf5",
+            "jpeg_encoding": False,
+            "observation_space": serialize_space(observation_space(crop_px)),
+            "action_space": serialize_space(ACTION_SPACE),
+            "total_episodes": 0,
+            "total_steps": 0,
+            "collection_time_s": 0.0,
+            **(extra or {}),
+        }
+        writer = cls(Path(root), metadata, [])
+        writer._publish()
+        return writer
+
+    @classmethod
+    def open(cls, root: Path) -> DatasetWriter:
+        """An existing dataset, rebuilt from its shards (drops a half-written `.tmp`)."""
+        data = Path(root) / "data"
+        metadata = json.loads((data / METADATA_FILE).read_text())
+        for tmp in data.rglob("*.tmp"):
+            tmp.unlink()
+        totals = []
+        shards = sorted((data / SHARDS).glob("*.hdf5"))
+        for k, shard in enumerate(shards):
+            if shard.name != _shard_name(k):
+                raise ValueError(f"{shard}: episode shards must be numbered 0..N-1")
+            with h5py.File(shard, "r") as f:
+                totals.append(_plain(dict(f.attrs)))
+        writer = cls(Path(root), metadata, totals)
+        writer._publish()
+        return writer
+
+    @property
+    def total_episodes(self) -> int:
+        return len(self.episodes)
+
+    @property
+    def total_steps(self) -> int:
+        return int(sum(e["total_steps"] for e in self.episodes))
+
+    def append(self, episode: Episode) -> int:
+        """Commit one complete episode; returns its id. Durable when this returns."""
+        k = self.total_episodes
+        final = self.shards / _shard_name(k)
+        tmp = final.with_suffix(".hdf5.tmp")
+        attrs = {**episode.attrs, "id": k, "total_steps": episode.steps}
+        with h5py.File(tmp, "w") as f:
+            obs = f.create_group("observations")
+            for key, value in episode.observations.items():
+                obs.create_dataset(key, data=value, chunks=True)
+            f.create_dataset("actions", data=episode.actions.astype(np.float32))
+            f.create_dataset("rewards", data=episode.rewards.astype(np.float64))
+            f.create_dataset("terminations", data=episode.terminations.astype(bool))
+            f.create_dataset("truncations", data=episode.truncations.astype(bool))
+            infos = f.create_group("infos")
+            for key, value in episode.infos.items():
+                infos.create_dataset(key, data=value)
+            f.attrs.update(attrs)
+        _replace(tmp, final)
+        self.episodes.append(_plain(attrs))
+        self._publish()
+        return k
+
+    def _publish(self) -> None:
+        """Rewrite the link file and metadata.json from the committed episodes (atomic)."""
+        main = self.data / MAIN_FILE
+        tmp = main.with_suffix(".hdf5.tmp")
+        with h5py.File(tmp, "w", track_order=True) as f:
+            for k in range(self.total_episodes):
+                f[f"episode_{k}"] = h5py.ExternalLink(f"{SHARDS}/{_shard_name(k)}", "/")
+        _replace(tmp, main)
+        now = time.monotonic() - self._session_start
+        self.metadata.update(
+            total_episodes=self.total_episodes,
+            total_steps=self.total_steps,
+            collection_time_s=round(self._time_before + now, 3),
+        )
+        _write_json(self.data / METADATA_FILE, self.metadata)
+
+
+def _plain(attrs: dict[str, Any]) -> dict[str, Any]:
+    """HDF5 attribute values as JSON-able Python values."""
+    out: dict[str, Any] = {}
+    for key, value in attrs.items():
+        out[key] = value.tolist() if isinstance(value, np.ndarray | np.generic) else value
+    return out
+
+
+def load(root: Path | str) -> minari.MinariDataset:
+    """The dataset at `root` through Minari's own reader."""
+    return minari.MinariDataset(Path(root) / "data")
+
+
+def episode_attrs(root: Path | str) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """(metadata, per-episode attributes) without reading the step data."""
+    data = Path(root) / "data"
+    metadata = json.loads((data / METADATA_FILE).read_text())
+    attrs = []
+    with h5py.File(data / MAIN_FILE, "r") as f:
+        for k in range(int(metadata["total_episodes"])):
+            attrs.append(_plain(dict(f[f"episode_{k}"].attrs)))
+    return metadata, attrs

@@ -1,0 +1,46 @@
+# Autonomous data collection for the peg insert (one episode; `crux collect` repeats it):
+# back to the fixture, replay the demonstration with a randomised grasp offset, then explore
+# the critical segment under `record`. Run: crux collect trees/peg_insert_collect.yaml ...
+tree: peg_insert_collect
+description: One collection episode - fixture reset, demonstration replay, pi_explore recorded.
+params:
+  p: {default: 0.8, description: probability of a random action}
+  max_steps: {default: 150, description: truncation (10 s at 15 Hz)}
+root:
+  sequence:
+    name: episode
+    children:
+      - reset_scene: {name: reset}
+      - draw_grasp_offset: {name: ds_grasp, object: peg, x: 0.001, y: 0.001, yaw: 0.0}
+      - release: {name: open}
+      - approach_offset: {name: pregrasp, object: peg, waypoint: "${task.waypoints.pregrasp}"}
+      - approach_offset:
+          name: descend
+          object: peg
+          waypoint: "${task.waypoints.grasp}"
+          speed: 0.03
+      - grasp: {name: close, object: peg, force: 70.0}
+      - retreat: {name: lift, height: 0.08}
+      - transport:
+          name: to_preinsert
+          target: hole
+          held: peg
+          waypoint: "${task.waypoints.preinsert}"
+      - record:
+          name: record
+          child:
+            explore_insert:
+              name: explore
+              target: hole
+              held: peg
+              waypoint: "${task.waypoints.insert}"
+              safe_centre: "${task.critical_segment.safe_sphere.centre}"
+              safe_radius: "${task.critical_segment.safe_sphere.radius}"
+              epsilon: "${task.critical_segment.success_epsilon}"
+              velocity: "${task.critical_segment.velocity}"
+              translation_bound: "${task.critical_segment.action_bounds.translation}"
+              rotation_bound: "${task.critical_segment.action_bounds.rotation}"
+              force_threshold: "${task.critical_segment.force_threshold}"
+              insert_force: "${task.critical_segment.insert_force}"
+              p: "${params.p}"
+              max_steps: "${params.max_steps}"
