@@ -2,22 +2,25 @@
 
 import typer
 
-from crux.commands import demo, perception, sim
+from crux.commands import demo, perception, sim, trace
 from crux.commands.eval import eval_command
 from crux.commands.run import run
 from crux.commands.schema import schema
 from crux.commands.show import show
 from crux.commands.validate import validate
+from crux.commands.view import view
 
 app = typer.Typer(no_args_is_help=True, add_completion=False, help=__doc__)
 app.command()(validate)
 app.command()(run)
 app.command()(show)
 app.command()(schema)
+app.command()(view)
 app.command(name="eval")(eval_command)
 app.add_typer(sim.app, name="sim")
 app.add_typer(perception.app, name="perception")
 app.add_typer(demo.app, name="demo")
+app.add_typer(trace.app, name="trace")
 
 
 @app.callback()

@@ -5,6 +5,7 @@ from __future__ import annotations
 import logging
 import signal
 import sys
+import time
 from pathlib import Path
 from types import FrameType
 from typing import Annotated
@@ -16,8 +17,14 @@ from rich.table import Table
 
 from behaviours.context import RunContext
 from crux.commands.loading import ParamOption, TaskOption, load
+from crux.evaluation.campaign import new_run_dir
 from crux.runner import Outcome, Runner, RunResult
 from crux.task import make_sim_robot
+from crux.trace import TraceWriter
+from crux.viewer.server import ViewerServer
+
+RUNS = Path("runs")
+LIVE_GRACE_S = 2.0  # --live: serve this long after the run so open pages fetch the last ticks
 
 
 def run(
@@ -33,6 +40,8 @@ def run(
         bool, typer.Option("--realtime/--fast", help="pace ticks on the wall clock, or not")
     ] = True,
     seed: Annotated[int, typer.Option(help="seed of the simulated scene (tasks with a scene)")] = 0,
+    runs: Annotated[Path, typer.Option(help="trace into RUNS/<time>-<tree>/trace.sqlite")] = RUNS,
+    live: Annotated[bool, typer.Option(help="serve the trace viewer while the tree runs")] = False,
 ) -> None:
     """Run a tree (in the simulated cell when the task has a `scene`); progress on stdout,
     leaf logs on stderr, stats at the end."""
@@ -58,7 +67,14 @@ def run(
             t = runner.context.now()
             out.print(f"t={t:7.2f} s  tick {runner.ticks:5d}  {tip}", markup=False)
 
-    runner = Runner(compiled, rate=rate, max_ticks=max_ticks, realtime=realtime, on_tick=progress)
+    runner = Runner(compiled, rate=rate, max_ticks=max_ticks, realtime=realtime)
+    tracer, viewer = _trace(out, runner, tree, task, runs, live)
+
+    def on_tick(r: Runner) -> None:
+        tracer.record(r)
+        progress(r)
+
+    runner.on_tick = on_tick
 
     def on_sigint(_sig: int, _frame: FrameType | None) -> None:
         runner.interrupt()
@@ -68,9 +84,30 @@ def run(
         result = runner.run()
     finally:
         signal.signal(signal.SIGINT, previous)
+        tracer.close()
+        if viewer is not None:
+            time.sleep(LIVE_GRACE_S)
+            viewer.shutdown()
+            viewer.server_close()
     _summary(out, compiled.name, result)
+    out.print(f"trace: {tracer.path} (crux view {tracer.path.parent})", markup=False)
     sys.stdout.flush()
     raise typer.Exit(result.exit_code)
+
+
+def _trace(
+    out: Console, runner: Runner, tree: Path, task: str | None, runs: Path, live: bool
+) -> tuple[TraceWriter, ViewerServer | None]:
+    """The run's trace writer and, with `--live`, the viewer serving it (URL on stdout)."""
+    meta = {"tree": str(tree), "task": task or ""}
+    tracer = TraceWriter(new_run_dir(str(tree), runs) / "trace.sqlite", runner, meta=meta)
+    if not live:
+        return tracer, None
+    viewer = ViewerServer(tracer.path, live=True)
+    viewer.start()
+    out.print(f"live viewer: {viewer.url}", markup=False)
+    sys.stdout.flush()
+    return tracer, viewer
 
 
 def _summary(out: Console, name: str, result: RunResult) -> None:

@@ -1,0 +1,54 @@
+"""`crux trace summary RUN`: per-node RUNNING time and outcome counts, and every failure."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from crux.viewer.server import resolve_trace
+from crux.viewer.summary import TrialSummary, connect, summarise, trials
+
+app = typer.Typer(no_args_is_help=True, help="Read a run's trace (runs/<id>/trace.sqlite).")
+
+
+@app.command()
+def summary(
+    run: Annotated[Path, typer.Argument(help="run folder (runs/<id>/) or its trace.sqlite")],
+    trial: Annotated[int | None, typer.Option(help="one trial only [default: all]")] = None,
+) -> None:
+    """Per node: time RUNNING, successes, failures; then each failure's node, reason, tick."""
+    trace = resolve_trace(run)
+    if not trace.is_file():
+        typer.echo(f"{run}: no trace.sqlite there", err=True)
+        raise typer.Exit(2)
+    out = Console(highlight=False)
+    if not out.is_terminal:
+        out.width = 160  # piped: keep node paths on one line
+    db = connect(trace)
+    try:
+        chosen = trials(db) if trial is None else [trial]
+        if trial is not None and trial not in trials(db):
+            typer.echo(f"{trace}: no trial {trial} (trials: {trials(db)})", err=True)
+            raise typer.Exit(2)
+        for t in chosen:
+            _print(out, summarise(db, t))
+    finally:
+        db.close()
+
+
+def _print(out: Console, s: TrialSummary) -> None:
+    title = f"trial {s.trial}: {s.outcome} after {s.ticks} ticks, t={s.end_time:.2f} s"
+    table = Table(title=title)
+    for column in ("node", "type", "running s", "success", "failure"):
+        left = column in ("node", "type")
+        table.add_column(column, justify="left" if left else "right", no_wrap=left)
+    for n in s.nodes:
+        table.add_row(n.path, n.type, f"{n.running_time:.3f}", str(n.successes), str(n.failures))
+    out.print(table)
+    out.print(f"{len(s.failures)} failure(s)", markup=False)
+    for f in s.failures:
+        out.print(f"  tick {f.tick} (t={f.tree_time:.2f} s): {f.path}: {f.reason}", markup=False)

@@ -1,0 +1,1 @@
+"""The trace viewer: a loopback HTTP server and one static page (no network, no build step)."""
