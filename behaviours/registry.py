@@ -22,6 +22,7 @@ ENTRY_POINT_GROUP = "crux.behaviours"
 # Modules of this repository that define leaves; later issues append theirs.
 PROJECT_MODULES: tuple[str, ...] = (
     "behaviours.basic",
+    "behaviours.collection",
     "behaviours.manipulation",
     "behaviours.perception",
 )
@@ -39,6 +40,7 @@ RESERVED: frozenset[str] = frozenset(
         "repeat",
         "inverter",
         "guard",
+        "record",
         "subtree",
     }
 )

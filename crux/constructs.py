@@ -15,6 +15,7 @@ import py_trees
 from py_trees.behaviour import Behaviour
 from pydantic import BaseModel, ConfigDict, Field, JsonValue
 
+from behaviours.collection import Record
 from behaviours.context import RunContext
 from behaviours.decorators import Guard, Subtree, Timeout
 from behaviours.parallel import Parallel
@@ -169,6 +170,13 @@ CONSTRUCTS: dict[str, Construct] = {
             NoConfig,
             "Tick the condition leaf every tick; the tick it fails, halt the child and fail.",
             lambda n, _c, k, _x: Guard(n, k[0], k[1]),
+        ),
+        Construct(
+            "record",
+            "child",
+            NoConfig,
+            "Record the child's exploration episode into the collection's dataset when it ends.",
+            lambda n, _c, k, x: Record(n, k[0], x),
         ),
         Construct(
             "subtree",
