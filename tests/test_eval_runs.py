@@ -128,6 +128,8 @@ def test_trace_and_video_of_a_small_run(tree: str, tmp_path: Path) -> None:
         "main/work",
         "main/broken",
     ]
+    report = (tmp_path / "report.md").read_text()
+    assert "[video-000.mp4](video-000.mp4)" in report and "[trace.sqlite](trace.sqlite)" in report
     frames = iio.imread(tmp_path / "video-000.mp4")
     # overview 320x240 beside the 224x224 wrist view scaled to 240x240
     assert frames.shape == (ticks, 240, 560, 3)

@@ -164,6 +164,11 @@ def write_report(doc: dict[str, Any], plots: list[str], run_dir: Path) -> Path:
     causes = s["failure_causes"]
     lines += [f"- {n} x {cause}" for cause, n in causes.items()] or ["- none"]
     lines += ["", "## Plots", ""] + [f"![{p}]({p})" for p in plots]
+    recordings = sorted(p.name for p in run_dir.glob("video-*.mp4"))
+    if (run_dir / "trace.sqlite").is_file():
+        recordings.append("trace.sqlite")
+    if recordings:
+        lines += ["", "## Recordings", ""] + [f"- [{name}]({name})" for name in recordings]
     lines += [
         "",
         "## Trials",
