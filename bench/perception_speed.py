@@ -60,7 +60,7 @@ def run_row(
     prior: bool,
 ) -> dict[str, float]:
     obj, seg, rng = scene.target, ColourSegmenter(), np.random.default_rng(seed)
-    errs, times, hits, flagged = [], [], 0, 0
+    errs, times, cpu, hits, flagged = [], [], [], 0, 0
     for k in range(trials):
         view = scene.random_view(seed * 1000 + k, distance=distance)
         masks = seg.segment(view.frame.rgb, obj.prompt)
@@ -68,9 +68,10 @@ def run_row(
             errs.append((np.inf, np.inf))
             continue
         p = _perturbed(view.truth, rng, 3.0, 5.0) if prior else None
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         est = estimator.estimate(view.frame, masks[0], obj.mesh, prior=p)
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
         err = ps.pose_error(est.pose, view.truth, obj.symmetries)
         errs.append(err)
         hits += ps.within(err)
@@ -86,6 +87,8 @@ def run_row(
         "t50": float(np.median(times)),
         "t95": float(np.percentile(times, 95)),
         "tmax": float(np.max(times)),
+        "c50": float(np.median(cpu)),
+        "cmax": float(np.max(cpu)),
     }
 
 
@@ -101,7 +104,7 @@ def run_sim_cell(scene_name: str, obj: str, prompt: str, height: float, trials: 
     mesh = scene.object_mesh(obj)
     syms = [Pose.from_matrix(S) for S in build_mesh_model(mesh).symmetries]
     estimator, seg = ClassicalPoseEstimator(), ColourSegmenter()
-    errs, times, dists = [], [], []
+    errs, times, cpu, dists = [], [], [], []
     for seed in range(trials + 1):
         robot.reset(seed=seed)
         truth = robot.ground_truth.object_pose(obj)
@@ -112,11 +115,12 @@ def run_sim_cell(scene_name: str, obj: str, prompt: str, height: float, trials: 
             robot.step()
         frame = robot.capture("wrist")
         masks = seg.segment(frame.rgb, prompt)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         est = estimator.estimate(frame, masks[0], mesh) if masks else None
         if seed == 0:
             continue  # the first call builds the mesh model
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
         dists.append(np.linalg.norm(frame.camera_pose.p - truth.p))
         errs.append(ps.pose_error(est.pose, truth, syms) if est else (np.inf, np.inf))
     robot.close()
@@ -127,7 +131,8 @@ def run_sim_cell(scene_name: str, obj: str, prompt: str, height: float, trials: 
         f"| {trials} | {hit * 100:.0f} % | {np.median(e[:, 0]) * 1e3:.3f} "
         f"| {np.percentile(e[:, 0], 90) * 1e3:.3f} | {np.degrees(np.median(e[:, 1])):.2f} "
         f"| {np.degrees(np.percentile(e[:, 1], 90)):.2f} | - | {np.median(times):.2f} "
-        f"| {np.percentile(times, 95):.2f} | {np.max(times):.2f} |"
+        f"| {np.percentile(times, 95):.2f} | {np.max(times):.2f} | {np.median(cpu):.2f} "
+        f"| {np.max(cpu):.2f} |"
     )
 
 
@@ -158,9 +163,10 @@ def main() -> None:
     )
     print(
         "| object | adapter | view | prior | trials | within 1 mm & 3.3 deg | median mm | p90 mm "
-        "| median deg | p90 deg | flagged | s/estimate median | p95 | max |"
+        "| median deg | p90 deg | flagged | wall s/estimate median | p95 | max "
+        "| CPU s median | CPU s max |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---" * 16 + "|")
     warmup: dict[str, float] = {}
     for make, other in ((ps.brick, ps.peg), (ps.peg, ps.brick)):
         scene = ps.FineViewScene(make(), other())
@@ -176,7 +182,8 @@ def main() -> None:
                 f"| {scene.target.name} | {adapter} | {distance * 100:.0f} cm "
                 f"| {'3 mm/5 deg' if prior else 'none'} | {trials} | {r['hit'] * 100:.0f} % "
                 f"| {r['mm50']:.3f} | {r['mm90']:.3f} | {r['deg50']:.2f} | {r['deg90']:.2f} "
-                f"| {r['flagged']} | {r['t50']:.2f} | {r['t95']:.2f} | {r['tmax']:.2f} |",
+                f"| {r['flagged']} | {r['t50']:.2f} | {r['t95']:.2f} | {r['tmax']:.2f} "
+                f"| {r['c50']:.2f} | {r['cmax']:.2f} |",
                 flush=True,
             )
     for args_cell in (
