@@ -2,7 +2,8 @@
 
 import typer
 
-from crux.commands import demo, perception, sim, trace
+from crux.commands import data, demo, perception, sim, trace
+from crux.commands.collect import collect_command
 from crux.commands.eval import eval_command
 from crux.commands.run import run
 from crux.commands.schema import schema
@@ -21,6 +22,8 @@ app.add_typer(sim.app, name="sim")
 app.add_typer(perception.app, name="perception")
 app.add_typer(demo.app, name="demo")
 app.add_typer(trace.app, name="trace")
+app.command(name="collect")(collect_command)
+app.add_typer(data.app, name="data")
 
 
 @app.callback()

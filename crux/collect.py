@@ -181,13 +181,15 @@ def collect(
     exists = (out / "data" / "metadata.json").exists()
     if exists and not resume:
         raise FileExistsError(f"{out} already holds a dataset: pass --resume to continue it")
-    writer = DatasetWriter.open(out) if exists else None
+    started = time.monotonic()
+    writer = DatasetWriter.open(out, started) if exists else None
     done = writer.episodes if writer is not None else []
     progress = Progress(
         target=episodes,
         episodes=len(done),
         successes=sum(bool(e.get("success")) for e in done),
         datapoints=sum(int(e["total_steps"]) for e in done),
+        started=started,
     )
     start = max((int(e["seed"]) for e in done), default=first_seed - 1) + 1
     seeds = iter(range(start, start + 10**9))
@@ -207,7 +209,7 @@ def collect(
             if writer is None:
                 crop = int(result.episode.observations["wrist"].shape[1])
                 extra = {"tree": spec.tree, "task": spec.task, "params": spec.params}
-                writer = DatasetWriter.create(out, crop, f"crux/{out.name}-v0", extra)
+                writer = DatasetWriter.create(out, crop, f"crux/{out.name}-v0", extra, started)
             writer.append(result.episode)
             progress.episodes += 1
             progress.session_episodes += 1

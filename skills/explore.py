@@ -102,7 +102,8 @@ class Explore(Skill):
 
     # ---- the policy --------------------------------------------------------------------
     def greedy(self, state: RobotState) -> NDArray:
-        """v towards the goal (at most the remaining distance per period), yaw towards its yaw."""
+        """v towards the goal (at most the remaining distance per period), yaw towards its
+        yaw; in contact, z presses with the full insert force (the demonstration's press)."""
         c, period = self.cfg, self.robot.period
         d = self.seg.goal.p - state.ee_pose.p
         dist = float(np.linalg.norm(d))
@@ -110,6 +111,8 @@ class Explore(Skill):
         a = np.zeros(4)
         if dist > 1e-9:
             a[:3] = d / dist * speed / c.max_speed
+        if self._contact and d[2] < 0.0:
+            a[2] = -1.0  # z is a force axis in contact: press with the full insert force
         dyaw = wrap(self.seg.goal.yaw - state.ee_pose.yaw)
         a[3] = np.clip(dyaw / (c.max_yaw_rate * period), -1.0, 1.0)
         return a
@@ -201,6 +204,7 @@ class Explore(Skill):
                 "success": bool(self._terms[-1]),
                 "ds_grasp": [float(v) for v in self.seg.ds_grasp],
                 "p": self.cfg.p,
+                "safe_radius": self.cfg.safe_radius,
             },
         )
 

@@ -104,18 +104,30 @@ def _shard_name(k: int) -> str:
 class DatasetWriter:
     """Appends episodes to a dataset directory; see the module docstring for the guarantees."""
 
-    def __init__(self, root: Path, metadata: dict[str, Any], totals: list[dict[str, Any]]):
+    def __init__(
+        self,
+        root: Path,
+        metadata: dict[str, Any],
+        totals: list[dict[str, Any]],
+        started: float | None = None,
+    ):
+        """`started`: time.monotonic() when this session began (collection time counts from)."""
         self.root = Path(root)
         self.data = self.root / "data"
         self.shards = self.data / SHARDS
         self.metadata = metadata
         self.episodes = totals  # per committed episode: attrs (seed, steps, success, wall_s)
-        self._session_start = time.monotonic()
+        self._session_start = time.monotonic() if started is None else started
         self._time_before = float(metadata.get("collection_time_s", 0.0))
 
     @classmethod
     def create(
-        cls, root: Path, crop_px: int, dataset_id: str, extra: dict[str, Any] | None = None
+        cls,
+        root: Path,
+        crop_px: int,
+        dataset_id: str,
+        extra: dict[str, Any] | None = None,
+        started: float | None = None,
     ) -> DatasetWriter:
         """A new, empty dataset at `root`; refuses an existing one (use `open`)."""
         data = Path(root) / "data"
@@ -134,12 +146,12 @@ class DatasetWriter:
             "collection_time_s": 0.0,
             **(extra or {}),
         }
-        writer = cls(Path(root), metadata, [])
+        writer = cls(Path(root), metadata, [], started)
         writer._publish()
         return writer
 
     @classmethod
-    def open(cls, root: Path) -> DatasetWriter:
+    def open(cls, root: Path, started: float | None = None) -> DatasetWriter:
         """An existing dataset, rebuilt from its shards (drops a half-written `.tmp`)."""
         data = Path(root) / "data"
         metadata = json.loads((data / METADATA_FILE).read_text())
@@ -152,7 +164,7 @@ class DatasetWriter:
                 raise ValueError(f"{shard}: episode shards must be numbered 0..N-1")
             with h5py.File(shard, "r") as f:
                 totals.append(_plain(dict(f.attrs)))
-        writer = cls(Path(root), metadata, totals)
+        writer = cls(Path(root), metadata, totals, started)
         writer._publish()
         return writer
 

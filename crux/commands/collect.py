@@ -1,0 +1,80 @@
+"""`crux collect TREE --episodes N --out data/NAME`: autonomous data collection in sim."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+from crux.collect import CollectSpec, collect
+from crux.collect import Progress as Counters
+from crux.commands.loading import EXIT_INVALID, ParamOption, parse_params, report
+from crux.problems import TreeInvalid
+from crux.task import task_path
+
+
+def _line(c: Counters) -> str:
+    eta = "?" if c.eta is None else f"{c.eta:.0f} s"
+    return (
+        f"episodes {c.episodes}/{c.target}  success {c.success_rate:.0%}  "
+        f"datapoints {c.datapoints}  aborted {c.aborted}  wall {c.elapsed:.1f} s  ETA {eta}"
+    )
+
+
+def collect_command(
+    tree: Annotated[Path, typer.Argument(help="collection tree file")],
+    episodes: Annotated[int, typer.Option(min=1, help="episodes the dataset must hold")],
+    out: Annotated[Path, typer.Option(help="dataset directory, e.g. data/lego_p08")],
+    task: Annotated[
+        str, typer.Option("--task", "-t", help="task spec, a file or NAME [default: from TREE]")
+    ] = "",
+    workers: Annotated[int, typer.Option(min=1, max=64, help="parallel simulated cells")] = 1,
+    resume: Annotated[bool, typer.Option(help="continue an existing dataset up to N")] = False,
+    seed: Annotated[int, typer.Option(min=0, help="first episode seed of a new dataset")] = 0,
+    param: ParamOption = None,
+) -> None:
+    """Collect exploration episodes of the critical segment into a Minari dataset; every
+    completed episode is on disk the moment it is counted (a crash loses only those in flight)."""
+    if not task:  # lego_stack_collect.yaml -> tasks/lego_stack
+        task = tree.stem.removesuffix("_collect")
+        if not task_path(task).is_file():
+            typer.echo(f"no task spec {task_path(task)} for {tree.name}: pass --task", err=True)
+            raise typer.Exit(EXIT_INVALID)
+    spec = CollectSpec(str(tree), task, parse_params(param))
+    console = Console(highlight=False)
+    try:
+        if console.is_terminal:
+            with Progress(
+                TextColumn("collect"),
+                BarColumn(),
+                MofNCompleteColumn(),
+                TextColumn("{task.fields[line]}"),
+                TimeElapsedColumn(),
+                console=console,
+            ) as bar:
+                job = bar.add_task("collect", total=episodes, line="")
+
+                def show(c: Counters) -> None:
+                    bar.update(job, completed=c.episodes, line=_line(c))
+
+                final = collect(spec, out, episodes, workers=workers, resume=resume,
+                                first_seed=seed, on_progress=show)  # fmt: skip
+        else:
+
+            def show(c: Counters) -> None:
+                console.print(_line(c), markup=False)
+
+            final = collect(spec, out, episodes, workers=workers, resume=resume,
+                            first_seed=seed, on_progress=show)  # fmt: skip
+    except TreeInvalid as err:
+        report(err.problems)
+        raise typer.Exit(EXIT_INVALID) from None
+    except FileExistsError as err:
+        typer.echo(str(err), err=True)
+        raise typer.Exit(EXIT_INVALID) from None
+    console.print(f"done: {_line(final)}", markup=False)
+    if final.last_reason:
+        console.print(f"last aborted run: {final.last_reason}", markup=False)

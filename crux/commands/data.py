@@ -1,0 +1,118 @@
+"""`crux data info|plot DATASET`: the paper's data table and the collection's plots."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any
+
+import h5py
+import numpy as np
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from skills.learning.dataset import MAIN_FILE, episode_attrs
+
+app = typer.Typer(no_args_is_help=True, add_completion=False, help=__doc__)
+
+Dataset = Annotated[Path, typer.Argument(help="dataset directory (crux collect --out)")]
+
+
+def summary(root: Path) -> dict[str, Any]:
+    """The data table's numbers: episodes, failures, datapoints, collection time."""
+    metadata, attrs = episode_attrs(root)
+    steps = np.array([a["total_steps"] for a in attrs], float)
+    successes = sum(bool(a.get("success")) for a in attrs)
+    return {
+        "dataset_id": metadata["dataset_id"],
+        "episodes": len(attrs),
+        "successes": successes,
+        "failures": len(attrs) - successes,
+        "success_rate": successes / len(attrs) if attrs else 0.0,
+        "datapoints": int(steps.sum()),
+        "mean_length": float(steps.mean()) if attrs else 0.0,
+        "collection_time_s": float(metadata.get("collection_time_s", 0.0)),
+        "episode_time_s": float(sum(a.get("wall_s", 0.0) for a in attrs)),
+        "params": metadata.get("params", {}),
+    }
+
+
+def _hms(seconds: float) -> str:
+    m, s = divmod(int(round(seconds)), 60)
+    h, m = divmod(m, 60)
+    return f"{h}:{m:02d}:{s:02d}"
+
+
+@app.command()
+def info(dataset: Dataset) -> None:
+    """Episodes, failures, datapoints and collection time (the paper's data table)."""
+    s = summary(dataset)
+    table = Table(title=f"{s['dataset_id']} ({dataset})")
+    for column in ("episodes", "successes", "failures", "datapoints", "mean length", "time"):
+        table.add_column(column, justify="right")
+    table.add_row(
+        str(s["episodes"]),
+        f"{s['successes']} ({s['success_rate']:.0%})",
+        str(s["failures"]),
+        str(s["datapoints"]),
+        f"{s['mean_length']:.1f}",
+        _hms(s["collection_time_s"]),
+    )
+    console = Console(highlight=False)
+    if not console.is_terminal:
+        console.width = 120
+    console.print(table)
+    if s["params"]:
+        console.print(f"tree params: {s['params']}", markup=False)
+
+
+def _positions(root: Path) -> np.ndarray:
+    """Every recorded TCP position relative to the safe-sphere centre, (n, 3) m."""
+    parts = []
+    with h5py.File(Path(root) / "data" / MAIN_FILE, "r") as f:
+        for key in f:
+            parts.append(f[key]["infos"]["tcp_rel_safe"][()])
+    return np.concatenate(parts) if parts else np.zeros((0, 3))
+
+
+@app.command()
+def plot(
+    dataset: Dataset,
+    out: Annotated[Path | None, typer.Option(help="PNG [default: DATASET/collection.png]")] = None,
+) -> None:
+    """Episode lengths, running success rate and coverage of the safe sphere (PNG)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    _, attrs = episode_attrs(dataset)
+    if not attrs:
+        typer.echo(f"{dataset} holds no episodes", err=True)
+        raise typer.Exit(1)
+    lengths = np.array([a["total_steps"] for a in attrs])
+    ok = np.array([bool(a.get("success")) for a in attrs])
+    radius = float(attrs[0].get("safe_radius", 0.0))
+    pos = _positions(dataset) * 1e3
+    fig, ax = plt.subplots(1, 4, figsize=(17, 4))
+    idx = np.arange(len(attrs))
+    ax[0].bar(idx[ok], lengths[ok], color="tab:green", label=f"success ({ok.sum()})")
+    ax[0].bar(idx[~ok], lengths[~ok], color="tab:red", label=f"truncated ({(~ok).sum()})")
+    ax[0].set(xlabel="episode", ylabel="steps", title="episode length")
+    ax[0].legend()
+    ax[1].plot(idx + 1, np.cumsum(ok) / (idx + 1), color="tab:blue")
+    ax[1].set(xlabel="episodes", ylabel="success rate", ylim=(0, 1.05), title="success rate")
+    for a, (i, j), names in ((ax[2], (0, 1), "xy"), (ax[3], (0, 2), "xz")):
+        a.hist2d(pos[:, i], pos[:, j], bins=60, cmap="viridis", cmin=1)
+        if radius:
+            a.add_patch(plt.Circle((0, 0), radius * 1e3, fill=False, color="tab:red"))
+        lim = max(radius * 1e3 * 1.1, float(np.abs(pos[:, [i, j]]).max(initial=1.0)))
+        a.set(xlim=(-lim, lim), ylim=(-lim, lim), aspect="equal")
+        a.set(xlabel=f"{names[0]} (mm)", ylabel=f"{names[1]} (mm)")
+        a.set_title(f"safe-sphere coverage, {names} ({len(pos)} datapoints)")
+    fig.tight_layout()
+    target = out or Path(dataset) / "collection.png"
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(target, dpi=90)
+    plt.close(fig)
+    typer.echo(str(target))
