@@ -163,5 +163,11 @@ def test_crux_eval_exit_codes(tree: str, tmp_path: Path) -> None:
     invalid = _crux("eval", str(bad_tree), "--task", TASK, "--out", str(tmp_path / "x"))
     assert invalid.returncode == 2 and "bad.yaml:2:3" in invalid.stderr
     assert not (tmp_path / "x").exists()  # nothing ran
+    headless = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "DISPLAY")}
+    no_gl = subprocess.run(
+        [sys.executable, "-c", "from crux.cli import app; app()", "eval", tree, "--task", TASK],
+        capture_output=True, text=True, cwd=ROOT, env=headless,
+    )  # fmt: skip
+    assert no_gl.returncode == 2 and "MUJOCO_GL=egl" in no_gl.stderr
     bad_noise = _crux("eval", tree, "--task", TASK, "--noise", "2mm")
     assert bad_noise.returncode == 2 and "MM,DEG" in bad_noise.stderr

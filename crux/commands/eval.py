@@ -2,11 +2,12 @@
 
 Exit codes: 0 all trials ran (whatever their outcome) and the success rate is at least
 `--fail-under`; 1 a trial raised an error or the rate is below `--fail-under`; 2 the tree,
-task or an option is invalid (nothing ran).
+task or an option is invalid, or no display and no MUJOCO_GL (nothing ran).
 """
 
 from __future__ import annotations
 
+import os
 import shlex
 import sys
 from pathlib import Path
@@ -67,6 +68,9 @@ def eval_command(
     from crux.evaluation.campaign import Evaluation, evaluate, new_run_dir
     from crux.evaluation.trial import TrialSpec, merge
 
+    if not os.environ.get("MUJOCO_GL") and not os.environ.get("DISPLAY"):
+        typer.echo("no display: set MUJOCO_GL=egl (headless rendering) before running", err=True)
+        raise typer.Exit(EXIT_INVALID)
     if noise_dist not in ("gaussian", "uniform"):
         raise typer.BadParameter("gaussian or uniform", param_hint="--noise-dist")
     noise_model = parse_noise(noise, noise_dist)
