@@ -1,0 +1,110 @@
+"""The viewer's HTTP side on loopback: `crux view` prints a working URL, the JSON API pages by
+tick for live polling, and nothing outside the run folder or the page's files is served."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import urllib.error
+import urllib.request
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+from behaviours.context import RunContext
+from crux.compiler import compile_tree
+from crux.runner import Runner
+from crux.trace import TraceWriter, read_table
+from crux.viewer.server import ViewerServer
+
+CRUX = str(Path(sys.executable).with_name("crux"))
+TREE = """\
+tree: short
+root:
+  sequence:
+    name: job
+    children:
+      - running: {name: work, ticks: 5}
+      - fail: {name: stop, reason: "gripper empty"}
+"""
+
+
+@pytest.fixture(scope="module")
+def trace(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    folder = tmp_path_factory.mktemp("run")
+    (folder / "tree.yaml").write_text(TREE)
+    (folder / "secret.txt").write_text("not for the page")
+    (folder / "inside.png").write_bytes(b"\x89PNG inside")
+    (folder.parent / "outside.png").write_bytes(b"\x89PNG outside")
+    runner = Runner(compile_tree(folder / "tree.yaml", context=RunContext()))
+    writer = TraceWriter(folder / "trace.sqlite", runner, meta={"tree": "short"})
+    runner.on_tick = writer.record
+    runner.run()
+    writer.close()
+    return writer.path
+
+
+@pytest.fixture(scope="module")
+def server(trace: Path) -> Iterator[ViewerServer]:
+    s = ViewerServer(trace)
+    s.start()
+    yield s
+    s.shutdown()
+    s.server_close()
+
+
+def get(url: str) -> tuple[int, bytes]:
+    try:
+        with urllib.request.urlopen(url, timeout=10) as r:
+            return r.status, r.read()
+    except urllib.error.HTTPError as err:
+        return err.code, b""
+
+
+def test_api_pages_by_tick_and_names_the_failure(server: ViewerServer, trace: Path) -> None:
+    status, body = get(server.url + "api/trace")
+    assert status == 200
+    whole = json.loads(body)
+    assert whole["meta"]["tree"] == "short" and whole["live"] is False
+    assert [n["path"] for n in whole["nodes"]] == ["job", "job/work", "job/stop"]
+    assert len(whole["ticks"]) == len(read_table(trace, "ticks")) == 6  # 5 RUNNING, then fail
+    assert whole["failures"] == [
+        {"path": "job/stop", "reason": "gripper empty", "tick": 5, "tree_time": 5 / 15}
+    ]
+    _, body = get(server.url + "api/trace?since=3")
+    later = json.loads(body)
+    assert [t["tick"] for t in later["ticks"]] == [4, 5]
+    assert all(c["tick"] > 3 for c in later["status_changes"])
+    assert get(server.url + "api/trace?since=x")[0] == 400
+
+
+def test_only_the_page_and_run_images_are_served(server: ViewerServer) -> None:
+    status, page = get(server.url)
+    assert status == 200 and b"/static/viewer.js" in page
+    assert get(server.url + "static/viewer.js")[0] == 200
+    assert get(server.url + "static/../server.py")[0] == 404
+    assert get(server.url + "run/secret.txt")[0] == 404  # in the run folder, not an image
+    assert get(server.url + "run/inside.png") == (200, b"\x89PNG inside")
+    assert get(server.url + "run/../outside.png")[0] == 404  # an image, but outside the run
+    assert get(server.url + "run/trace.sqlite")[0] == 404
+
+
+def test_crux_view_prints_the_url_and_serves_until_interrupted(trace: Path) -> None:
+    proc = subprocess.Popen([CRUX, "view", str(trace.parent)], stdout=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout is not None
+        url = proc.stdout.readline().strip()
+        assert url.startswith("http://127.0.0.1:")
+        status, body = get(url + "api/trace")
+        assert status == 200 and json.loads(body)["failures"][0]["path"] == "job/stop"
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=10) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    missing = subprocess.run([CRUX, "view", str(trace.parent / "nope")], capture_output=True)
+    assert missing.returncode == 2
