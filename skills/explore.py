@@ -4,10 +4,11 @@ Each tick (15 Hz): with probability `p` a uniform random action a ~ U([-1, 1]^4)
 the greedy action towards the goal g = s_g + ds_grasp at speed `velocity` (never overshooting
 it within one period; yaw turned towards the goal's). Safety filter: when the TCP is farther
 than `safe_radius` from the safe-sphere centre, the action becomes `velocity` straight back
-towards the centre; the impedance target is also kept inside the sphere, so the TCP leaves
-it by at most the controller's tracking error. Sparse reward R * 1(||s - g|| <= eps), which
-terminates; truncation after `max_steps`. Actions go through the deployment mapping
-(`skills.insert_action`), so the data matches what the learned insert will command.
+towards the centre; behind it, the impedance target is kept within `target_margin` of the
+sphere, so the TCP leaves it by at most that margin plus the controller's tracking error.
+Sparse reward R * 1(||s - g|| <= eps), which terminates; truncation after `max_steps`.
+Actions go through the deployment mapping (`skills.insert_action`), so the data matches what
+the learned insert will command.
 
 Observations (no absolute pose: the policy is local): a crop of the wrist image around the
 critical region (the safe sphere projected into the image), F/T, controller error, TCP
@@ -40,6 +41,9 @@ class ExploreConfig(BaseModel):
     max_speed: float = Field(0.03, gt=0.0, le=0.5, description="m/s at |a| = 1")
     max_yaw_rate: float = Field(0.3, gt=0.0, le=5.0, description="rad/s at |a| = 1")
     safe_radius: float = Field(0.02, gt=0.0, le=0.5, description="m")
+    target_margin: float = Field(
+        0.001, ge=0.0, le=0.05, description="m beyond the sphere the target may never go"
+    )
     epsilon: float = Field(0.0005, gt=0.0, le=0.01, description="m to the goal: success")
     success_reward: float = Field(10.0, gt=0.0)
     max_steps: int = Field(150, gt=0, le=10_000, description="truncation")
@@ -98,7 +102,6 @@ class Explore(Skill):
         self._rewards: list[float] = []
         self._terms: list[bool] = []
         self._truncs: list[bool] = []
-        self._safety = False
 
     # ---- the policy --------------------------------------------------------------------
     def greedy(self, state: RobotState) -> NDArray:
@@ -148,14 +151,16 @@ class Explore(Skill):
         if self._truncs and self._truncs[-1]:
             self._done = True
             return failure(f"truncated after {self._steps} steps")
-        a, self._safety = self.action(state)
+        a, filtered = self.action(state)
+        self._infos["safety_active"][-1] = np.bool_(filtered)  # the filter chose action t
         a = np.clip(a, -1.0, 1.0).astype(np.float32)
         target = move_target(self._target, a, self._contact, c, self.robot.period)
-        # Keep the impedance target inside the sphere: a hard bound whatever the action.
+        # Backstop behind the filter: the impedance target never leaves the sphere + margin.
         off = target.p - self.seg.safe_centre
         n = float(np.linalg.norm(off))
-        if n > c.safe_radius:
-            target = Pose(self.seg.safe_centre + off * (c.safe_radius / n), target.q)
+        bound = c.safe_radius + c.target_margin
+        if n > bound:
+            target = Pose(self.seg.safe_centre + off * (bound / n), target.q)
         self._target = target
         self.robot.command(insert_command(target, a, self._contact, c.press_force))
         self._actions.append(a)
@@ -182,7 +187,7 @@ class Explore(Skill):
             "ds_grasp": seg.ds_grasp.astype(np.float32),
             "in_contact": np.bool_(self._contact),
             "force_contact": np.bool_(force > c.contact_force),
-            "safety_active": np.bool_(self._safety),
+            "safety_active": np.bool_(False),  # set when the action is chosen
         }
         for key, value in values.items():
             self._obs.setdefault(key, []).append(value)
