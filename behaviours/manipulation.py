@@ -110,7 +110,7 @@ class TransportConfig(LeafConfig):
     held: str = Field(min_length=1, description="the grasped object")
     waypoint: Waypoint = Field(description="held object's pose in the target's frame")
     speed: float = Field(0.1, gt=0.0, le=0.5)
-    tolerance: float = Field(0.001, gt=0.0, le=0.02)
+    tolerance: float = Field(0.002, gt=0.0, le=0.02, description="m; a heavy part sags ~1 mm")
 
     @model_validator(mode="after")
     def _frame(self) -> TransportConfig:

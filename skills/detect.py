@@ -2,10 +2,10 @@
 
 Coarse: the wrist camera looks down on the search area from `coarse_height` above it; the
 segmenter finds the prompted object and the pose estimator gives a first pose. Fine: the TCP
-moves above that estimate at `fine_height` (the camera then sees the part from ~10-15 cm) and
-the estimate is refined with the coarse pose as prior. The result is made canonical: of the
-mesh's symmetric twins, the one whose z axis points up and whose yaw is nearest zero (up to
-`yaw_symmetry`). FAILURE when nothing is segmented or no estimate is accepted.
+moves `fine_height` above the top of the part at that estimate (the camera then sees the part
+from ~10-15 cm) and the estimate is refined with the coarse pose as prior. The result is made
+canonical: of the mesh's symmetric twins, the one whose z axis points up and whose yaw is
+nearest zero. FAILURE when nothing is segmented or no estimate is accepted.
 """
 
 from __future__ import annotations
@@ -72,6 +72,7 @@ class Detect(Skill):
         self._prompt = prompt
         self._mesh = mesh
         self._symmetries = find_symmetries(mesh)
+        self._top = float(mesh.bounds[1][2])  # top of the part above its frame, m
         self._fine_height = fine_height
         self._min_score = min_score
         self._speed = speed
@@ -88,7 +89,7 @@ class Detect(Skill):
         if not masks:
             return None, f"no '{self._prompt}' in the {self.camera} image"
         est = self.estimator.estimate(frame, masks[0], self._mesh, prior)
-        if strict and (not est.accepted or est.score < self._min_score):
+        if est.score <= 0.0 or (strict and (not est.accepted or est.score < self._min_score)):
             why = est.reason or f"score {est.score:.2f} < {self._min_score:.2f}"
             return None, f"'{self._prompt}' found but its pose was rejected: {why}"
         return est, ""
@@ -106,7 +107,8 @@ class Detect(Skill):
             if est is None:
                 return failure(f"coarse view: {why}")
             self._coarse = est
-            centre = canonical(est.pose, self._symmetries).p
+            # Look down on the part's top face, whatever its height.
+            centre = canonical(est.pose, self._symmetries).apply(np.array([0.0, 0.0, self._top]))
             self._phase = Phase.FINE_MOVE
             self.mover.start(view_pose(centre, self._fine_height), speed=self._speed)
             return RUNNING

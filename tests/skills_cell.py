@@ -27,10 +27,18 @@ def task(name: str) -> tuple[dict[str, Any], TaskSpec]:
     return data, parse_task(data)
 
 
+_OPEN: list[SimRobot] = []
+
+
 def robot(name: str, seed: int = 0) -> SimRobot:
+    """A fresh cell; the previous one is closed first. A renderer left to the garbage
+    collector was seen to blank another cell's wrist images (its GL context freed mid-run)."""
+    while _OPEN:
+        _OPEN.pop().close()
     data, _ = task(name)
     made = make_sim_robot(data, seed)
     assert isinstance(made, SimRobot)
+    _OPEN.append(made)
     return made
 
 

@@ -10,7 +10,9 @@ scene:
   fixture: false
 objects:
   peg:
-    prompt: orange peg
+    # The lit top face renders yellow (H 23) and the table is H 17 / S 94: "orange" (H 8-19,
+    # S >= 90) caught only the peg's shaded side. An explicit HSV box takes both faces.
+    prompt: hsv(8-30, 150-255, 60-255)
     mesh: meshes/peg.stl
     colour: orange
     search: {centre: [0.47, -0.13, 0.0], radius: 0.08}
