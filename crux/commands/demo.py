@@ -137,11 +137,13 @@ def record(task_dir: Path, spec: TaskSpec) -> dict[str, Any]:
     _, held_pre, target_pre = marks["transport"]
     # Seated: where the part rests after release (the last insert step can catch the snap).
     _, held_in, target_in = marks["release"]
+    preinsert = target_pre.inv() @ held_pre
     waypoints = {
         "pregrasp": _waypoint(pick, up @ grasp),
         "grasp": _waypoint(pick, grasp),
-        "preinsert": _waypoint(target, target_pre.inv() @ held_pre),
-        "insert": _waypoint(target, target_in.inv() @ held_in),
+        "preinsert": _waypoint(target, preinsert),
+        # Orientation as carried (opening the fingers tilts the seated part by ~1 degree).
+        "insert": _waypoint(target, Pose((target_in.inv() @ held_in).p, preinsert.q)),
     }
     header = (
         f"# Written by `crux demo record {spec.task}` from demo/trajectory.npz; do not edit.\n"
