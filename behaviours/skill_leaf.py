@@ -9,7 +9,8 @@ IK checker and the perception pair, each built once per run and kept in
 
 from __future__ import annotations
 
-from typing import Any, TypeVar
+from collections.abc import Callable
+from typing import TypeVar
 
 import numpy as np
 from py_trees.common import Status
@@ -21,7 +22,7 @@ from skills.skill import Result, Skill
 from skills.skill import Status as SkillStatus
 from skills.task_spec import TaskSpec
 
-S = TypeVar("S", bound=Skill)
+T = TypeVar("T")
 
 
 def pose_key(name: str) -> str:
@@ -56,7 +57,7 @@ class SkillLeaf(Leaf[C]):
         robot = self.spec.robot
         return self._resource("ik", lambda: ReachabilityChecker(robot.description, robot.tcp_site))
 
-    def _resource(self, key: str, build: Any) -> Any:
+    def _resource(self, key: str, build: Callable[[], T]) -> T:
         found = self.context.resources.get(key)
         if found is None:
             found = self.context.resources[key] = build()
@@ -83,7 +84,9 @@ def yaw_turn(angle: float) -> Pose:
     return Pose.from_xyz_rpy(np.zeros(3), (0.0, 0.0, angle))
 
 
-def nearest_twin(frame: Pose, symmetry_deg: float, place: Pose, tcp_of: Any, current: Pose) -> Pose:
+def nearest_twin(
+    frame: Pose, symmetry_deg: float, place: Pose, tcp_of: Callable[[Pose], Pose], current: Pose
+) -> Pose:
     """Of the object's symmetric twins (turned by k * symmetry about its z), the TCP goal
     `tcp_of(twin @ place)` whose orientation is nearest the current TCP's."""
     n = max(1, round(360.0 / symmetry_deg))
