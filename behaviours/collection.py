@@ -18,15 +18,15 @@ import numpy as np
 import py_trees
 from py_trees.behaviour import Behaviour
 from py_trees.common import Status
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from behaviours.context import RunContext
 from behaviours.leaf import Leaf, LeafConfig, NoParams
-from behaviours.manipulation import Approach, ApproachConfig, MoveLeaf, _frame_matches
 from behaviours.registry import leaf
-from behaviours.skill_leaf import SkillLeaf, nearest_twin, pose_key, score_key
+from behaviours.skill_leaf import SkillLeaf, nearest_twin, offset_key, pose_key, score_key
 from skills.explore import Explore, ExploreConfig, Segment
 from skills.learning.dataset import Episode
+from skills.motion import CartesianMove
 from skills.robot import Pose
 from skills.skill import Skill
 from skills.task_spec import Waypoint
@@ -83,17 +83,71 @@ def offset_pose(ds: np.ndarray) -> Pose:
     return Pose.from_xyz_rpy(np.array([ds[0], ds[1], 0.0]), (0.0, 0.0, float(ds[2])))
 
 
-@leaf("approach_offset")
-class ApproachOffset(Approach):
-    """`approach` to the waypoint shifted by the drawn ds_grasp (part frame)."""
+class StartedLeaf(SkillLeaf):
+    """A leaf whose skill is started once from a goal computed at `initialise`."""
 
-    Config = ApproachConfig
+    def make(self) -> Skill:
+        raise NotImplementedError
+
+    def begin(self) -> str:
+        """Start the skill; a reason instead when the goal cannot be computed."""
+        raise NotImplementedError
+
+    def initialise(self) -> None:
+        if self.skill is None:
+            self.skill = self.make()
+        self._error = self.begin()
+
+    def update(self) -> Status:
+        if self._error:
+            return self.fail(self._error)
+        return self.to_status(self.skill.tick())  # type: ignore[union-attr]
+
+    def held_goal(self, target: str, held: str, place: Pose) -> Pose | str:
+        """The TCP pose putting the held object at `place` (target frame), nearest twin."""
+        frame = self.object_pose(target)
+        if frame is None:
+            return f"'{target}' has no pose on the blackboard"
+        try:
+            offset: Pose = self.read(offset_key(held))
+        except KeyError:
+            return f"'{held}' is not held (no grasp offset on the blackboard)"
+        sym = self.spec.objects[target].yaw_symmetry_deg
+        now = self.robot.state().ee_pose
+        return nearest_twin(frame, sym, place, lambda obj: obj @ offset.inv(), now)
+
+
+def _frame_is(obj: str, waypoint: Waypoint, role: str) -> None:
+    if waypoint.frame != obj:
+        raise ValueError(f"waypoint is relative to '{waypoint.frame}' but {role} is '{obj}'")
+
+
+class ApproachOffsetConfig(LeafConfig):
+    object: str = Field(min_length=1, description="the part the waypoint is relative to")
+    waypoint: Waypoint = Field(description="TCP pose in the part's frame, before ds_grasp")
+    speed: float = Field(0.1, gt=0.0, le=0.5, description="m/s")
+    tolerance: float = Field(0.001, gt=0.0, le=0.02, description="m at the end")
+
+    @model_validator(mode="after")
+    def _frame(self) -> ApproachOffsetConfig:
+        _frame_is(self.object, self.waypoint, "the object")
+        return self
+
+
+@leaf("approach_offset")
+class ApproachOffset(StartedLeaf):
+    """`approach`, with the waypoint shifted by the drawn ds_grasp (part frame)."""
+
+    Config = ApproachOffsetConfig
+
+    def make(self) -> Skill:
+        return CartesianMove(self.robot, self.checker)
 
     def begin(self) -> str:
         c = self.config
         frame = self.object_pose(c.object)
         if frame is None:
-            return f"'{c.object}' has not been detected (no pose on the blackboard)"
+            return f"'{c.object}' has no pose on the blackboard"
         try:
             ds = self.read(ds_key(c.object))
         except KeyError:
@@ -125,9 +179,14 @@ class ExploreInsertConfig(LeafConfig):
     insert_force: float = Field(15.0, gt=0.0, le=70.0, description="N pressed at a_z = -1")
     crop_px: int = Field(64, ge=8, le=448, description="side of the stored wrist crop, px")
 
+    @model_validator(mode="after")
+    def _frame(self) -> ExploreInsertConfig:
+        _frame_is(self.target, self.waypoint, "the target")
+        return self
+
 
 @leaf("explore_insert")
-class ExploreInsert(MoveLeaf):
+class ExploreInsert(StartedLeaf):
     """pi_explore over the critical segment: SUCCESS on reaching the goal, FAILURE truncated."""
 
     Config = ExploreInsertConfig
@@ -137,12 +196,10 @@ class ExploreInsert(MoveLeaf):
 
     def begin(self) -> str:
         c = self.config
-        _frame_matches(c.target, c.waypoint, "the target")
-        goal = self.held_goal(c.target, c.held, c.waypoint)
+        goal = self.held_goal(c.target, c.held, c.waypoint.pose)
         if isinstance(goal, str):
             return goal
-        centre = Waypoint(frame=c.target, p=c.safe_centre, q=c.waypoint.q)
-        safe = self.held_goal(c.target, c.held, centre)
+        safe = self.held_goal(c.target, c.held, Pose(np.array(c.safe_centre), c.waypoint.q))
         assert not isinstance(safe, str)  # same target and held object as the goal
         frame = self.object_pose(c.target)
         assert frame is not None

@@ -94,7 +94,7 @@ def test_every_recorded_step_stays_in_the_safe_sphere(
 
 def test_ds_grasp_is_drawn_in_range_and_recorded(greedy: list[Episode]) -> None:
     ds = np.array([ep.attrs["ds_grasp"] for ep in greedy])
-    bounds = np.array([0.002, 0.0005, 0.03])  # trees/lego_stack_collect.yaml draw_grasp_offset
+    bounds = np.array([0.002, 0.0, 0.0])  # trees/lego_stack_collect.yaml draw_grasp_offset
     assert np.all(np.abs(ds) <= bounds) and len({tuple(d) for d in ds}) == len(ds)
     for ep, d in zip(greedy, ds, strict=True):
         np.testing.assert_allclose(ep.infos["ds_grasp"], np.tile(d, (ep.steps + 1, 1)), atol=1e-6)

@@ -11,7 +11,7 @@ root:
     name: episode
     children:
       - reset_scene: {name: reset}
-      - draw_grasp_offset: {name: ds_grasp, object: brick, x: 0.002, y: 0.0005, yaw: 0.03}
+      - draw_grasp_offset: {name: ds_grasp, object: brick, x: 0.002}  # along the pads: the closing fingers re-centre y and yaw
       - release: {name: open}
       - approach_offset: {name: pregrasp, object: brick, waypoint: "${task.waypoints.pregrasp}"}
       - approach_offset:

@@ -11,7 +11,7 @@ root:
     name: episode
     children:
       - reset_scene: {name: reset}
-      - draw_grasp_offset: {name: ds_grasp, object: peg, x: 0.001, y: 0.001, yaw: 0.0}
+      - draw_grasp_offset: {name: ds_grasp, object: peg, x: 0.001}  # along the pads: the closing fingers re-centre y and yaw
       - release: {name: open}
       - approach_offset: {name: pregrasp, object: peg, waypoint: "${task.waypoints.pregrasp}"}
       - approach_offset:
