@@ -4,6 +4,7 @@ import typer
 
 from crux.commands import data, demo, perception, sim, trace
 from crux.commands.collect import collect_command
+from crux.commands.diff import diff
 from crux.commands.eval import eval_command
 from crux.commands.run import run
 from crux.commands.schema import schema
@@ -16,6 +17,7 @@ app.command()(validate)
 app.command()(run)
 app.command()(show)
 app.command()(schema)
+app.command()(diff)
 app.command()(view)
 app.command(name="eval")(eval_command)
 app.add_typer(sim.app, name="sim")

@@ -23,7 +23,7 @@ import re
 import uuid
 from collections import Counter
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -37,6 +37,7 @@ from behaviours.registry import Registry, load_registry
 from crux.constructs import CONSTRUCTS, STRUCTURAL, SubtreeConfig, threshold
 from crux.problems import Problem, Problems, TreeInvalid, did_you_mean
 from crux.references import UNRESOLVED, Scope, resolve
+from crux.variants import Rule, Variant, unmatched
 from crux.yaml_source import STR, compose_file, items, kind, to_python
 
 HEADER_KEYS = ("tree", "description", "params", "root")
@@ -55,6 +56,7 @@ class NodeInfo:
     line: int
     col: int
     params: dict[str, Any]  # validated params that differ from their defaults
+    replaced: str = ""  # type of the node a variant's substitution rule replaced here
 
 
 @dataclass
@@ -66,6 +68,7 @@ class CompiledTree:
     context: RunContext
     nodes: dict[uuid.UUID, NodeInfo]
     files: list[str]
+    variant: str = ""  # name of the variant compiled in, if any
 
     def info(self, node: Behaviour) -> NodeInfo:
         return self.nodes[node.id]
@@ -90,21 +93,27 @@ def compile_tree(
     task_file: str = "",
     params: Mapping[str, Any] | None = None,
     context: RunContext | None = None,
+    variant: Variant | None = None,
 ) -> CompiledTree:
     """Load, validate and build `file`; raises TreeInvalid listing every problem.
 
     `task` is what `${task...}` resolves against and becomes `context.task` (leaves see the
-    same spec); `context` carries the robot, if any.
+    same spec); `context` carries the robot, if any. `variant`'s substitution rules replace
+    the nodes they match (its task overlay is already in `task`: `crux.task.load_task`).
     """
     context = context if context is not None else RunContext()
     if task is not None:
         context.task = task
-    compiler = _Compiler(registry or load_registry(), context, task, task_file)
+    compiler = _Compiler(registry or load_registry(), context, task, task_file, variant)
     shown = str(file)
     name, root = compiler.tree_file(Path(file).resolve(), shown, dict(params or {}), {}, None, "")
+    if variant is not None:
+        paths = [i.path for i in compiler.nodes.values()]
+        unmatched(variant, paths, compiler.used, compiler.problems)
     compiler.problems.raise_if_any()
     assert root is not None and name is not None  # no problems means a root was built
-    return CompiledTree(name, root, context, compiler.nodes, compiler.files)
+    label = variant.name if variant is not None else ""
+    return CompiledTree(name, root, context, compiler.nodes, compiler.files, label)
 
 
 def validate_tree(file: str | Path, **kwargs: Any) -> list[Problem]:
@@ -126,8 +135,12 @@ class _Compiler:
         context: RunContext,
         task: Mapping[str, Any] | None,
         task_file: str,
+        variant: Variant | None = None,
     ):
         self.registry = registry
+        self.variant = variant
+        self.used: set[str] = set()  # patterns of the rules that replaced a node
+        self.substituting = False  # inside a replacement: rules do not apply again
         self.context = context
         self.task = task
         self.task_file = task_file
@@ -306,6 +319,9 @@ class _Compiler:
         self, node: yaml.Node, file: str, scope: Scope, parent: str, name: str
     ) -> Behaviour | None:
         path = f"{parent}/{name}" if parent else name
+        rule = self.variant.rule_for(path) if self.variant and not self.substituting else None
+        if rule is not None:
+            return self.substitute(rule, node, scope, parent, name)
         if isinstance(node, yaml.ScalarNode) and node.tag == STR and node.value:
             typ, key_node, value = node.value, node, None
         elif isinstance(node, yaml.MappingNode) and len(node.value) == 1:
@@ -360,6 +376,27 @@ class _Compiler:
             return None
         behaviour.path = path
         self.record(behaviour, path, typ, file, key_node, config)
+        return behaviour
+
+    def substitute(
+        self, rule: Rule, original: yaml.Node, scope: Scope, parent: str, name: str
+    ) -> Behaviour | None:
+        """Compile the variant's node in place of `original`, under the same path and scope."""
+        assert self.variant is not None
+        self.used.add(rule.pattern)
+        shown = self.variant.file
+        self.substituting = True
+        self.stack.append((Path(shown).resolve(), shown))  # its subtree files are relative to it
+        behaviour = self.node(rule.node, shown, scope, parent, name)
+        self.stack.pop()
+        self.substituting = False
+        if behaviour is not None:
+            was = "node"
+            if isinstance(original, yaml.ScalarNode):
+                was = original.value
+            elif isinstance(original, yaml.MappingNode) and len(original.value) == 1:
+                was = original.value[0][0].value
+            self.nodes[behaviour.id] = replace(self.nodes[behaviour.id], replaced=was)
         return behaviour
 
     def fields(

@@ -17,6 +17,7 @@ import yaml
 from pydantic import ValidationError
 
 from crux.problems import Problems, did_you_mean
+from crux.variants import Variant, deep_merge, in_overlay
 from crux.yaml_source import compose_file, to_python
 from skills.task_spec import TaskSpec
 
@@ -69,13 +70,24 @@ def _locate(root: yaml.Node, loc: tuple[str | int, ...], extra: bool) -> yaml.Ma
     return mark
 
 
-def _report(err: ValidationError, roots: dict[str, tuple[yaml.Node, str]], problems: Problems):
-    """Pydantic errors as located problems; `roots` maps a top-level key to (node, file)."""
+def _report(
+    err: ValidationError,
+    roots: dict[str, tuple[yaml.Node, str]],
+    problems: Problems,
+    variant: Variant | None = None,
+):
+    """Pydantic errors as located problems; `roots` maps a top-level key to (node, file).
+
+    What a variant's overlay wrote is located in the variant file.
+    """
     main_node, main_file = roots[""]
     for e in err.errors(include_url=False):
         loc = tuple(e["loc"])
         node, file = main_node, main_file
-        if loc and str(loc[0]) in roots:
+        written = in_overlay(variant, loc, e["type"] == "missing") if variant else None
+        if written is not None and variant is not None:
+            node, file, loc = written, variant.file, ()
+        elif loc and str(loc[0]) in roots:
             node, file = roots[str(loc[0])]
             loc = loc[1:]
         where = ".".join(str(p) for p in e["loc"])
@@ -124,15 +136,18 @@ def _absolute(data: dict[str, Any], base: Path) -> None:
         demo["dir"] = str((base / demo.get("dir", "demo")).resolve())
 
 
-def _check_files(spec: TaskSpec, node: yaml.Node, shown: str, problems: Problems) -> None:
+def _check_files(
+    spec: TaskSpec, node: yaml.Node, shown: str, problems: Problems, variant: Variant | None
+) -> None:
     for name, obj in spec.objects.items():
         if not Path(obj.mesh).is_file():
             _, objects = _child(node, "objects")
             _, entry = _child(objects, name) if objects is not None else (None, None)
             _, mesh = _child(entry, "mesh") if entry is not None else (None, None)
+            written = in_overlay(variant, ("objects", name, "mesh"), False) if variant else None
             problems.at(
-                shown,
-                (mesh or node).start_mark,
+                variant.file if written is not None and variant else shown,
+                (written or mesh or node).start_mark,
                 f"object '{name}': no mesh file {obj.mesh}",
                 hint=f"run `crux demo record {spec.task}` to export the scene's meshes",
             )
@@ -144,11 +159,12 @@ def _check_files(spec: TaskSpec, node: yaml.Node, shown: str, problems: Problems
 
 
 def load_task(
-    spec: str, problems: Problems, check_files: bool = True
+    spec: str, problems: Problems, check_files: bool = True, variant: Variant | None = None
 ) -> tuple[dict[str, Any] | None, str]:
     """(task mapping, file shown in messages); None with problems when unusable.
 
-    `check_files=False` skips the mesh check (for `crux demo record`, which exports them).
+    `check_files=False` skips the mesh check (for `crux demo record`, which exports them);
+    `variant`'s overlay (`crux.variants.load_variant`) is merged in before validation.
     """
     path = task_path(spec)
     shown = str(path)
@@ -163,6 +179,8 @@ def load_task(
     data = to_python(node, lambda s: s.value)
     roots: dict[str, tuple[yaml.Node, str]] = {"": (node, shown)}
     _absolute(data, path.parent)
+    if variant is not None:
+        data = deep_merge(data, variant.overlay)
     if "waypoints" not in data and isinstance(data.get("demonstration"), dict):
         wp_path = Path(data["demonstration"]["dir"]) / WAYPOINTS_FILE
         wp_shown = str(path.parent / Path(data["demonstration"]["dir"]).name / WAYPOINTS_FILE)
@@ -175,11 +193,11 @@ def load_task(
     try:
         parsed = TaskSpec.model_validate(data)
     except ValidationError as err:
-        _report(err, roots, problems)
+        _report(err, roots, problems, variant)
         return None, shown
     before = len(problems)
     if check_files:
-        _check_files(parsed, node, shown, problems)
+        _check_files(parsed, node, shown, problems, variant)
     if len(problems) > before:
         return None, shown
     return data, shown

@@ -17,10 +17,16 @@ import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from crux.commands.loading import EXIT_INVALID, ParamOption, parse_params, report
+from crux.commands.loading import (
+    EXIT_INVALID,
+    ParamOption,
+    VariantOption,
+    load_spec,
+    parse_params,
+    report,
+)
 from crux.compiler import compile_tree
 from crux.problems import Problems, TreeInvalid
-from crux.task import load_task
 
 
 def parse_noise(text: str | None, distribution: str) -> dict[str, Any] | None:
@@ -42,6 +48,7 @@ def parse_noise(text: str | None, distribution: str) -> dict[str, Any] | None:
 def eval_command(
     tree: Annotated[Path, typer.Argument(help="tree file")],
     task: Annotated[str, typer.Option("--task", "-t", help="task spec: a file or NAME")],
+    variant: VariantOption = None,
     trials: Annotated[int, typer.Option(min=1, help="number of trials")] = 10,
     seed: Annotated[int, typer.Option(min=0, help="seed of trial 0; trial i uses seed + i")] = 0,
     noise: Annotated[
@@ -77,12 +84,14 @@ def eval_command(
     params = parse_params(param)
     overrides = {"perception": {"adapter": "oracle", "noise": noise_model}} if noise_model else {}
     problems = Problems()
-    spec, task_file = load_task(task, problems)
+    spec, task_file, chosen = load_spec(task, variant, problems)
     if spec is None:
         report(problems)
         raise typer.Exit(EXIT_INVALID)
     try:  # validate once here, before any worker starts
-        compile_tree(tree, task=merge(spec, overrides), task_file=task_file, params=params)
+        compile_tree(
+            tree, task=merge(spec, overrides), task_file=task_file, params=params, variant=chosen
+        )
     except TreeInvalid as err:
         report(err.problems)
         raise typer.Exit(EXIT_INVALID) from None
@@ -92,6 +101,7 @@ def eval_command(
         seed=seed,
         params=params,
         overrides=overrides,
+        variant=variant,
         max_ticks=max_ticks,
         video=video,
         trace=trace,

@@ -11,13 +11,22 @@ import yaml
 from behaviours.context import RunContext
 from crux.compiler import CompiledTree, compile_tree
 from crux.problems import Problems, TreeInvalid
-from crux.task import load_task
+from crux.task import load_task, task_path
+from crux.variants import Variant, load_variant
 
 EXIT_INVALID = 2
 
 TaskOption = Annotated[
     str | None,
     typer.Option("--task", "-t", help="task spec: a YAML file, or NAME for tasks/NAME/task.yaml"),
+]
+VariantOption = Annotated[
+    str | None,
+    typer.Option(
+        "--variant",
+        "-V",
+        help="product variant: NAME for tasks/<task>/variants/NAME.yaml, or a file",
+    ),
 ]
 ParamOption = Annotated[
     list[str] | None,
@@ -41,20 +50,45 @@ def report(problems: list[Any]) -> None:
     typer.echo(f"{len(problems)} problem(s)", err=True)
 
 
+def load_spec(
+    task: str | None, variant: str | None, problems: Problems
+) -> tuple[dict[str, Any] | None, str, Variant | None]:
+    """(task mapping, task file, variant) with the variant's overlay merged in; problems
+    are appended (a variant without a task is one)."""
+    if task is None:
+        if variant is not None:
+            problems.at(variant, None, "--variant needs --task (variants belong to a task)")
+        return None, "", None
+    chosen = None
+    if variant is not None:
+        chosen = load_variant(task_path(task), variant, problems)
+        if chosen is None:
+            return None, "", None
+    spec, task_file = load_task(task, problems, variant=chosen)
+    return spec, task_file, chosen
+
+
 def load(
-    tree: Path, task: str | None, params: list[str] | None, context: RunContext | None = None
+    tree: Path,
+    task: str | None,
+    params: list[str] | None,
+    context: RunContext | None = None,
+    variant: str | None = None,
 ) -> CompiledTree:
     """Compile `tree` or exit 2 after printing every problem (task spec problems included)."""
     problems = Problems()
-    spec, task_file = (None, "")
-    if task is not None:
-        spec, task_file = load_task(task, problems)
-        if spec is None:
-            report(problems)
-            raise typer.Exit(EXIT_INVALID)
+    spec, task_file, chosen = load_spec(task, variant, problems)
+    if problems:
+        report(problems)
+        raise typer.Exit(EXIT_INVALID)
     try:
         return compile_tree(
-            tree, task=spec, task_file=task_file, params=parse_params(params), context=context
+            tree,
+            task=spec,
+            task_file=task_file,
+            params=parse_params(params),
+            context=context,
+            variant=chosen,
         )
     except TreeInvalid as err:
         report(err.problems)

@@ -16,7 +16,7 @@ from rich.logging import RichHandler
 from rich.table import Table
 
 from behaviours.context import RunContext
-from crux.commands.loading import ParamOption, TaskOption, load
+from crux.commands.loading import ParamOption, TaskOption, VariantOption, load
 from crux.evaluation.campaign import new_run_dir
 from crux.runner import Outcome, Runner, RunResult
 from crux.task import make_sim_robot
@@ -30,6 +30,7 @@ LIVE_GRACE_S = 2.0  # --live: serve this long after the run so open pages fetch 
 def run(
     tree: Annotated[Path, typer.Argument(help="tree file")],
     task: TaskOption = None,
+    variant: VariantOption = None,
     param: ParamOption = None,
     rate: Annotated[
         float | None,
@@ -55,7 +56,7 @@ def run(
         else logging.StreamHandler(sys.stderr)  # piped: one plain line per record
     )
     logging.basicConfig(level=logging.INFO, format="%(message)s", handlers=[handler], force=True)
-    compiled = load(tree, task, param, RunContext())
+    compiled = load(tree, task, param, RunContext(), variant)
     if compiled.context.task.get("scene"):
         compiled.context.robot = make_sim_robot(dict(compiled.context.task), seed)
     state = {"tip": ""}
@@ -99,7 +100,7 @@ def _trace(
     out: Console, runner: Runner, tree: Path, task: str | None, runs: Path, live: bool
 ) -> tuple[TraceWriter, ViewerServer | None]:
     """The run's trace writer and, with `--live`, the viewer serving it (URL on stdout)."""
-    meta = {"tree": str(tree), "task": task or ""}
+    meta = {"tree": str(tree), "task": task or "", "variant": runner.tree.variant}
     tracer = TraceWriter(new_run_dir(str(tree), runs) / "trace.sqlite", runner, meta=meta)
     if not live:
         return tracer, None

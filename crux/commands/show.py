@@ -10,7 +10,7 @@ from typing import Annotated, cast
 import py_trees
 import typer
 
-from crux.commands.loading import ParamOption, TaskOption, load
+from crux.commands.loading import ParamOption, TaskOption, VariantOption, load
 from crux.compiler import CompiledTree
 from crux.render import text_tree
 
@@ -38,10 +38,11 @@ def show(
     fmt: Annotated[Format, typer.Option("--format", "-f", help="output format")] = Format.ascii,
     output: Annotated[Path | None, typer.Option("--output", "-o", help="write here")] = None,
     task: TaskOption = None,
+    variant: VariantOption = None,
     param: ParamOption = None,
 ) -> None:
     """Draw a tree (validated first) as text, Graphviz dot, SVG or PNG."""
-    data = render(load(tree, task, param), fmt)
+    data = render(load(tree, task, param, variant=variant), fmt)
     if output is not None:
         output.parent.mkdir(parents=True, exist_ok=True)
         output.write_bytes(data)

@@ -7,26 +7,35 @@ from typing import Annotated
 
 import typer
 
-from crux.commands.loading import EXIT_INVALID, ParamOption, TaskOption, parse_params, report
+from crux.commands.loading import (
+    EXIT_INVALID,
+    ParamOption,
+    TaskOption,
+    VariantOption,
+    load_spec,
+    parse_params,
+    report,
+)
 from crux.compiler import validate_tree
 from crux.problems import Problems
-from crux.task import load_task
 
 
 def validate(
     files: Annotated[list[Path], typer.Argument(help="tree files to check")],
     task: TaskOption = None,
+    variant: VariantOption = None,
     param: ParamOption = None,
 ) -> None:
-    """Check tree files without running them: syntax, nodes, params, references, includes."""
+    """Check tree files without running them: syntax, nodes, params, references, includes
+    (and, with --variant, the variant's overlay and substitutions)."""
     problems = Problems()
-    spec, task_file = (None, "")
-    if task is not None:
-        spec, task_file = load_task(task, problems)
+    spec, task_file, chosen = load_spec(task, variant, problems)
     params = parse_params(param)
     if not problems:
         for file in files:
-            found = validate_tree(file, task=spec, task_file=task_file, params=params)
+            found = validate_tree(
+                file, task=spec, task_file=task_file, params=params, variant=chosen
+            )
             problems.extend(found)
             if not found:
                 typer.echo(f"{file}: ok")

@@ -93,6 +93,7 @@ def evaluate(
     doc = {
         "tree": ev.base.tree,
         "task": ev.base.task,
+        "variant": ev.base.variant,
         "params": ev.base.params,
         "seed": ev.base.seed,
         "trials": ev.trials,

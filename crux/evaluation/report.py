@@ -137,7 +137,8 @@ def write_report(doc: dict[str, Any], plots: list[str], run_dir: Path) -> Path:
     lines = [
         f"# Evaluation: {Path(doc['tree']).stem} on {doc['task']}",
         "",
-        f"- tree: `{doc['tree']}`, task: `{doc['task']}`, params: `{doc['params']}`",
+        f"- tree: `{doc['tree']}`, task: `{doc['task']}`, variant: `{doc.get('variant')}`, "
+        f"params: `{doc['params']}`",
         f"- trials: {doc['trials']}, seeds {seed}..{seed + doc['trials'] - 1}, "
         f"tick budget {doc['max_ticks']}",
         f"- perception: {noise_line}",

@@ -23,7 +23,8 @@ from behaviours.context import RunContext
 from crux.compiler import compile_tree
 from crux.problems import Problems, TreeInvalid
 from crux.runner import Runner
-from crux.task import load_task, make_sim_robot
+from crux.task import load_task, make_sim_robot, task_path
+from crux.variants import Variant, load_variant
 
 PERCEPTION_STREAM = 1  # SeedSequence key of the perception seed beside the scene's
 
@@ -38,6 +39,7 @@ class TrialSpec:
     index: int = 0
     params: dict[str, Any] = field(default_factory=dict)
     overrides: dict[str, Any] = field(default_factory=dict)  # merged into the task mapping
+    variant: str | None = None  # product variant of the task (crux.variants)
     max_ticks: int = 1800
     run_dir: str | None = None
     video: bool = False
@@ -85,10 +87,22 @@ def merge(base: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def trial_task(spec: TrialSpec) -> dict[str, Any]:
-    """The task mapping of this trial: the file, the overrides, the perception seed."""
+def trial_variant(spec: TrialSpec) -> Variant | None:
+    """The trial's product variant, if it names one."""
+    if spec.variant is None:
+        return None
     problems = Problems()
-    task, _ = load_task(spec.task, problems)
+    variant = load_variant(task_path(spec.task), spec.variant, problems)
+    if variant is None:
+        raise TreeInvalid(list(problems))
+    return variant
+
+
+def trial_task(spec: TrialSpec) -> dict[str, Any]:
+    """The task mapping of this trial: the file, its variant, the overrides, the perception
+    seed."""
+    problems = Problems()
+    task, _ = load_task(spec.task, problems, variant=trial_variant(spec))
     if task is None:
         raise TreeInvalid(list(problems))
     perception = {"perception": {"seed": perception_seed(spec.seed)}}
@@ -115,7 +129,7 @@ def _run(spec: TrialSpec) -> TrialResult:
     start = truth.object_pose(truth.scene.pick_object)
     context = RunContext(robot=robot, task=task)
     compiled = compile_tree(spec.tree, task=task, task_file=spec.task, params=spec.params,
-                            context=context)  # fmt: skip
+                            context=context, variant=trial_variant(spec))  # fmt: skip
     runner = Runner(compiled, max_ticks=spec.max_ticks)
     t0 = robot.state().time
     peaks = np.zeros(2)

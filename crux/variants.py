@@ -1,0 +1,220 @@
+"""Product variants: an overlay of the task spec plus node substitutions by path.
+
+A variant file (`tasks/<task>/variants/<name>.yaml`) lets one tree serve another product:
+
+    variant: brick_2x2          # optional, defaults to the file stem
+    description: TEXT           # optional
+    task:                       # deep-merged onto task.yaml; the result is validated whole
+      objects: {brick: {prompt: yellow lego brick, mesh: ../meshes/brick_2x2.stl}}
+    substitute:                 # node path pattern -> the node that replaces it
+      "**/seat/guarded": {spiral_search: {...}}
+
+Patterns match node paths as BehaviorTree.CPP's substitution rules do: `*` is any run of
+characters within one path segment, `**` any number of whole segments (`main/insert/*`,
+`**/learned_insert`). The first matching rule wins; a rule that matches no node of the tree
+is an error, so a typo cannot silently leave the original skill in place. File names in the
+overlay are relative to the variant file. Every problem is `file:line:col: message`.
+"""
+
+from __future__ import annotations
+
+import copy
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from crux.problems import Problems, did_you_mean
+from crux.yaml_source import STR, compose_file, items, kind, to_python
+
+VARIANTS_DIR = "variants"
+VARIANT_KEYS = ("variant", "description", "task", "substitute")
+SEGMENT = re.compile(r"^(\*\*|[A-Za-z0-9_.*-]+)$")
+
+
+@dataclass(frozen=True)
+class Rule:
+    """One substitution: nodes whose path matches `pattern` become `node`."""
+
+    pattern: str
+    regex: re.Pattern[str]
+    node: yaml.Node  # the replacement node, compiled where it lands
+    mark: yaml.Mark  # the pattern's key in the variant file
+
+    def matches(self, path: str) -> bool:
+        return self.regex.fullmatch(path) is not None
+
+
+@dataclass
+class Variant:
+    """A loaded, structurally checked variant file."""
+
+    name: str
+    file: str  # as shown in messages
+    description: str = ""
+    overlay: dict[str, Any] = field(default_factory=dict)
+    overlay_node: yaml.Node | None = None
+    rules: list[Rule] = field(default_factory=list)
+
+    def rule_for(self, path: str) -> Rule | None:
+        """The first rule matching `path` (None: the node stays)."""
+        return next((r for r in self.rules if r.matches(path)), None)
+
+
+def pattern_regex(pattern: str) -> re.Pattern[str]:
+    """`main/*/grasp`, `**/insert` -> a regex over whole node paths."""
+    return re.compile(_join(pattern.split("/")))
+
+
+def _join(segments: list[str]) -> str:
+    """Regex of path segments where `**` absorbs its own separator (zero segments allowed)."""
+    out = ""
+    for i, segment in enumerate(segments):
+        last = i == len(segments) - 1
+        if segment == "**":
+            out += r"(?:[^/]+(?:/[^/]+)*)?" if last else r"(?:[^/]+/)*"
+        else:
+            out += "[^/]*".join(re.escape(p) for p in segment.split("*"))
+            out += "" if last else "/"
+    return out
+
+
+def variant_path(task_file: Path, name: str) -> Path:
+    """`name` itself if it is a file or ends in .yaml, else <task dir>/variants/<name>.yaml."""
+    path = Path(name)
+    if path.is_file() or path.suffix in (".yaml", ".yml"):
+        return path
+    return task_file.parent / VARIANTS_DIR / f"{name}.yaml"
+
+
+def known_variants(task_file: Path) -> list[str]:
+    return sorted(p.stem for p in (task_file.parent / VARIANTS_DIR).glob("*.yaml"))
+
+
+def load_variant(task_file: Path, name: str, problems: Problems) -> Variant | None:
+    """The variant `name` of the task in `task_file`; None (with problems) when unusable."""
+    path = variant_path(task_file, name)
+    shown = str(path)
+    if not path.is_file():
+        hint = did_you_mean(name, known_variants(task_file))
+        problems.at(shown, None, f"no variant '{name}' (looked for {shown})", hint=hint)
+        return None
+    node = compose_file(path, shown, problems)
+    if node is None:
+        return None
+    if not isinstance(node, yaml.MappingNode):
+        problems.at(shown, node.start_mark, f"a variant file is a mapping, found {kind(node)}")
+        return None
+    before = len(problems)
+    variant = Variant(path.stem, shown)
+    for key, knode, vnode in items(node):
+        if key == "variant" or key == "description":
+            if not (isinstance(vnode, yaml.ScalarNode) and vnode.tag == STR and vnode.value):
+                problems.at(shown, vnode.start_mark, f"`{key}` must be a non-empty string")
+            elif key == "variant":
+                variant.name = vnode.value
+            else:
+                variant.description = vnode.value
+        elif key == "task":
+            if not isinstance(vnode, yaml.MappingNode):
+                problems.at(
+                    shown, vnode.start_mark, f"`task` must be a mapping, found {kind(vnode)}"
+                )
+                continue
+            variant.overlay_node = vnode
+            variant.overlay = to_python(vnode, lambda s: s.value)
+            _absolute(variant.overlay, path.parent)
+        elif key == "substitute":
+            variant.rules = _rules(vnode, shown, problems)
+        else:
+            hint = did_you_mean(key, VARIANT_KEYS)
+            problems.at(shown, knode.start_mark, f"unknown top-level key '{key}'", hint=hint)
+    return variant if len(problems) == before else None
+
+
+def _rules(node: yaml.Node, file: str, problems: Problems) -> list[Rule]:
+    if not isinstance(node, yaml.MappingNode):
+        problems.at(
+            file,
+            node.start_mark,
+            f"`substitute` maps node path patterns to nodes, found {kind(node)}",
+            hint='write "**/node_name": {skill: {param: value}}',
+        )
+        return []
+    rules = []
+    for pattern, knode, vnode in items(node):
+        bad = [s for s in pattern.split("/") if not SEGMENT.match(s) or "**" in s and s != "**"]
+        if bad:
+            problems.at(
+                file,
+                knode.start_mark,
+                f"bad path pattern '{pattern}': segment '{bad[0]}'",
+                hint="segments are node names with * (within a segment) or ** (any segments)",
+            )
+            continue
+        rules.append(Rule(pattern, pattern_regex(pattern), vnode, knode.start_mark))
+    return rules
+
+
+def _absolute(overlay: dict[str, Any], base: Path) -> None:
+    """File names in an overlay are relative to the variant file; make them absolute."""
+    objects = overlay.get("objects")
+    if isinstance(objects, dict):
+        for obj in objects.values():
+            if isinstance(obj, dict) and isinstance(obj.get("mesh"), str):
+                obj["mesh"] = str((base / obj["mesh"]).resolve())
+    robot = overlay.get("robot")
+    if isinstance(robot, dict) and isinstance(robot.get("description"), str):
+        robot["description"] = str((base / robot["description"]).resolve())
+    demo = overlay.get("demonstration")
+    if isinstance(demo, dict) and isinstance(demo.get("dir"), str):
+        demo["dir"] = str((base / demo["dir"]).resolve())
+
+
+def deep_merge(base: dict[str, Any], overlay: dict[str, Any]) -> dict[str, Any]:
+    """`base` with `overlay` merged in, mappings recursively, lists replaced (inputs untouched)."""
+    out = copy.deepcopy(base)
+    for key, value in overlay.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = deep_merge(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def in_overlay(variant: Variant, loc: tuple[str | int, ...], missing: bool) -> yaml.Node | None:
+    """The overlay node at `loc` when the variant wrote it (None: the task file did).
+
+    A `missing` value is blamed on the deepest mapping the variant wrote on the way.
+    """
+    node = variant.overlay_node
+    if node is None or not loc:
+        return None
+    for part in loc:
+        child = _child(node, part)
+        if child is None:
+            return node if missing and node is not variant.overlay_node else None
+        node = child
+    return node
+
+
+def _child(node: yaml.Node, part: str | int) -> yaml.Node | None:
+    if isinstance(node, yaml.MappingNode):
+        return next((v for k, v in node.value if k.value == part), None)
+    if isinstance(node, yaml.SequenceNode) and isinstance(part, int) and part < len(node.value):
+        return node.value[part]
+    return None
+
+
+def unmatched(variant: Variant, paths: list[str], used: set[str], problems: Problems) -> None:
+    """A problem for each rule that replaced nothing in a tree with these node paths."""
+    for rule in variant.rules:
+        if rule.pattern not in used:
+            problems.at(
+                variant.file,
+                rule.mark,
+                f"substitution '{rule.pattern}' matches no node of this tree",
+                hint=did_you_mean(rule.pattern, paths),
+            )
