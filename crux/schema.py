@@ -1,8 +1,11 @@
-"""JSON Schema of tree files, generated from the constructs and the leaf registry.
+"""JSON Schemas of tree files, task specs and variant files, generated from the constructs,
+the leaf registry and the task-spec model.
 
-Editors with a YAML language server use it to complete node types and params and to flag
+Editors with a YAML language server use them to complete node types and params and to flag
 unknown keys. Every param also accepts a `${...}` reference string, since references are
-resolved at load time; `crux validate` remains the authority on the resolved values.
+resolved at load time; `crux validate` remains the authority on the resolved values. A
+variant's `task:` overlay is the task schema with nothing required (it is merged onto a
+complete spec); its `substitute:` values are tree nodes.
 """
 
 from __future__ import annotations
@@ -14,8 +17,13 @@ from pydantic.json_schema import models_json_schema
 
 from behaviours.registry import Registry
 from crux.constructs import CONSTRUCTS
+from crux.variants import VARIANT_KEYS
+from skills.task_spec import TaskSpec
 
 SCHEMA_ID = "https://crux.invalid/schemas/tree.json"  # a name, never fetched
+TASK_ID = "https://crux.invalid/schemas/task.json"
+VARIANT_ID = "https://crux.invalid/schemas/variant.json"
+KINDS = ("tree", "task", "variant")
 REFERENCE = {"type": "string", "pattern": r"^.*\$\{(task|params)\.[^}]+\}.*$"}
 NODE = {"$ref": "#/$defs/node"}
 
@@ -110,3 +118,61 @@ def _node_body(name: str, ref: str, defs: dict[str, Any]) -> dict[str, Any]:
     if not required:
         return {"anyOf": [body, {"type": "null"}]}
     return body
+
+
+def task_schema() -> dict[str, Any]:
+    """The schema of a task spec (`tasks/<task>/task.yaml`)."""
+    schema = TaskSpec.model_json_schema(ref_template="#/$defs/{model}")
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "$id": TASK_ID,
+        **schema,
+        "title": "Crux task spec",
+    }
+
+
+def variant_schema(registry: Registry) -> dict[str, Any]:
+    """The schema of a variant file: a partial task spec and substitution rules."""
+    task = TaskSpec.model_json_schema(ref_template="#/$defs/task.{model}")
+    defs = {f"task.{k}": _optional(v) for k, v in task.pop("$defs", {}).items()}
+    defs["task"] = _optional(task)
+    defs.update(tree_schema(registry)["$defs"])
+    properties: dict[str, Any] = {
+        "variant": {"type": "string", "minLength": 1},
+        "description": {"type": "string"},
+        "task": {"$ref": "#/$defs/task"},
+        "substitute": {
+            "type": "object",
+            "description": "node path pattern (* within a segment, ** any segments) -> node",
+            "propertyNames": {"pattern": r"^(\*\*|[A-Za-z0-9_.*-]+)(/(\*\*|[A-Za-z0-9_.*-]+))*$"},
+            "additionalProperties": NODE,
+        },
+    }
+    assert tuple(properties) == VARIANT_KEYS
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "$id": VARIANT_ID,
+        "title": "Crux product variant",
+        "type": "object",
+        "additionalProperties": False,
+        "properties": properties,
+        "$defs": defs,
+    }
+
+
+def _optional(schema: dict[str, Any]) -> dict[str, Any]:
+    """`schema` with no property required, at any depth (an overlay states only changes)."""
+    out = {k: v for k, v in schema.items() if k != "required"}
+    for key in ("properties", "$defs"):
+        if key in out:
+            out[key] = {k: _optional(v) for k, v in out[key].items()}
+    return out
+
+
+def schema_of(kind: str, registry: Registry) -> dict[str, Any]:
+    """The schema of one file kind (one of `KINDS`)."""
+    if kind == "task":
+        return task_schema()
+    if kind == "variant":
+        return variant_schema(registry)
+    return tree_schema(registry)

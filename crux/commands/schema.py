@@ -1,22 +1,32 @@
-"""`crux schema`: the JSON Schema of tree files, for editors' YAML language servers."""
+"""`crux schema [--kind tree|task|variant] [-o FILE]`: JSON Schemas for editors' YAML
+language servers (the modeline in tree files points at `build/tree.schema.json`)."""
 
 from __future__ import annotations
 
 import json
+from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from behaviours.registry import load_registry
-from crux.schema import tree_schema
+from crux.schema import schema_of
+
+
+class Kind(StrEnum):
+    tree = "tree"
+    task = "task"
+    variant = "variant"
 
 
 def schema(
     output: Annotated[Path | None, typer.Option("--output", "-o", help="write here")] = None,
+    kind: Annotated[Kind, typer.Option("--kind", "-k", help="which file kind")] = Kind.tree,
 ) -> None:
-    """Print the tree-file JSON Schema generated from the node registry."""
-    text = json.dumps(tree_schema(load_registry()), indent=2) + "\n"
+    """Print the JSON Schema of tree files (from the node registry, plugins included), task
+    specs or variant files."""
+    text = json.dumps(schema_of(kind.value, load_registry()), indent=2) + "\n"
     if output is None:
         typer.echo(text, nl=False)
     else:
