@@ -203,6 +203,12 @@ class ExploreInsert(StartedLeaf):
         assert not isinstance(safe, str)  # same target and held object as the goal
         frame = self.object_pose(c.target)
         assert frame is not None
+        inside = float(np.linalg.norm(goal.p - safe.p))
+        if inside > c.safe_radius:
+            return (
+                f"the goal is {inside * 1e3:.1f} mm from the safe-sphere centre, outside its "
+                f"{c.safe_radius * 1e3:.1f} mm radius: exploration could never reach it"
+            )
         try:
             ds = np.asarray(self.read(ds_key(c.held)), float)
         except KeyError:

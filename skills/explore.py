@@ -106,16 +106,21 @@ class Explore(Skill):
     # ---- the policy --------------------------------------------------------------------
     def greedy(self, state: RobotState) -> NDArray:
         """v towards the goal (at most the remaining distance per period), yaw towards its
-        yaw; in contact, z presses with the full insert force (the demonstration's press)."""
+        yaw. In contact z is a force axis: the greedy action presses with the full insert
+        force (the demonstration's press) while the goal is below, lightly once the TCP is at
+        or below it, and moves at v along the position-controlled x, y."""
         c, period = self.cfg, self.robot.period
         d = self.seg.goal.p - state.ee_pose.p
+        dz = float(d[2])
+        if self._contact:
+            d[2] = 0.0
         dist = float(np.linalg.norm(d))
         speed = min(c.velocity, dist / period)
         a = np.zeros(4)
         if dist > 1e-9:
             a[:3] = d / dist * speed / c.max_speed
-        if self._contact and d[2] < 0.0:
-            a[2] = -1.0  # z is a force axis in contact: press with the full insert force
+        if self._contact:  # press fully while above the goal, lightly once at or below it
+            a[2] = -1.0 if dz < 0.0 else c.velocity / c.max_speed
         dyaw = wrap(self.seg.goal.yaw - state.ee_pose.yaw)
         a[3] = np.clip(dyaw / (c.max_yaw_rate * period), -1.0, 1.0)
         return a

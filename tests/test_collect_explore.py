@@ -98,3 +98,16 @@ def test_ds_grasp_is_drawn_in_range_and_recorded(greedy: list[Episode]) -> None:
     assert np.all(np.abs(ds) <= bounds) and len({tuple(d) for d in ds}) == len(ds)
     for ep, d in zip(greedy, ds, strict=True):
         np.testing.assert_allclose(ep.infos["ds_grasp"], np.tile(d, (ep.steps + 1, 1)), atol=1e-6)
+
+
+def test_the_peg_tree_collects_too() -> None:
+    runner = EpisodeRunner(CollectSpec("trees/peg_insert_collect.yaml", "peg_in_hole", {"p": 0.0}))
+    try:
+        eps = [runner.run(seed).episode for seed in range(2)]
+    finally:
+        runner.close()
+    for ep in eps:
+        assert ep is not None
+        check_layout(ep)
+        assert ep.success and ep.steps <= 60  # 29 mm down at 1 cm/s, then seated
+        assert np.linalg.norm(ep.infos["tcp_rel_goal"][-1, :3]) <= 0.001  # peg epsilon
