@@ -41,6 +41,8 @@ def run(p: float, episodes: int, workers: int, root: Path) -> dict[str, float]:
         "datapoints_per_episode": s["datapoints"] / s["episodes"],
         "wall_s": wall,
         "episodes_per_min": s["episodes"] / wall * 60.0,
+        # what 2 unshared cores would give: CPU seconds per episode, both workers busy
+        "cpu_s": s["episode_cpu_s"] / s["episodes"],
         "load": os.getloadavg()[0],
     }
 
@@ -54,14 +56,15 @@ def main() -> None:
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"{args.workers} workers, {args.episodes} episodes per p")  # fmt: skip
     print("| p | episodes | success rate | mean length | datapoints/episode | wall s "
-          "| episodes/min | load avg |")  # fmt: skip
-    print("|---|---|---|---|---|---|---|---|")
+          "| episodes/min | CPU s/episode | load avg |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
         for p in args.p:
             r = run(p, args.episodes, args.workers, Path(tmp))
             print(f"| {r['p']:g} | {r['episodes']} | {r['success_rate']:.0%} | "
                   f"{r['mean_length']:.1f} | {r['datapoints_per_episode']:.1f} | "
-                  f"{r['wall_s']:.1f} | {r['episodes_per_min']:.1f} | {r['load']:.1f} |",
+                  f"{r['wall_s']:.1f} | {r['episodes_per_min']:.1f} | {r['cpu_s']:.2f} | "
+                  f"{r['load']:.1f} |",
                   flush=True)  # fmt: skip
 
 

@@ -80,7 +80,7 @@ class EpisodeRunner:
         return {name: truth.object_pose(name) for name in self.objects}
 
     def run(self, seed: int) -> EpisodeResult:
-        started = time.perf_counter()
+        started, cpu = time.perf_counter(), time.process_time()
         self._seed = seed
         resources = self.context.resources
         resources.update(rng=np.random.default_rng(seed), reset_scene=self._reset, episodes=[])
@@ -92,7 +92,8 @@ class EpisodeRunner:
             where = f"{result.failure.path}: " if result.failure else ""
             return EpisodeResult(seed, None, f"{where}{why}", wall)
         episode = recorded[-1]
-        episode.attrs.update(seed=seed, wall_s=round(wall, 4))
+        cpu_s = round(time.process_time() - cpu, 4)  # this process, renderer threads included
+        episode.attrs.update(seed=seed, wall_s=round(wall, 4), cpu_s=cpu_s)
         return EpisodeResult(seed, episode, "", wall)
 
     def close(self) -> None:

@@ -33,6 +33,7 @@ def summary(root: Path) -> dict[str, Any]:
         "mean_length": float(steps.mean()) if attrs else 0.0,
         "collection_time_s": float(metadata.get("collection_time_s", 0.0)),
         "episode_time_s": float(sum(a.get("wall_s", 0.0) for a in attrs)),
+        "episode_cpu_s": float(sum(a.get("cpu_s", 0.0) for a in attrs)),
         "params": metadata.get("params", {}),
     }
 
