@@ -7,15 +7,16 @@ worker's reset: the cell back to the fixture state, and the fixture poses (known
 construction of the fixture, as the demonstration's poses are on hardware) written for the
 replay. Workers are spawned processes; the parent is the only writer of the dataset, so an
 episode is committed (fsync'd and renamed, `skills.learning.dataset`) the moment it arrives.
-A run that ends without a recorded episode (the replay failed: a missed grasp) is counted
-as aborted and its seed skipped. Resume: committed seeds are never rerun; new seeds continue
-after the largest committed one.
+A run that ends without a recorded episode (the replay failed: a missed grasp; or it raised)
+is counted as aborted and its seed skipped; more aborted runs than max(10, N) stop the job.
+Resume: committed seeds are never rerun; new seeds continue after the largest committed one.
 """
 
 from __future__ import annotations
 
 import multiprocessing
 import time
+import traceback
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
@@ -84,7 +85,11 @@ class EpisodeRunner:
         self._seed = seed
         resources = self.context.resources
         resources.update(rng=np.random.default_rng(seed), reset_scene=self._reset, episodes=[])
-        result = Runner(self.tree, max_ticks=self.max_ticks).run()
+        try:
+            result = Runner(self.tree, max_ticks=self.max_ticks).run()
+        except Exception as err:  # one broken episode must not end the collection
+            last = traceback.format_exception_only(err)[-1].strip()
+            return EpisodeResult(seed, None, f"error: {last}", time.perf_counter() - started)
         recorded: list[Episode] = resources["episodes"]
         wall = time.perf_counter() - started
         if not recorded:

@@ -9,9 +9,11 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from collections.abc import Iterator
+from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from crux.collect import CollectSpec, EpisodeRunner
 from skills.learning.dataset import Episode
@@ -111,3 +113,18 @@ def test_the_peg_tree_collects_too() -> None:
         check_layout(ep)
         assert ep.success and ep.steps <= 60  # 29 mm down at 1 cm/s, then seated
         assert np.linalg.norm(ep.infos["tcp_rel_goal"][-1, :3]) <= 0.001  # peg epsilon
+
+
+def test_a_sphere_that_excludes_the_goal_records_nothing_and_says_why(tmp_path: Path) -> None:
+    tree = yaml.safe_load(Path(TREE).read_text())
+    explore = tree["root"]["sequence"]["children"][-1]["record"]["child"]["explore_insert"]
+    explore.update(safe_centre=[0.0, 0.0, 0.04], safe_radius=0.01)  # goal ~30 mm below it
+    path = tmp_path / "bad_sphere.yaml"
+    path.write_text(yaml.safe_dump(tree))
+    runner = EpisodeRunner(CollectSpec(str(path), "lego_stack"))
+    try:
+        result = runner.run(0)
+    finally:
+        runner.close()
+    assert result.episode is None
+    assert "explore" in result.reason and "outside its 10.0 mm radius" in result.reason
