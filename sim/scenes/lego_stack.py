@@ -22,6 +22,7 @@ and 3/10 at 50 um (the brick tilts in the grasp); 10 N seats 60/60 at 20 um, 7/1
 from __future__ import annotations
 
 import math
+from typing import Literal
 
 import mujoco
 import numpy as np
@@ -45,6 +46,10 @@ LEAD_H = 0.0005  # stud tip: a flat half-ellipsoid dome that guides the tubes on
 PLATE = (0.024, 0.024, 0.0016)  # base plate half sizes
 STUDS = [(PITCH * (i - 1.5), PITCH * (j - 0.5)) for i in range(4) for j in range(2)]
 TUBES = [(PITCH * (i - 1), 0.0) for i in range(3)]
+# The 2x2 variant of the pick brick (a real 2x2: one tube) seats on the base's middle studs.
+STUDS_2X2 = [(PITCH * (i - 0.5), PITCH * (j - 0.5)) for i in range(2) for j in range(2)]
+TUBES_2X2 = [(0.0, 0.0)]
+LENGTH_2X2 = 2 * PITCH - 2 * PLAY
 
 # Collision channels: bit 1 world/fingers, bit 2 brick bodies, bit 8 studs against tubes/walls.
 BODY_CHANNEL = (3, 3)
@@ -69,6 +74,8 @@ class LegoStackConfig(SceneConfig):
     click_tol: float = Field(0.001, description="stud/hole site distance for success (dm_control)")
     seat_tol: float = Field(0.0003, description="gap between the bricks for 'seated', m")
     press_force: float = Field(15.0, gt=0.0, description="seats 20-40 um bricks via the fingers")
+    brick_size: Literal["2x4", "2x2"] = Field("2x4", description="the pick brick's studs")
+    brick_rgba: tuple[float, float, float, float] = Field(RED, description="pick brick colour")
 
 
 def tube_radius(interference: float) -> float:
@@ -83,12 +90,23 @@ class LegoStack(Scene):
     config_type = LegoStackConfig
     pick_object = "brick"
     target_object = "base_brick"
-    yaw_symmetry = math.pi
     config: LegoStackConfig
+
+    @property
+    def yaw_symmetry(self) -> float:  # type: ignore[override]
+        """A 2x4 looks the same after a half turn, a 2x2 after a quarter turn."""
+        return math.pi / 2 if self.config.brick_size == "2x2" else math.pi
 
     @property
     def objects(self) -> tuple[str, ...]:
         return ("brick", "base_brick", "base_plate")
+
+    @property
+    def brick_layout(self) -> tuple[float, list[tuple[float, float]], list[tuple[float, float]]]:
+        """(length, studs, tubes) of the pick brick; the base brick is always a 2x4."""
+        if self.config.brick_size == "2x2":
+            return LENGTH_2X2, STUDS_2X2, TUBES_2X2
+        return LENGTH, STUDS, TUBES
 
     def build(self, spec: mujoco.MjSpec) -> None:
         c = self.config
@@ -98,25 +116,32 @@ class LegoStack(Scene):
         base = spec.worldbody.add_body(
             name="base_brick", pos=[bx, by, 2 * PLATE[2]], quat=yaw_quat(byaw)
         )
-        self._add_brick(base, "base_brick", BLUE)
+        self._add_brick(base, "base_brick", BLUE, (LENGTH, STUDS, TUBES))
         for k, (x, y) in enumerate(STUDS):
             base.add_site(name=f"base_brick_stud{k}", pos=[x, y, HEIGHT + STUD_H], size=[5e-4])
         fx, fy, fyaw = c.fixture_pose
         brick = spec.worldbody.add_body(name="brick", pos=[fx, fy, 0.0], quat=yaw_quat(fyaw))
         brick.add_freejoint(name="brick_free")
-        self._add_brick(brick, "brick", RED)
-        for k, (x, y) in enumerate(STUDS):
+        self._add_brick(brick, "brick", c.brick_rgba, self.brick_layout)
+        for k, (x, y) in enumerate(self.brick_layout[1]):
             brick.add_site(name=f"brick_hole{k}", pos=[x, y, STUD_H], size=[5e-4])
 
-    def _add_brick(self, body: mujoco.MjsBody, prefix: str, rgba: tuple[float, ...]) -> None:
+    def _add_brick(
+        self,
+        body: mujoco.MjsBody,
+        prefix: str,
+        rgba: tuple[float, ...],
+        layout: tuple[float, list[tuple[float, float]], list[tuple[float, float]]],
+    ) -> None:
         c = self.config
         f = c.friction
-        stud_mass = 0.02 * c.brick_mass / len(STUDS)
+        length, studs, tubes = layout
+        stud_mass = 0.02 * c.brick_mass / len(studs)
         add_part_geom(
             body,
             f"{prefix}_body",
             BOX,
-            (LENGTH / 2, WIDTH / 2, HEIGHT / 2),
+            (length / 2, WIDTH / 2, HEIGHT / 2),
             (0, 0, HEIGHT / 2),
             rgba,
             contype=BODY_CHANNEL[0],
@@ -124,7 +149,7 @@ class LegoStack(Scene):
             friction=f,
             mass=0.98 * c.brick_mass,
         )
-        for k, (x, y) in enumerate(STUDS):
+        for k, (x, y) in enumerate(studs):
             shaft = (STUD_H - LEAD_H) / 2
             add_part_geom(
                 body,
@@ -152,10 +177,10 @@ class LegoStack(Scene):
             )
         hz = (HEIGHT - TOP) / 2
         sockets = [
-            ((LENGTH / 2, WALL / 2, hz), (0, WIDTH / 2 - WALL / 2, hz)),
-            ((LENGTH / 2, WALL / 2, hz), (0, -WIDTH / 2 + WALL / 2, hz)),
-            ((WALL / 2, WIDTH / 2 - WALL, hz), (LENGTH / 2 - WALL / 2, 0, hz)),
-            ((WALL / 2, WIDTH / 2 - WALL, hz), (-LENGTH / 2 + WALL / 2, 0, hz)),
+            ((length / 2, WALL / 2, hz), (0, WIDTH / 2 - WALL / 2, hz)),
+            ((length / 2, WALL / 2, hz), (0, -WIDTH / 2 + WALL / 2, hz)),
+            ((WALL / 2, WIDTH / 2 - WALL, hz), (length / 2 - WALL / 2, 0, hz)),
+            ((WALL / 2, WIDTH / 2 - WALL, hz), (-length / 2 + WALL / 2, 0, hz)),
         ]
         for k, (half, pos) in enumerate(sockets):
             add_part_geom(
@@ -172,7 +197,7 @@ class LegoStack(Scene):
                 group=3,
             )
         r = tube_radius(c.interference)
-        for k, (x, y) in enumerate(TUBES):
+        for k, (x, y) in enumerate(tubes):
             add_part_geom(
                 body,
                 f"{prefix}_tube{k}",
@@ -202,13 +227,16 @@ class LegoStack(Scene):
         c = self.config
         brick = self.object_pose(model, data, "brick")
         goal = self.goal_pose(model, data)
-        holes = np.array([data.site(f"brick_hole{k}").xpos for k in range(len(STUDS))])
-        studs = np.array([data.site(f"base_brick_stud{k}").xpos for k in range(len(STUDS))])
-        # The brick is symmetric under a half turn: hole k may sit on stud k or on stud 7 - k.
-        click = min(
-            float(np.max(np.linalg.norm(holes - studs, axis=1))),
-            float(np.max(np.linalg.norm(holes - studs[::-1], axis=1))),
-        )
+        n = len(self.brick_layout[1])
+        holes = np.array([data.site(f"brick_hole{k}").xpos for k in range(n)])
+        # The studs under a centred brick: all 8 for a 2x4, the middle 4 for a 2x2.
+        under = [k for k, (x, _y) in enumerate(STUDS) if abs(x) < self.brick_layout[0] / 2]
+        studs = np.array([data.site(f"base_brick_stud{k}").xpos for k in under])
+        # Every hole on one of those studs, whichever symmetric turn the brick took (a 2x4
+        # grid meets the 8 studs only unturned or half-turned; a shifted brick leaves a
+        # hole a pitch away from all of them).
+        gaps = np.linalg.norm(holes[:, None, :] - studs[None, :, :], axis=2)
+        click = float(np.max(np.min(gaps, axis=1)))
         gap = float(goal.inv().apply(brick.p)[2])
         xy = float(np.linalg.norm((brick.p - goal.p)[:2]))
         yaw = self.yaw_error(brick, goal)
@@ -234,6 +262,7 @@ class LegoStack(Scene):
             return box_mesh(PLATE, (0, 0, PLATE[2]))
         if name not in ("brick", "base_brick"):
             raise KeyError(f"lego_stack has no object {name!r}; objects: {self.objects}")
-        parts = [box_mesh((LENGTH / 2, WIDTH / 2, HEIGHT / 2), (0, 0, HEIGHT / 2))]
-        parts += [cylinder_mesh(STUD_R, STUD_H / 2, (x, y, HEIGHT + STUD_H / 2)) for x, y in STUDS]
+        length, studs, _tubes = self.brick_layout if name == "brick" else (LENGTH, STUDS, TUBES)
+        parts = [box_mesh((length / 2, WIDTH / 2, HEIGHT / 2), (0, 0, HEIGHT / 2))]
+        parts += [cylinder_mesh(STUD_R, STUD_H / 2, (x, y, HEIGHT + STUD_H / 2)) for x, y in studs]
         return trimesh.util.concatenate(parts)

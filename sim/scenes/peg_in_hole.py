@@ -2,12 +2,16 @@
 
 The hole is a frame of four boxes on a bottom plate (box-box contacts are analytic and
 fast); the clearance per side is configurable (0.1 mm default) and an optional 45 degree
-chamfer is built from four boxes turned 45 degrees about the rim edges.
+chamfer is built from four boxes turned 45 degrees about the rim edges. The round variant
+(`peg_shape: round`) is a cylinder peg in a ring of `hole_segments` (>= 24) boxes whose inner
+faces are tangent to the bore, so the clearance holds at every face (notes/sim.md: round
+holes from boxes keep box contacts analytic); no chamfer on that one.
 """
 
 from __future__ import annotations
 
 import math
+from typing import Literal
 
 import mujoco
 import numpy as np
@@ -15,7 +19,7 @@ import trimesh
 from pydantic import Field, model_validator
 
 from sim.scenes.base import Outcome, Scene, SceneConfig, tilt_between, yaw_quat
-from sim.scenes.parts import BOX, add_part_geom, box_mesh
+from sim.scenes.parts import BOX, CYLINDER, add_part_geom, box_mesh, cylinder_mesh
 from skills.robot import Pose
 
 ORANGE = (0.95, 0.5, 0.05, 1.0)
@@ -37,10 +41,14 @@ class PegInHoleConfig(SceneConfig):
     hole_pose: tuple[float, float, float] = (0.5, 0.08, 0.0)
     grasp_height: float = Field(0.045, description="TCP z in the peg frame, m")
     depth_tol: float = Field(0.001, description="residual depth that still counts as inserted")
+    peg_shape: Literal["square", "round"] = Field("square", description="round: peg_side across")
+    hole_segments: int = Field(24, ge=24, le=96, description="boxes in a round hole's ring")
 
     @model_validator(mode="after")
     def _hole_fits(self) -> PegInHoleConfig:
         wall = self.block_half - self.peg_side / 2 - self.clearance
+        if self.peg_shape == "round" and self.chamfer > 0:
+            raise ValueError("the round hole has no chamfer: set chamfer to 0")
         if not self.chamfer < min(wall, self.hole_depth):
             raise ValueError(
                 f"chamfer {self.chamfer} m must be smaller than the wall ({wall:.4f} m) and the "
@@ -67,6 +75,8 @@ class PegInHole(Scene):
         top = c.floor + c.hole_depth
         cut = c.chamfer
         boxes = [((big, big, c.floor / 2), (0.0, 0.0, c.floor / 2))]
+        if c.peg_shape == "round":
+            return boxes  # the walls are turned boxes: `_ring_boxes`
         # Walls below the chamfer, and the rim part outside the chamfer.
         for lo, hi, inner in ((c.floor, top - cut, a), (top - cut, top, a + cut)):
             if hi - lo <= 0:
@@ -80,6 +90,23 @@ class PegInHole(Scene):
                 ((inner, hw, hz), (0.0, -inner - hw, zc)),
             ]
         return boxes
+
+    def _ring_boxes(self) -> list[tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]]:
+        """(half sizes, centre, quat) of a round hole's wall: boxes whose inner faces are the
+        sides of a regular polygon circumscribing the bore. Each is as wide as the polygon at
+        its outer radius, so neighbours overlap outside the bore (same body: no contact)."""
+        c = self.config
+        a = c.peg_side / 2 + c.clearance
+        t = c.block_half - a  # radial wall thickness
+        hz = c.hole_depth / 2
+        half_width = (a + t) * math.tan(math.pi / c.hole_segments)
+        out = []
+        for k in range(c.hole_segments):
+            angle = 2 * math.pi * k / c.hole_segments
+            r = a + t / 2
+            centre = (r * math.cos(angle), r * math.sin(angle), c.floor + hz)
+            out.append(((t / 2, half_width, hz), centre, tuple(yaw_quat(angle))))
+        return out
 
     def _chamfer_boxes(
         self,
@@ -110,16 +137,22 @@ class PegInHole(Scene):
             add_part_geom(
                 hole, f"hole_chamfer{k}", BOX, half, pos, GREY_BLUE, quat=quat, friction=c.friction
             )
+        if c.peg_shape == "round":
+            for k, (half, pos, quat) in enumerate(self._ring_boxes()):
+                add_part_geom(
+                    hole, f"hole_ring{k}", BOX, half, pos, GREY_BLUE, quat=quat, friction=c.friction
+                )
         hole.add_site(name="hole_bottom", pos=[0.0, 0.0, c.floor], size=[5e-4])
         fx, fy, fyaw = c.fixture_pose
         peg = spec.worldbody.add_body(name="peg", pos=[fx, fy, 0.0], quat=yaw_quat(fyaw))
         peg.add_freejoint(name="peg_free")
         s, L = c.peg_side / 2, c.peg_length / 2
+        round_peg = c.peg_shape == "round"
         add_part_geom(
             peg,
             "peg",
-            BOX,
-            (s, s, L),
+            CYLINDER if round_peg else BOX,
+            (s, L) if round_peg else (s, s, L),
             (0, 0, L),
             ORANGE,
             friction=c.friction,
@@ -163,7 +196,16 @@ class PegInHole(Scene):
         c = self.config
         if name == "peg":
             s, L = c.peg_side / 2, c.peg_length / 2
+            if c.peg_shape == "round":
+                return cylinder_mesh(s, L, (0, 0, L))
             return box_mesh((s, s, L), (0, 0, L))
         if name == "hole":
-            return trimesh.util.concatenate([box_mesh(h, p) for h, p in self._hole_boxes()])
+            parts = [box_mesh(h, p) for h, p in self._hole_boxes()]
+            if c.peg_shape == "round":
+                for half, pos, quat in self._ring_boxes():
+                    box = box_mesh(half, (0.0, 0.0, 0.0))
+                    box.apply_transform(trimesh.transformations.quaternion_matrix(quat))
+                    box.apply_translation(pos)
+                    parts.append(box)
+            return trimesh.util.concatenate(parts)
         raise KeyError(f"peg_in_hole has no object {name!r}; objects: {self.objects}")
