@@ -108,8 +108,7 @@ def compile_tree(
     shown = str(file)
     name, root = compiler.tree_file(Path(file).resolve(), shown, dict(params or {}), {}, None, "")
     if variant is not None:
-        paths = [i.path for i in compiler.nodes.values()]
-        unmatched(variant, paths, compiler.used, compiler.problems)
+        unmatched(variant, compiler.paths, compiler.used, compiler.problems)
     compiler.problems.raise_if_any()
     assert root is not None and name is not None  # no problems means a root was built
     label = variant.name if variant is not None else ""
@@ -140,6 +139,7 @@ class _Compiler:
         self.registry = registry
         self.variant = variant
         self.used: set[str] = set()  # patterns of the rules that replaced a node
+        self.paths: list[str] = []  # every node path met, built or not (for hints)
         self.substituting = False  # inside a replacement: rules do not apply again
         self.context = context
         self.task = task
@@ -319,6 +319,7 @@ class _Compiler:
         self, node: yaml.Node, file: str, scope: Scope, parent: str, name: str
     ) -> Behaviour | None:
         path = f"{parent}/{name}" if parent else name
+        self.paths.append(path)
         rule = self.variant.rule_for(path) if self.variant and not self.substituting else None
         if rule is not None:
             return self.substitute(rule, node, scope, parent, name)

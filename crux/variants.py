@@ -19,6 +19,7 @@ overlay are relative to the variant file. Every problem is `file:line:col: messa
 from __future__ import annotations
 
 import copy
+import difflib
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -210,11 +211,19 @@ def _child(node: yaml.Node, part: str | int) -> yaml.Node | None:
 
 def unmatched(variant: Variant, paths: list[str], used: set[str], problems: Problems) -> None:
     """A problem for each rule that replaced nothing in a tree with these node paths."""
+    names = {p.rsplit("/", 1)[-1] for p in paths}
     for rule in variant.rules:
-        if rule.pattern not in used:
-            problems.at(
-                variant.file,
-                rule.mark,
-                f"substitution '{rule.pattern}' matches no node of this tree",
-                hint=did_you_mean(rule.pattern, paths),
-            )
+        if rule.pattern in used:
+            continue
+        head, _, last = rule.pattern.rpartition("/")
+        close = difflib.get_close_matches(last, sorted(names), n=1, cutoff=0.6)
+        if close and close[0] != last:  # a misspelt node name: offer the pattern fixed
+            hint = f"did you mean '{head + '/' if head else ''}{close[0]}'?"
+        else:
+            hint = did_you_mean(rule.pattern, paths)
+        problems.at(
+            variant.file,
+            rule.mark,
+            f"substitution '{rule.pattern}' matches no node of this tree",
+            hint=hint,
+        )

@@ -1,0 +1,178 @@
+"""Node substitution by path wildcard on real trees, `crux diff`, `--variant` on the CLI and
+the variant schema."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import jsonschema
+import pytest
+import yaml
+
+from behaviours.registry import load_registry
+from crux.compiler import compile_tree
+from crux.problems import Problems, TreeInvalid
+from crux.runner import Runner
+from crux.schema import schema_of
+from crux.variants import Variant, load_variant, pattern_regex
+
+ROOT = Path(__file__).resolve().parents[1]
+DEMO = ROOT / "trees" / "demo.yaml"  # robot-free: pick_insert/insert/seat_and_confirm/...
+SEAT = "pick_insert/insert/seat_and_confirm/seat"
+CRUX = str(Path(sys.executable).parent / "crux")
+
+
+def variant(tmp_path: Path, text: str, name: str = "v.yaml") -> tuple[Variant, Path]:
+    path = tmp_path / name
+    path.write_text(textwrap.dedent(text).lstrip())
+    problems = Problems()
+    loaded = load_variant(ROOT / "tasks" / "peg_in_hole" / "task.yaml", str(path), problems)
+    assert loaded is not None, [str(p) for p in problems]
+    return loaded, path
+
+
+@pytest.mark.parametrize(
+    ("pattern", "path", "hit"),
+    [
+        ("**/learned_insert", "learned_insert", True),
+        ("**/learned_insert", "a/b/learned_insert", True),
+        ("**/learned_insert", "a/learned_insert_2", False),
+        ("main/insert/*", "main/insert/seat", True),
+        ("main/insert/*", "main/insert", False),
+        ("main/insert/*", "main/insert/seat/guard", False),
+        ("main/**/grasp", "main/grasp", True),
+        ("main/**/grasp", "main/pick/try/grasp", True),
+        ("main/**/grasp", "other/pick/grasp", False),
+        ("**/*_insert", "mppe/place/insert/seat/planned_insert", True),
+        ("**/*_insert", "mppe/place/insert", False),
+        ("main/**", "main/a/b", True),
+    ],
+)
+def test_patterns_match_whole_paths(pattern: str, path: str, hit: bool) -> None:
+    assert (pattern_regex(pattern).fullmatch(path) is not None) is hit
+
+
+def test_substituted_node_keeps_its_path_and_sees_the_subtree_params(tmp_path: Path) -> None:
+    v, path = variant(
+        tmp_path,
+        """
+        substitute:
+          "**/learned_insert": {log: {message: "no policy for ${params.part} yet"}}
+          "**/seat/*": fail
+        """,
+    )
+    base = compile_tree(DEMO)
+    swapped = compile_tree(DEMO, variant=v)
+    node = swapped.find(f"{SEAT}/learned_insert")
+    info = swapped.info(node)
+    assert (info.type, info.replaced, info.file) == ("log", "timeout", str(path))
+    assert info.line == 2
+    assert node.config.message == "no policy for brick_2x4 yet"  # ${params.part} of insert.yaml
+    assert swapped.find(f"{SEAT}/push_down").__class__.__name__ == "Fail"  # second rule
+    with pytest.raises(KeyError):  # the timeout's child went with it
+        swapped.find(f"{SEAT}/learned_insert/insert_policy")
+    base_run, swapped_run = Runner(base).run(), Runner(swapped).run()
+    assert base_run.outcome.value == swapped_run.outcome.value == "success"
+    # The log succeeds at once, so the 6-tick policy stand-in and the push-down never run.
+    assert swapped_run.ticks < base_run.ticks
+    ran = {s.path: s for s in swapped_run.stats}
+    assert ran[f"{SEAT}/learned_insert"].type == "log"
+    assert ran[f"{SEAT}/push_down"].ticks == 0
+
+
+def test_bad_replacements_and_unused_rules_are_errors_in_the_variant(tmp_path: Path) -> None:
+    v, path = variant(
+        tmp_path,
+        """
+        substitute:
+          "**/learned_insert":
+            running: {ticks: -1, then: maybe}
+          "**/learned_inser": succeed
+        """,
+    )
+    with pytest.raises(TreeInvalid) as err:
+        compile_tree(DEMO, variant=v)
+    found = {(p.line, p.message.split(":")[0]) for p in err.value.problems}
+    assert all(p.file == str(path) for p in err.value.problems)
+    assert (3, "param 'ticks'") in found
+    assert (3, "param 'then'") in found
+    unused = next(p for p in err.value.problems if "matches no node" in p.message)
+    assert unused.line == 4 and unused.hint == "did you mean '**/learned_insert'?"
+
+
+def test_the_first_matching_rule_wins(tmp_path: Path) -> None:
+    v, _ = variant(
+        tmp_path,
+        """
+        substitute:
+          "pick_insert/*": succeed
+          "**/detect": fail
+        """,
+    )
+    with pytest.raises(TreeInvalid) as err:  # the first rule took detect: the second is unused
+        compile_tree(DEMO, variant=v)
+    assert [p.line for p in err.value.problems] == [3]
+    assert "'**/detect' matches no node" in err.value.problems[0].message
+
+
+def crux(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [CRUX, *args], cwd=ROOT, capture_output=True, text=True, timeout=60, check=False
+    )
+
+
+def test_diff_prints_task_values_and_substituted_nodes() -> None:
+    tree = "trees/peg_insert_mppe.yaml"
+    shapes = crux("diff", tree, "-t", "peg_in_hole", "-V", "square_peg", "-V", "round_peg")
+    assert shapes.returncode == 1, shapes.stderr
+    assert "--- square_peg\n+++ round_peg" in shapes.stdout
+    assert "scene.config.peg_shape: 'square' -> 'round'" in shapes.stdout
+    assert (
+        "objects.peg.mesh: 'tasks/peg_in_hole/meshes/peg.stl' -> "
+        "'tasks/peg_in_hole/meshes/peg_round.stl'"
+    ) in shapes.stdout
+    assert "nodes of peg_insert_mppe: 0 difference(s)" in shapes.stdout
+    swap = crux("diff", tree, "-t", "peg_in_hole", "-V", "round_peg", "-V", "round_peg_spiral")
+    assert swap.returncode == 1, swap.stderr
+    out = swap.stdout
+    assert "task spec: 0 difference(s)" in out
+    assert "~ mppe/place/insert/seat/guarded: guard -> spiral_search (substituted for guard" in out
+    assert "- mppe/place/insert/seat/guarded/planned_insert: planned_insert" in out
+    base = crux("diff", tree, "-t", "peg_in_hole", "-V", "square_peg")  # against no variant
+    assert "--- (no variant)\n+++ square_peg" in base.stdout
+    assert "objects.peg.mesh" not in base.stdout  # the same file, named from the variant
+    same = crux("diff", tree, "-t", "peg_in_hole", "-V", "round_peg", "-V", "round_peg")
+    assert same.returncode == 0 and "0 difference(s)" in same.stdout
+    orphan = crux("validate", tree, "--variant", "round_peg")
+    assert orphan.returncode == 2 and "--variant needs --task" in orphan.stderr
+
+
+def test_variant_schema_checks_variant_files(tmp_path: Path) -> None:
+    schema = schema_of("variant", load_registry())
+    jsonschema.Draft202012Validator.check_schema(schema)
+    check = jsonschema.Draft202012Validator(schema)
+    shipped = ROOT / "tasks" / "peg_in_hole" / "variants" / "round_peg.yaml"
+    assert not list(check.iter_errors(yaml.safe_load(shipped.read_text())))
+    bad = {"task": {"spiral": {"forse": 1.0}}, "substitute": {"**/x": {"spiral_search": {}}}}
+    errors = [e.message for e in check.iter_errors(bad)]
+    assert any("'forse' was unexpected" in e for e in errors)
+    assert errors  # spiral_search needs target/held/... even in a variant
+    task = schema_of("task", load_registry())
+    spec = yaml.safe_load((ROOT / "tasks" / "lego_stack" / "task.yaml").read_text())
+    assert not list(jsonschema.Draft202012Validator(task).iter_errors(spec))
+    del spec["objects"]
+    assert list(jsonschema.Draft202012Validator(task).iter_errors(spec))
+    out = tmp_path / "variant.schema.json"
+    assert crux("schema", "--kind", "variant", "-o", str(out)).returncode == 0
+    assert json.loads(out.read_text())["title"] == "Crux product variant"
+
+
+def test_trees_carry_the_schema_modeline() -> None:
+    for tree in [*ROOT.glob("trees/*.yaml"), *ROOT.glob("trees/subtrees/*.yaml")]:
+        first = tree.read_text().splitlines()[0]
+        depth = len(tree.relative_to(ROOT).parts) - 1
+        assert first == f"# yaml-language-server: $schema={'../' * depth}build/tree.schema.json"
