@@ -10,17 +10,19 @@ IK checker and the perception pair, each built once per run and kept in
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TypeVar
+from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
 from py_trees.common import Status
 
 from behaviours.leaf import C, Leaf
-from skills.reach import ReachabilityChecker
 from skills.robot import Pose, Robot
 from skills.skill import Result, Skill
 from skills.skill import Status as SkillStatus
 from skills.task_spec import TaskSpec
+
+if TYPE_CHECKING:  # mink loads in 0.4 s: `crux validate` never needs it
+    from skills.reach import ReachabilityChecker
 
 T = TypeVar("T")
 
@@ -54,6 +56,8 @@ class SkillLeaf(Leaf[C]):
 
     @property
     def checker(self) -> ReachabilityChecker:
+        from skills.reach import ReachabilityChecker
+
         robot = self.spec.robot
         return self._resource("ik", lambda: ReachabilityChecker(robot.description, robot.tcp_site))
 

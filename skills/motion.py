@@ -8,11 +8,15 @@ that IK cannot reach within the joint limits fails before anything moves.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-from skills.reach import ReachabilityChecker
 from skills.robot import CartesianCommand, Pose, Robot
 from skills.skill import RUNNING, SUCCESS, Result, Skill, failure
+
+if TYPE_CHECKING:  # mink loads in 0.4 s: only when a checker is built
+    from skills.reach import ReachabilityChecker
 
 
 def slerp(a: np.ndarray, b: np.ndarray, t: float) -> np.ndarray:
