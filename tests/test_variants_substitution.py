@@ -176,3 +176,10 @@ def test_trees_carry_the_schema_modeline() -> None:
         first = tree.read_text().splitlines()[0]
         depth = len(tree.relative_to(ROOT).parts) - 1
         assert first == f"# yaml-language-server: $schema={'../' * depth}build/tree.schema.json"
+
+
+def test_the_authoring_guide_shows_the_shipped_variant() -> None:
+    page = (ROOT / "docs" / "authoring.md").read_text()
+    block = page.split("```yaml\n", 1)[1].split("```", 1)[0]
+    shipped = ROOT / "tasks" / "peg_in_hole" / "variants" / "round_peg_spiral.yaml"
+    assert yaml.safe_load(block) == yaml.safe_load(shipped.read_text())
