@@ -14,19 +14,26 @@ root:
       - reset_scene: {name: reset}
       - draw_grasp_offset: {name: ds_grasp, object: peg, x: 0.001}  # along the pads: the closing fingers re-centre y and yaw
       - release: {name: open}
-      - approach_offset: {name: pregrasp, object: peg, waypoint: "${task.waypoints.pregrasp}"}
+      # The replay's free-space moves at 0.2 m/s (MP & PE trees: 0.1): 3 s less per episode,
+      # same greedy success (5/5 seeds either way); the descent to the grasp stays at 3 cm/s.
+      - approach_offset:
+          name: pregrasp
+          object: peg
+          waypoint: "${task.waypoints.pregrasp}"
+          speed: 0.2
       - approach_offset:
           name: descend
           object: peg
           waypoint: "${task.waypoints.grasp}"
           speed: 0.03
       - grasp: {name: close, object: peg, force: 70.0}
-      - retreat: {name: lift, height: 0.08}
+      - retreat: {name: lift, height: 0.08, speed: 0.2}
       - transport:
           name: to_preinsert
           target: hole
           held: peg
           waypoint: "${task.waypoints.preinsert}"
+          speed: 0.2
       - record:
           name: record
           child:
