@@ -15,7 +15,7 @@ import imageio.v3 as iio
 import pytest
 
 from crux.evaluation.campaign import Evaluation, evaluate
-from crux.evaluation.trial import TrialSpec, run_trial, trial_task
+from crux.evaluation.trial import TrialSpec, close_resources, run_trial, trial_task
 from crux.trace import read_table
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -92,6 +92,22 @@ def test_a_tree_success_that_ground_truth_denies_is_reported(tmp_path: Path) -> 
     cause = "tree SUCCESS but ground truth: not on the goal"
     assert doc["summary"]["failure_causes"] == {cause: 1}
     assert cause in (tmp_path / "report.md").read_text()
+
+
+def test_run_resources_are_closed_once_each() -> None:
+    """The oracle is both Segmenter and PoseEstimator: one object in a pair, closed once."""
+    closed: list[str] = []
+
+    class Closable:
+        def __init__(self, name: str) -> None:
+            self.name = name
+
+        def close(self) -> None:
+            closed.append(self.name)
+
+    oracle = Closable("oracle")
+    close_resources({"perception": (oracle, oracle), "ik": object(), "client": Closable("http")})
+    assert sorted(closed) == ["http", "oracle"]
 
 
 def test_a_crashing_trial_is_an_error_row(tree: str) -> None:

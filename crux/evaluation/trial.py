@@ -109,6 +109,19 @@ def trial_task(spec: TrialSpec) -> dict[str, Any]:
     return merge(merge(task, spec.overrides), perception)
 
 
+def close_resources(resources: dict[str, Any]) -> None:
+    """Close what the leaves built for this run (the oracle's renderers among them) now:
+    left to the garbage collector, a GL context can be freed while another one renders, at
+    a moment that depends on what the worker ran before."""
+    seen: set[int] = set()
+    for value in resources.values():
+        for obj in value if isinstance(value, tuple | list) else (value,):
+            close = getattr(obj, "close", None)
+            if callable(close) and id(obj) not in seen:
+                seen.add(id(obj))
+                close()
+
+
 def run_trial(spec: TrialSpec) -> TrialResult:
     """Run one trial; exceptions become an `error` row (with the traceback's last line)."""
     started = time.perf_counter()
@@ -168,6 +181,7 @@ def _run(spec: TrialSpec) -> TrialResult:
     finally:
         for close in closers:
             close()
+        close_resources(context.resources)
         robot.close()  # type: ignore[attr-defined]
     failure = result.failure
     return TrialResult(
