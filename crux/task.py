@@ -11,7 +11,7 @@ The returned mapping is what `${task...}` references resolve against; file names
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, get_origin
 
 import yaml
 from pydantic import ValidationError
@@ -84,14 +84,14 @@ def _report(
     for e in err.errors(include_url=False):
         loc = tuple(e["loc"])
         node, file = main_node, main_file
-        written = in_overlay(variant, loc, e["type"] == "missing") if variant else None
+        extra = e["type"] == "extra_forbidden"
+        written = in_overlay(variant, loc, e["type"] == "missing", extra) if variant else None
         if written is not None and variant is not None:
             node, file, loc = written, variant.file, ()
         elif loc and str(loc[0]) in roots:
             node, file = roots[str(loc[0])]
             loc = loc[1:]
         where = ".".join(str(p) for p in e["loc"])
-        extra = e["type"] == "extra_forbidden"
         if extra:
             message = f"unknown key '{where}'"
         elif e["type"] == "missing":
@@ -110,11 +110,16 @@ def _report(
 def _fields_at(loc: tuple[str | int, ...]) -> list[str]:
     """Known keys of the model at `loc` (for did-you-mean on unknown keys)."""
     model: Any = TaskSpec
+    keyed = False  # the previous part was a dict field: this part is one of its keys
     for part in loc:
+        if keyed:
+            keyed = False
+            continue
         field = getattr(model, "model_fields", {}).get(str(part))
         if field is None:
             return []
         model = field.annotation
+        keyed = get_origin(model) is dict
         args = getattr(model, "__args__", ())
         if not hasattr(model, "model_fields"):
             model = next((a for a in args if hasattr(a, "model_fields")), None)

@@ -185,27 +185,32 @@ def deep_merge(base: dict[str, Any], overlay: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def in_overlay(variant: Variant, loc: tuple[str | int, ...], missing: bool) -> yaml.Node | None:
-    """The overlay node at `loc` when the variant wrote it (None: the task file did).
+def in_overlay(
+    variant: Variant, loc: tuple[str | int, ...], missing: bool, key: bool = False
+) -> yaml.Node | None:
+    """The overlay node at `loc` when the variant wrote it (None: the task file did); with
+    `key`, the key node of its last step (where an unknown key is reported).
 
     A `missing` value is blamed on the deepest mapping the variant wrote on the way.
     """
     node = variant.overlay_node
     if node is None or not loc:
         return None
+    key_node: yaml.Node | None = None
     for part in loc:
         child = _child(node, part)
         if child is None:
             return node if missing and node is not variant.overlay_node else None
-        node = child
-    return node
+        key_node, node = child
+    return key_node if key and key_node is not None else node
 
 
-def _child(node: yaml.Node, part: str | int) -> yaml.Node | None:
+def _child(node: yaml.Node, part: str | int) -> tuple[yaml.Node | None, yaml.Node] | None:
+    """(key node, value node) of a mapping key or list index; None when absent."""
     if isinstance(node, yaml.MappingNode):
-        return next((v for k, v in node.value if k.value == part), None)
+        return next(((k, v) for k, v in node.value if k.value == part), None)
     if isinstance(node, yaml.SequenceNode) and isinstance(part, int) and part < len(node.value):
-        return node.value[part]
+        return None, node.value[part]
     return None
 
 

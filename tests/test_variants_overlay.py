@@ -82,9 +82,10 @@ def test_unknown_and_invalid_overlay_keys_are_located_in_the_variant(tmp_path: P
     _, problems = load(v)
     by_line = {p.line: p for p in problems}
     assert len(problems) == 2, [str(p) for p in problems]
-    colr = by_line[line_col(v, "green")[0]]
+    colr = by_line[line_col(v, "colr")[0]]
     assert colr.file == str(v) and "unknown key 'objects.peg.colr'" in colr.message
-    assert (colr.line, colr.col) == line_col(v, "green")
+    assert (colr.line, colr.col) == line_col(v, "colr")
+    assert colr.hint == "did you mean 'colour'?"
     force = by_line[line_col(v, "100")[0]]
     assert "spiral.force" in force.message and "70" in force.message
 
