@@ -7,6 +7,7 @@ robot clock after the tick's control period. Statuses are py_trees' names (SUCCE
 FAILURE, RUNNING, INVALID). Schema (version 1):
 
     meta(key TEXT PRIMARY KEY, value TEXT)            -- schema_version, tree, task, ...
+    trials(trial INT PRIMARY KEY, seed INT)           -- one row per trial in the file
     nodes(trial INT, path TEXT, type TEXT, depth INT, ord INT)   -- the tree, reading order
     ticks(trial INT, tick INT, tree_time REAL, sim_time REAL, status TEXT,
           ee_x, ee_y, ee_z, ee_qw, ee_qx, ee_qy, ee_qz REAL,    -- TCP pose, base frame
@@ -38,6 +39,7 @@ BUSY_TIMEOUT_S = 60.0  # evaluation workers append to one file: wait for each ot
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT);
+CREATE TABLE IF NOT EXISTS trials (trial INTEGER PRIMARY KEY, seed INTEGER);
 CREATE TABLE IF NOT EXISTS nodes (trial INTEGER, path TEXT, type TEXT, depth INTEGER,
     ord INTEGER, PRIMARY KEY (trial, path));
 CREATE TABLE IF NOT EXISTS ticks (trial INTEGER, tick INTEGER, tree_time REAL, sim_time REAL,
@@ -51,10 +53,16 @@ CREATE INDEX IF NOT EXISTS status_changes_path ON status_changes (trial, path);
 
 
 class TraceWriter:
-    """Appends one trial's ticks to a trace file; pass `record` as (part of) `on_tick`."""
+    """Appends one trial's ticks to a trace file; pass `record` as (part of) `on_tick`.
+    `meta` describes the run (the same for every trial of the file)."""
 
     def __init__(
-        self, path: Path | str, runner: Runner, trial: int = 0, meta: dict[str, Any] | None = None
+        self,
+        path: Path | str,
+        runner: Runner,
+        trial: int = 0,
+        seed: int | None = None,
+        meta: dict[str, Any] | None = None,
     ) -> None:
         self.path = Path(path)
         self.trial = trial
@@ -66,6 +74,7 @@ class TraceWriter:
         self._db.executemany(
             "INSERT OR REPLACE INTO meta VALUES (?, ?)", [(k, str(v)) for k, v in rows.items()]
         )
+        self._db.execute("INSERT OR REPLACE INTO trials VALUES (?, ?)", (trial, seed))
         tree = runner.tree
         self._nodes = list(preorder(tree.root))
         self._paths = [tree.info(n).path for n in self._nodes]
@@ -133,7 +142,7 @@ class TraceWriter:
 
 def read_table(path: Path | str, table: str) -> list[dict[str, Any]]:
     """All rows of one trace table as dicts (for reports, tests and the viewer)."""
-    if table not in ("meta", "nodes", "ticks", "status_changes"):
+    if table not in ("meta", "trials", "nodes", "ticks", "status_changes"):
         raise ValueError(f"no table {table!r} in a trace")
     db = sqlite3.connect(Path(path))
     db.row_factory = sqlite3.Row

@@ -138,6 +138,9 @@ def test_trace_and_video_of_a_small_run(tree: str, tmp_path: Path) -> None:
     )  # 1 ms physics steps
     broken = [c for c in changes if c["path"] == "main/broken"]
     assert broken[0]["new"] == "FAILURE" and broken[0]["feedback"] == "the part is not there"
+    assert read_table(trace, "trials") == [{"trial": 0, "seed": 3}]
+    meta = {r["key"]: r["value"] for r in read_table(trace, "meta")}
+    assert meta["schema_version"] == "1" and meta["tree"] == tree
     assert [n["path"] for n in read_table(trace, "nodes")] == [
         "main",
         "main/settle",

@@ -156,7 +156,8 @@ def _run(spec: TrialSpec) -> TrialResult:
             run_dir / "trace.sqlite",
             runner,
             spec.index,
-            {"tree": spec.tree, "task": spec.task, "seed": spec.seed},
+            spec.seed,
+            {"tree": spec.tree, "task": spec.task},
         )
         observers.append(tracer.record)
         closers.append(tracer.close)
