@@ -1,0 +1,79 @@
+"""The learner's modules in one place: what a checkpoint holds and what `policy.py` loads.
+
+Observation -> network input: the state (F/T, controller error, TCP twist, previous action:
+`STATE_KEYS`, the collection's observation keys) standardised with the dataset's statistics,
+concatenated with the encoded wrist crop. The critics own the encoder (it is trained by the TD
+loss, as in DrQ/SERL); the actor reads its features detached.
+"""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import torch
+from numpy.typing import NDArray
+from torch import Tensor, nn
+
+from skills.learning.config import TrainConfig
+from skills.learning.encoder import CNNEncoder, random_shift
+from skills.learning.networks import Actor, StackedCritics
+
+STATE_KEYS = ("ft", "ctrl_error", "ee_velocity", "prev_action")
+IMAGE_KEY = "wrist"
+
+
+def state_vector(obs: dict[str, NDArray]) -> NDArray[np.float32]:
+    """The state part of one observation (or a (T, ...) stack of them), concatenated."""
+    return np.concatenate([np.asarray(obs[k], np.float32) for k in STATE_KEYS], -1)
+
+
+class Agent(nn.Module):
+    """Encoder, actor, critic ensemble and their Polyak targets, plus the state statistics."""
+
+    def __init__(self, state_dim: int, act_dim: int, config: TrainConfig):
+        super().__init__()
+        self.config = config
+        c = config
+        self.register_buffer("state_mean", torch.zeros(state_dim))
+        self.register_buffer("state_std", torch.ones(state_dim))
+        img = c.image_dim if c.use_image else 0
+        self.encoder = CNNEncoder(c.image_dim) if c.use_image else None
+        self.actor = Actor(state_dim + img, act_dim, c.hidden, (c.log_std_min, c.log_std_max))
+        self.critics = StackedCritics(c.n_critics, state_dim + img + act_dim, c.hidden)
+        self.target_encoder = copy.deepcopy(self.encoder)
+        self.target_critics = copy.deepcopy(self.critics)
+        for p in self.target_parameters():
+            p.requires_grad_(False)
+
+    def target_parameters(self) -> list[nn.Parameter]:
+        mods = [self.target_critics] + ([self.target_encoder] if self.encoder else [])
+        return [p for m in mods for p in m.parameters()]
+
+    def online_critic_parameters(self) -> list[nn.Parameter]:
+        mods = [self.critics] + ([self.encoder] if self.encoder else [])
+        return [p for m in mods for p in m.parameters()]
+
+    def set_statistics(self, states: NDArray) -> None:
+        """Standardise with the training data's per-dimension mean and std (floored)."""
+        self.state_mean.copy_(torch.as_tensor(states.mean(0), dtype=torch.float32))
+        self.state_std.copy_(torch.as_tensor(np.maximum(states.std(0), 1e-3), dtype=torch.float32))
+
+    def features(
+        self, state: Tensor, image: Tensor | None, target: bool = False, augment: bool = False
+    ) -> Tensor:
+        """Network input: standardised state (+ encoded crop, by the target encoder if asked)."""
+        x = (state - self.state_mean) / self.state_std
+        encoder = self.target_encoder if target else self.encoder
+        if encoder is None:
+            return x
+        assert image is not None, "this agent encodes the wrist crop: pass it"
+        if augment:
+            image = random_shift(image, self.config.shift_pad)
+        return torch.cat([x, encoder(image)], -1)
+
+    @torch.no_grad()
+    def polyak_update(self) -> None:
+        """target <- polyak * target + (1 - polyak) * online, critics and encoder."""
+        online = self.online_critic_parameters()
+        torch._foreach_lerp_(self.target_parameters(), online, 1.0 - self.config.polyak)

@@ -1,0 +1,112 @@
+"""Policies on disk: safetensors weights + a JSON sidecar (config, dims, dataset hash, commit,
+command, metrics, the weights' sha256). Never pickle: loading a file cannot run code, and a
+corrupted or truncated file is refused with a message that says which file and why."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import subprocess
+from pathlib import Path
+from typing import Any
+
+import torch
+from safetensors import SafetensorError
+from safetensors.torch import load_file, save_file
+
+from skills.learning.agent import Agent
+from skills.learning.config import TrainConfig
+
+FORMAT = "crux-policy-v1"
+
+
+class PolicyFileError(RuntimeError):
+    """A policy file that cannot be trusted (missing, corrupted, truncated, mismatched)."""
+
+
+def paths(stem: Path | str) -> tuple[Path, Path]:
+    """policies/NAME -> (policies/NAME.safetensors, policies/NAME.json)."""
+    s = Path(stem)
+    if s.suffix in (".safetensors", ".json"):
+        s = s.with_suffix("")
+    return s.with_suffix(".safetensors"), s.with_suffix(".json")
+
+
+def sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def git_commit() -> str:
+    """The source tree's commit (with '+dirty' when it has uncommitted changes), or 'unknown'."""
+    root = Path(__file__).resolve().parents[2]
+    try:
+        head = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, check=True
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=root, capture_output=True, text=True, check=True,
+        ).stdout.strip()  # fmt: skip
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return head + ("+dirty" if dirty else "")
+
+
+def save_tensors(tensors: dict[str, torch.Tensor], path: Path) -> None:
+    """Atomic write: a crash leaves the previous file, never half a new one."""
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    save_file({k: v.detach().contiguous() for k, v in tensors.items()}, str(tmp))
+    os.replace(tmp, path)
+
+
+def load_tensors(path: Path) -> dict[str, torch.Tensor]:
+    if not path.is_file():
+        raise PolicyFileError(f"{path}: no such file")
+    try:
+        return load_file(str(path))
+    except (SafetensorError, OSError, ValueError) as err:
+        raise PolicyFileError(f"{path}: not a readable safetensors file ({err})") from None
+
+
+def save_policy(agent: Agent, stem: Path | str, sidecar: dict[str, Any]) -> tuple[Path, Path]:
+    """Weights (the agent's state dict) and the sidecar, which records their sha256."""
+    weights, meta = paths(stem)
+    weights.parent.mkdir(parents=True, exist_ok=True)
+    save_tensors(agent.state_dict(), weights)
+    info = {
+        "format": FORMAT,
+        "config": agent.config.model_dump(),
+        "state_dim": int(agent.state_mean.shape[0]),
+        "act_dim": int(agent.actor.mean.out_features),
+        "weights_sha256": sha256(weights),
+        **sidecar,
+    }
+    tmp = meta.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(info, indent=1))
+    os.replace(tmp, meta)
+    return weights, meta
+
+
+def load_policy(stem: Path | str) -> tuple[Agent, dict[str, Any]]:
+    """(agent in eval mode, sidecar); PolicyFileError for anything that does not check out."""
+    weights, meta = paths(stem)
+    if not meta.is_file():
+        raise PolicyFileError(f"{meta}: no sidecar beside {weights.name}")
+    try:
+        info = json.loads(meta.read_text())
+    except json.JSONDecodeError as err:
+        raise PolicyFileError(f"{meta}: not valid JSON ({err})") from None
+    if info.get("format") != FORMAT:
+        raise PolicyFileError(f"{meta}: format {info.get('format')!r}, expected {FORMAT!r}")
+    if weights.is_file() and sha256(weights) != info.get("weights_sha256"):
+        raise PolicyFileError(
+            f"{weights}: sha256 differs from the one in {meta.name} (corrupted or replaced)"
+        )
+    tensors = load_tensors(weights)
+    agent = Agent(info["state_dim"], info["act_dim"], TrainConfig(**info["config"]))
+    try:
+        agent.load_state_dict(tensors)
+    except RuntimeError as err:
+        raise PolicyFileError(f"{weights}: does not match its sidecar's shapes ({err})") from None
+    return agent.eval(), info

@@ -1,0 +1,32 @@
+"""One config for offline SAC + REDQ + LayerNorm, with the paper's defaults (PAPER.md table)."""
+
+from __future__ import annotations
+
+from pydantic import BaseModel, ConfigDict, Field
+
+
+class TrainConfig(BaseModel):
+    """Hyperparameters of the learner and of the Q-success check; saved in every sidecar."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    batch_size: int = Field(512, gt=0)
+    critic_lr: float = Field(5e-4, gt=0.0)
+    actor_lr: float = Field(3e-4, gt=0.0)
+    alpha: float = Field(1e-3, ge=0.0, description="fixed entropy coefficient")
+    gamma: float = Field(0.97, gt=0.0, lt=1.0)
+    polyak: float = Field(0.999, ge=0.0, lt=1.0, description="target <- p target + (1-p) online")
+    utd: int = Field(5, gt=0, description="critic updates per actor update")
+    n_critics: int = Field(10, ge=2)
+    n_subset: int = Field(2, ge=1, description="target critics in the TD min (REDQ)")
+    hidden: int = Field(128, gt=0, description="width of both 2-layer MLPs")
+    log_std_min: float = -5.0
+    log_std_max: float = 2.0
+    use_image: bool = Field(True, description="wrist crop through the CNN encoder")
+    image_px: int = Field(32, ge=8, description="the crop is resized to this before the CNN")
+    image_dim: int = Field(16, gt=0, description="encoder output (the paper: 16)")
+    shift_pad: int = Field(4, ge=0, description="random-shift augmentation, px at image_px")
+    success_reward: float = Field(10.0, gt=0.0, description="R")
+    lambda_success: float = Field(0.93, gt=0.0)
+    lambda_high: float = Field(0.8, gt=0.0)
+    lambda_low: float = Field(0.6, gt=0.0)

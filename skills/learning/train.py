@@ -1,0 +1,225 @@
+"""The offline training loop: dataset -> policy (safetensors + sidecar), resumable.
+
+Writes beside the policy `policies/NAME.train/`: metrics.csv (one row per `log_every` steps),
+losses.png, q_over_time.png (Q(s, pi(s)) along held-out successful vs truncated episodes: the
+paper's appendix figure) and resume.safetensors (agent + optimisers + RNG + step, written
+every `checkpoint_every` steps; training continues from it when asked to resume).
+"""
+
+from __future__ import annotations
+
+import csv
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from matplotlib.figure import Figure
+
+from skills.learning.agent import Agent
+from skills.learning.checkpoint import (
+    git_commit,
+    load_tensors,
+    save_policy,
+    save_tensors,
+)
+from skills.learning.config import TrainConfig
+from skills.learning.q_success import QSuccessCheck, precision_recall
+from skills.learning.replay import (
+    Transitions,
+    dataset_hash,
+    load_transitions,
+    split_episodes,
+)
+from skills.learning.sac import Optimisers, make_optimisers, train_step
+
+
+@dataclass
+class TrainJob:
+    dataset: Path
+    out: Path  # policies/NAME (no suffix)
+    steps: int
+    config: TrainConfig
+    seed: int = 0
+    held_out: float = 0.1
+    log_every: int = 10
+    checkpoint_every: int = 200
+    command: str = ""
+    threads: int = 1
+
+    @property
+    def workdir(self) -> Path:
+        return self.out.with_suffix(".train")
+
+
+def _opt_tensors(opt: Optimisers) -> dict[str, torch.Tensor]:
+    out = {}
+    for name, o in (("critic", opt.critic), ("actor", opt.actor)):
+        for pid, st in o.state_dict()["state"].items():
+            for key, value in st.items():
+                out[f"opt.{name}.{pid}.{key}"] = torch.as_tensor(value)
+    return out
+
+
+def _load_opt(opt: Optimisers, tensors: dict[str, torch.Tensor]) -> None:
+    for name, o in (("critic", opt.critic), ("actor", opt.actor)):
+        sd = o.state_dict()
+        state: dict[int, dict[str, torch.Tensor]] = {}
+        for key, value in tensors.items():
+            parts = key.split(".")
+            if parts[0] == "opt" and parts[1] == name:
+                state.setdefault(int(parts[2]), {})[parts[3]] = value
+        sd["state"] = state
+        o.load_state_dict(sd)
+
+
+def _save_resume(
+    agent: Agent, opt: Optimisers, gen: torch.Generator, step: int, path: Path
+) -> None:
+    tensors = {f"agent.{k}": v for k, v in agent.state_dict().items()}
+    tensors.update(_opt_tensors(opt))
+    tensors["rng.torch"] = torch.get_rng_state()
+    tensors["rng.sampler"] = gen.get_state()
+    tensors["step"] = torch.tensor(step)
+    save_tensors(tensors, path)
+
+
+def _load_resume(agent: Agent, opt: Optimisers, gen: torch.Generator, path: Path) -> int:
+    tensors = load_tensors(path)
+    agent.load_state_dict({k[6:]: v for k, v in tensors.items() if k.startswith("agent.")})
+    _load_opt(opt, tensors)
+    torch.set_rng_state(tensors["rng.torch"])
+    gen.set_state(tensors["rng.sampler"])
+    return int(tensors["step"])
+
+
+@torch.no_grad()
+def episode_q(agent: Agent, data: Transitions) -> list[tuple[np.ndarray, bool]]:
+    """(Q(s_t, pi(s_t)) for t = 0..T, success) per episode; observations s_0..s_T."""
+    out = []
+    for ep in torch.unique(data.episode):
+        m = data.episode == ep
+        s = torch.cat([data.state[m], data.next_state[m][-1:]])
+        img = None
+        if data.image is not None and data.next_image is not None:
+            img = torch.cat([data.image[m], data.next_image[m][-1:]])
+        x = agent.features(s, img)
+        _, _, a = agent.actor(x)
+        q = agent.critics(x, a).mean(0).numpy()
+        out.append((q, bool(data.success[m][0])))
+    return out
+
+
+def q_check_scores(agent: Agent, held: Transitions) -> dict[str, Any]:
+    """Episode-level precision / recall of the Q-success check on held-out episodes."""
+    c = agent.config
+    check = QSuccessCheck(c.success_reward, c.lambda_success, c.lambda_high, c.lambda_low)
+    fired, success, lead = [], [], []
+    for q, ok in episode_q(agent, held):
+        t = check.first_fire(q)
+        fired.append(t is not None)
+        success.append(ok)
+        if ok and t is not None:
+            lead.append(len(q) - 1 - t)  # steps before the true success it fired
+    scores: dict[str, Any] = precision_recall(fired, success)
+    scores["median_steps_early"] = float(np.median(lead)) if lead else None
+    return scores
+
+
+def plot_losses(rows: list[dict[str, float]], path: Path) -> None:
+    steps = [r["step"] for r in rows]
+    fig = Figure(figsize=(12, 3.2))
+    axes = fig.subplots(1, 3)
+    for ax, key in zip(axes, ("critic_loss", "actor_loss", "q_mean"), strict=True):
+        ax.plot(steps, [r[key] for r in rows])
+        ax.set_title(key)
+        ax.set_xlabel("training step")
+    if rows and min(r["critic_loss"] for r in rows) > 0:
+        axes[0].set_yscale("log")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+
+
+def plot_q_over_time(agent: Agent, held: Transitions, path: Path) -> None:
+    c = agent.config
+    fig = Figure(figsize=(6, 3.6))
+    ax = fig.subplots()
+    for q, ok in episode_q(agent, held):
+        ax.plot(q, color="tab:green" if ok else "tab:red", alpha=0.6 if ok else 0.25, lw=1)
+    for lam, style in ((c.lambda_success, "-"), (c.lambda_high, "--"), (c.lambda_low, ":")):
+        ax.axhline(lam * c.success_reward, color="k", ls=style, lw=0.8)
+    ax.set_xlabel("step (15 Hz)")
+    ax.set_ylabel("mean Q(s, pi(s))")
+    ax.set_title("held-out episodes: green success, red truncated")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+
+
+def train(
+    job: TrainJob,
+    resume: bool = False,
+    on_progress: Callable[[int, dict[str, float]], None] | None = None,
+) -> dict[str, Any]:
+    """Run the job to `job.steps` steps; returns the sidecar written beside the policy."""
+    torch.set_num_threads(job.threads)
+    started = time.monotonic()
+    c = job.config
+    torch.manual_seed(job.seed)
+    gen = torch.Generator().manual_seed(job.seed)
+    data = load_transitions(job.dataset, c.image_px if c.use_image else None)
+    train_data, held = split_episodes(data, job.held_out, job.seed)
+    agent = Agent(data.state.shape[1], data.action.shape[1], c)
+    agent.set_statistics(train_data.state.numpy())
+    opt = make_optimisers(agent)
+    job.workdir.mkdir(parents=True, exist_ok=True)
+    resume_file = job.workdir / "resume.safetensors"
+    metrics_file = job.workdir / "metrics.csv"
+    step = 0
+    if resume and resume_file.is_file():
+        step = _load_resume(agent, opt, gen, resume_file)
+    elif metrics_file.exists():
+        metrics_file.unlink()
+    fields = ["step", "critic_loss", "q_mean", "actor_loss", "entropy", "wall_s"]
+    t0 = time.monotonic()
+    with open(metrics_file, "a", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=fields)
+        if fh.tell() == 0:
+            writer.writeheader()
+        while step < job.steps:
+            batches = [train_data.sample(c.batch_size, gen) for _ in range(c.utd + 1)]
+            m = train_step(agent, opt, batches, gen)
+            step += 1
+            if step % job.log_every == 0 or step == job.steps:
+                row = {"step": step, **m, "wall_s": round(time.monotonic() - t0, 2)}
+                writer.writerow({k: row[k] for k in fields})
+                fh.flush()
+                if on_progress:
+                    on_progress(step, m)
+            if step % job.checkpoint_every == 0:
+                _save_resume(agent, opt, gen, step, resume_file)
+    _save_resume(agent, opt, gen, step, resume_file)
+    with open(metrics_file) as fh:
+        rows = [{k: float(v) for k, v in r.items()} for r in csv.DictReader(fh)]
+    agent.eval()
+    plot_losses(rows, job.workdir / "losses.png")
+    plot_q_over_time(agent, held, job.workdir / "q_over_time.png")
+    sidecar = {
+        "dataset": str(job.dataset),
+        "dataset_sha256": dataset_hash(job.dataset),
+        "dataset_episodes": int(len(torch.unique(data.episode))),
+        "dataset_transitions": len(data),
+        "held_out_episodes": int(len(torch.unique(held.episode))),
+        "git_commit": git_commit(),
+        "command": job.command,
+        "seed": job.seed,
+        "steps": step,
+        "critic_updates": step * c.utd,
+        "train_wall_s": round(time.monotonic() - started, 1),
+        "final_metrics": rows[-1] if rows else {},
+        "q_success_held_out": q_check_scores(agent, held),
+    }
+    save_policy(agent, job.out, sidecar)
+    return sidecar
