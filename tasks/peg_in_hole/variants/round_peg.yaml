@@ -1,8 +1,8 @@
 # yaml-language-server: $schema=../../../build/variant.schema.json
 # A 20 mm round peg into a round hole (a ring of 24 boxes tangent to the bore, 0.1 mm
 # clearance). Meshes from the scene: `make_scene("peg_in_hole", peg_shape="round")
-# .object_mesh("peg" | "hole").export(...)`. Both look alike at any turn: the ring's 15 degrees
-# is the smallest symmetry the pose estimator needs to search.
+# .object_mesh("peg" | "hole").export(...)`. The peg looks alike at any turn (15 degrees keeps
+# the estimator's yaw search short); the hole block only every 90: its floor plate is square.
 variant: round_peg
 description: 20 mm round aluminium peg into a round hole, 0.1 mm clearance.
 task:
@@ -15,4 +15,4 @@ task:
     hole:
       prompt: blue round hole block
       mesh: ../meshes/hole_round.stl
-      yaw_symmetry_deg: 15
+      yaw_symmetry_deg: 90  # the ring is 15 degree symmetric, its square floor plate 90

@@ -8,7 +8,7 @@ task:
     config: {peg_shape: round, hole_segments: 24}
   objects:
     peg: {mesh: ../meshes/peg_round.stl, yaw_symmetry_deg: 15}
-    hole: {prompt: blue round hole block, mesh: ../meshes/hole_round.stl, yaw_symmetry_deg: 15}
+    hole: {prompt: blue round hole block, mesh: ../meshes/hole_round.stl, yaw_symmetry_deg: 90}
 substitute:
   "**/seat/guarded":
     spiral_search:
