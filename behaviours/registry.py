@@ -23,6 +23,7 @@ ENTRY_POINT_GROUP = "crux.behaviours"
 PROJECT_MODULES: tuple[str, ...] = (
     "behaviours.basic",
     "behaviours.collection",
+    "behaviours.learned",
     "behaviours.manipulation",
     "behaviours.perception",
 )

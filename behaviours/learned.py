@@ -1,0 +1,106 @@
+"""The learned insert and the Q-function success check (the paper's critical segment).
+
+`learned_insert` is `explore_insert` with the trained actor in place of pi_explore: the same
+segment set-up, wrist crop, observation builder (`skills.explore.Explore`), safety sphere
+and action -> hybrid-command mapping, so the policy sees exactly what it was trained on. Each
+tick it writes Q(s, pi(s)) (ensemble mean, from the same forward pass as the action) to the
+blackboard; `q_success` reads it and returns SUCCESS when the rule fires (see
+`skills.learning.q_success`). Run them under `parallel: {success: one}` so the check ends the
+insert; the insert FAILS at `max_steps` (the insert timeout).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+from py_trees.common import Status
+from pydantic import Field
+
+from behaviours.collection import ExploreInsert, ExploreInsertConfig
+from behaviours.leaf import Leaf, LeafConfig
+from behaviours.registry import leaf
+from skills.explore import Explore
+from skills.learning.policy import Policy
+from skills.learning.q_success import QSuccessCheck
+from skills.robot import Robot, RobotState
+from skills.skill import Skill
+
+
+def q_key(held: str) -> str:
+    return f"/learned/{held}/q"
+
+
+class PolicyInsert(Explore):
+    """pi_explore's episode machinery driven by a trained policy (no random actions)."""
+
+    def __init__(self, robot: Robot, policy: Policy) -> None:
+        super().__init__(robot)
+        self.policy = policy
+        self.q = float("nan")
+
+    def action(self, state: RobotState) -> tuple[NDArray, bool]:
+        """The policy's action on this tick's observation (just built by `_observe`); the
+        safety sphere still pulls back first, as in collection."""
+        obs = {key: values[-1] for key, values in self._obs.items()}
+        act, self.q = self.policy.act_q(obs)
+        if np.linalg.norm(self.seg.safe_centre - state.ee_pose.p) > self.cfg.safe_radius:
+            return super().action(state)  # p = 0: this is the pull-back
+        return act.astype(float), False
+
+
+class LearnedInsertConfig(ExploreInsertConfig):
+    policy: str = Field(min_length=1, description="policies/NAME (.safetensors + .json)")
+    p: float = Field(0.0, ge=0.0, le=0.0, description="no random actions at deployment")
+
+
+@leaf("learned_insert")
+class LearnedInsert(ExploreInsert):
+    """The trained actor over the critical segment at 15 Hz; FAILURE at max_steps."""
+
+    Config = LearnedInsertConfig
+
+    def make(self) -> Skill:
+        path = self.config.policy
+        policy = self._resource(f"policy:{path}", lambda: Policy(Path(path)))
+        return PolicyInsert(self.robot, policy)
+
+    def initialise(self) -> None:
+        super().initialise()
+        self.write(q_key(self.config.held), float("nan"))  # no stale Q from an earlier try
+
+    def update(self) -> Status:
+        status = super().update()
+        if isinstance(self.skill, PolicyInsert):
+            self.write(q_key(self.config.held), self.skill.q)
+        return status
+
+
+class QSuccessConfig(LeafConfig):
+    held: str = Field(min_length=1, description="the held object (names the Q key)")
+    reward: float = Field(10.0, gt=0.0, description="R_success")
+    lambda_success: float = Field(0.93, gt=0.0)
+    lambda_high: float = Field(0.8, gt=0.0)
+    lambda_low: float = Field(0.6, gt=0.0)
+
+
+@leaf("q_success")
+class QSuccess(Leaf[QSuccessConfig]):
+    """SUCCESS when Q > lambda_success R, or Q passed lambda_high R and fell below lambda_low R."""
+
+    Config = QSuccessConfig
+
+    def initialise(self) -> None:
+        c = self.config
+        self.check = QSuccessCheck(c.reward, c.lambda_success, c.lambda_high, c.lambda_low)
+
+    def update(self) -> Status:
+        try:
+            q = float(self.read(q_key(self.config.held)))
+        except KeyError:
+            return Status.RUNNING
+        if np.isfinite(q) and self.check.update(q):
+            self.feedback_message = f"Q = {q:.2f} (R = {self.config.reward:g})"
+            return Status.SUCCESS
+        return Status.RUNNING

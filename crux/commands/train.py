@@ -1,0 +1,67 @@
+"""`crux train DATASET --out policies/NAME [--epochs E | --steps S] [--seed N]`: offline RL."""
+
+from __future__ import annotations
+
+import shlex
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+from skills.learning.config import TrainConfig
+from skills.learning.replay import load_transitions
+from skills.learning.train import TrainJob, train
+
+EXIT_INVALID = 2
+
+
+def train_command(
+    dataset: Annotated[Path, typer.Argument(help="dataset directory (crux collect --out)")],
+    out: Annotated[Path, typer.Option(help="policy stem, e.g. policies/lego_stack")],
+    steps: Annotated[int, typer.Option(min=1, help="training steps (utd critic + 1 actor)")] = 0,
+    epochs: Annotated[
+        float, typer.Option(min=0.0, help="passes of critic batches over the data")
+    ] = 0.0,
+    seed: Annotated[int, typer.Option(min=0)] = 0,
+    image: Annotated[bool, typer.Option(help="encode the wrist crop (CNN)")] = False,
+    batch_size: Annotated[int, typer.Option(min=1)] = 512,
+    resume: Annotated[bool, typer.Option(help="continue from NAME.train/resume")] = False,
+) -> None:
+    """Train SAC + REDQ + LayerNorm offline on a collected dataset; writes NAME.safetensors,
+    NAME.json (config, dataset hash, commit, command, metrics) and NAME.train/ (CSV, plots)."""
+    if (steps > 0) == (epochs > 0):
+        typer.echo("give exactly one of --steps and --epochs", err=True)
+        raise typer.Exit(EXIT_INVALID)
+    if not (dataset / "data").is_dir():
+        typer.echo(f"{dataset}: not a dataset directory (no data/)", err=True)
+        raise typer.Exit(EXIT_INVALID)
+    config = TrainConfig(use_image=image, batch_size=batch_size)
+    if epochs:
+        n = len(load_transitions(dataset, None))
+        steps = max(1, round(epochs * n / (config.batch_size * config.utd)))
+    command = shlex.join(["crux", "train", *sys.argv[2:]]) if len(sys.argv) > 2 else ""
+    job = TrainJob(dataset, out.with_suffix(""), steps, config, seed=seed, command=command)
+    console = Console(highlight=False)
+    with Progress(
+        TextColumn("train"), BarColumn(), MofNCompleteColumn(),
+        TextColumn("{task.fields[line]}"), TimeElapsedColumn(), console=console,
+    ) as bar:  # fmt: skip
+        task = bar.add_task("train", total=steps, line="")
+
+        def show(step: int, m: dict[str, float]) -> None:
+            line = (
+                f"critic {m['critic_loss']:.3g}  actor {m['actor_loss']:.3g}  Q {m['q_mean']:.2f}"
+            )
+            bar.update(task, completed=step, line=line)
+
+        sidecar = train(job, resume=resume, on_progress=show)
+    qs = sidecar["q_success_held_out"]
+    console.print(
+        f"done: {sidecar['steps']} steps in {sidecar['train_wall_s']} s -> {job.out}.safetensors; "
+        f"q_success on {qs['episodes']} held-out episodes: precision {qs['precision']:.2f} "
+        f"recall {qs['recall']:.2f}",
+        markup=False,
+    )

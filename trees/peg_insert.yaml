@@ -1,0 +1,56 @@
+# yaml-language-server: $schema=../build/tree.schema.json
+# The paper's pipeline on peg_in_hole: detect -> approach -> grasp -> transport ->
+# approach_until_contact -> learned_insert until q_success -> push_down -> release.
+# Insert timeout (150 steps): spiral search where the part is; failing that, back off,
+# re-detect the target and try the learned insert once more.
+tree: peg_insert
+description: Perception and planned motion in free space, the learned insert at the critical segment.
+params:
+  policy: {default: policies/peg_insert, description: the trained insert policy (crux train)}
+root:
+  sequence:
+    name: ours
+    children:
+      - release: {name: open}
+      - detect: {name: find_target, object: hole}
+      - retry:
+          name: pick
+          attempts: 3
+          child:
+            subtree:
+              name: try
+              file: subtrees/mppe_pick.yaml
+              params:
+                object: peg
+                pregrasp: ${task.waypoints.pregrasp}
+                grasp: ${task.waypoints.grasp}
+      - fallback:
+          name: seat
+          children:
+            - subtree:
+                name: first
+                file: subtrees/learned_insert.yaml
+                params: &insert
+                  target: hole
+                  held: peg
+                  preinsert: ${task.waypoints.preinsert}
+                  insert: ${task.waypoints.insert}
+                  policy: ${params.policy}
+            - spiral_search:
+                target: hole
+                held: peg
+                waypoint: ${task.waypoints.insert}
+                force: ${task.spiral.force}
+                pitch: ${task.spiral.pitch}
+                max_radius: ${task.spiral.max_radius}
+                speed: ${task.spiral.speed}
+                seat_travel: ${task.critical_segment.seat_travel}
+            - sequence:
+                name: again
+                children:
+                  - retreat: {name: back_off, height: 0.03}
+                  - detect: {name: redetect, object: hole}
+                  - subtree: {name: second, file: subtrees/learned_insert.yaml, params: *insert}
+      - push_down: {force: "${task.push_down.force}", duration: "${task.push_down.duration}"}
+      - release: {name: let_go}
+      - retreat: {name: away, height: 0.08}

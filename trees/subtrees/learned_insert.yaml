@@ -1,0 +1,36 @@
+# yaml-language-server: $schema=../../build/tree.schema.json
+tree: learned_insert
+description: Transport above the target, move down until contact, then the learned insert until the Q-function says success.
+params:
+  target: {description: the object inserted into}
+  held: {description: the grasped object}
+  preinsert: {description: held object's pose above the target (target frame)}
+  insert: {description: held object's pose when inserted (target frame)}
+  policy: {description: "policies/NAME: the trained insert policy"}
+root:
+  sequence:
+    name: learned
+    children:
+      - transport: {name: to_preinsert, target: "${params.target}", held: "${params.held}", waypoint: "${params.preinsert}"}
+      - approach_until_contact: {name: touch, force_threshold: "${task.critical_segment.force_threshold}"}
+      - parallel:
+          name: insert_until_q
+          success: one
+          failure: one
+          children:
+            - learned_insert:
+                name: policy
+                policy: "${params.policy}"
+                target: "${params.target}"
+                held: "${params.held}"
+                waypoint: "${params.insert}"
+                safe_centre: "${task.critical_segment.safe_sphere.centre}"
+                safe_radius: "${task.critical_segment.safe_sphere.radius}"
+                epsilon: "${task.critical_segment.success_epsilon}"
+                velocity: "${task.critical_segment.velocity}"
+                translation_bound: "${task.critical_segment.action_bounds.translation}"
+                rotation_bound: "${task.critical_segment.action_bounds.rotation}"
+                force_threshold: "${task.critical_segment.force_threshold}"
+                insert_force: "${task.critical_segment.insert_force}"
+                max_steps: 150
+            - q_success: {name: q_check, held: "${params.held}"}
