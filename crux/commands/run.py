@@ -69,7 +69,8 @@ def run(
             out.print(f"t={t:7.2f} s  tick {runner.ticks:5d}  {tip}", markup=False)
 
     runner = Runner(compiled, rate=rate, max_ticks=max_ticks, realtime=realtime)
-    tracer, viewer = _trace(out, runner, tree, task, runs, live)
+    scene_seed = seed if compiled.context.robot is not None else None
+    tracer, viewer = _trace(out, runner, tree, task, scene_seed, runs, live)
 
     def on_tick(r: Runner) -> None:
         tracer.record(r)
@@ -97,11 +98,18 @@ def run(
 
 
 def _trace(
-    out: Console, runner: Runner, tree: Path, task: str | None, runs: Path, live: bool
+    out: Console,
+    runner: Runner,
+    tree: Path,
+    task: str | None,
+    seed: int | None,
+    runs: Path,
+    live: bool,
 ) -> tuple[TraceWriter, ViewerServer | None]:
     """The run's trace writer and, with `--live`, the viewer serving it (URL on stdout)."""
     meta = {"tree": str(tree), "task": task or "", "variant": runner.tree.variant}
-    tracer = TraceWriter(new_run_dir(str(tree), runs) / "trace.sqlite", runner, meta=meta)
+    path = new_run_dir(str(tree), runs) / "trace.sqlite"
+    tracer = TraceWriter(path, runner, seed=seed, meta=meta)
     if not live:
         return tracer, None
     viewer = ViewerServer(tracer.path, live=True)
