@@ -21,7 +21,7 @@ EXIT_INVALID = 2
 def train_command(
     dataset: Annotated[Path, typer.Argument(help="dataset directory (crux collect --out)")],
     out: Annotated[Path, typer.Option(help="policy stem, e.g. policies/lego_stack")],
-    steps: Annotated[int, typer.Option(min=1, help="training steps (utd critic + 1 actor)")] = 0,
+    steps: Annotated[int, typer.Option(min=0, help="training steps (utd critic + 1 actor)")] = 0,
     epochs: Annotated[
         float, typer.Option(min=0.0, help="passes of critic batches over the data")
     ] = 0.0,

@@ -99,7 +99,8 @@ def load_policy(stem: Path | str) -> tuple[Agent, dict[str, Any]]:
         raise PolicyFileError(f"{meta}: not valid JSON ({err})") from None
     if info.get("format") != FORMAT:
         raise PolicyFileError(f"{meta}: format {info.get('format')!r}, expected {FORMAT!r}")
-    if weights.is_file() and sha256(weights) != info.get("weights_sha256"):
+    expected = info.get("weights_sha256")  # always written; absent only in hand-made sidecars
+    if expected is not None and weights.is_file() and sha256(weights) != expected:
         raise PolicyFileError(
             f"{weights}: sha256 differs from the one in {meta.name} (corrupted or replaced)"
         )

@@ -1,0 +1,136 @@
+"""Policies on disk and `crux train` end to end on a small real dataset (Minari files written
+by the collection's writer): round trip, refusal of damaged files, resume, the Q check."""
+
+from __future__ import annotations
+
+import csv
+import json
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from typer.testing import CliRunner
+
+from crux.cli import app
+from skills.learning.agent import Agent
+from skills.learning.checkpoint import PolicyFileError, load_policy, save_policy
+from skills.learning.config import TrainConfig
+from skills.learning.dataset import DatasetWriter, Episode
+from skills.learning.policy import Policy
+from skills.learning.q_success import QSuccessCheck, precision_recall
+from skills.learning.train import TrainJob, train
+
+
+@pytest.fixture(autouse=True)
+def one_thread() -> Iterator[None]:
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
+
+def _episode(rng: np.random.Generator, steps: int, success: bool) -> Episode:
+    obs = {
+        "wrist": rng.integers(0, 256, (steps + 1, 16, 16, 3), dtype=np.uint8),
+        "ft": rng.normal(size=(steps + 1, 6)).astype(np.float32),
+        "ctrl_error": rng.normal(scale=1e-3, size=(steps + 1, 6)).astype(np.float32),
+        "ee_velocity": rng.normal(scale=1e-2, size=(steps + 1, 6)).astype(np.float32),
+        "prev_action": rng.uniform(-1, 1, (steps + 1, 4)).astype(np.float32),
+    }
+    term = np.zeros(steps, bool)
+    term[-1] = success
+    return Episode(
+        observations=obs,
+        actions=rng.uniform(-1, 1, (steps, 4)).astype(np.float32),
+        rewards=10.0 * term,
+        terminations=term,
+        truncations=~term & (np.arange(steps) == steps - 1),
+        infos={"tcp_rel_goal": np.zeros((steps + 1, 4), np.float32)},
+        attrs={"success": success},
+    )
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    root = tmp_path_factory.mktemp("data") / "tiny"
+    writer = DatasetWriter.create(root, crop_px=16, dataset_id="test/tiny-v0")
+    rng = np.random.default_rng(0)
+    for k in range(10):
+        writer.append(_episode(rng, 12, success=k % 3 == 0))
+    return root
+
+
+def test_policy_round_trip_gives_the_same_actions_and_q(tmp_path: Path) -> None:
+    agent = Agent(22, 4, TrainConfig(use_image=True, image_px=16)).eval()
+    save_policy(agent, tmp_path / "p", {"command": "test"})
+    policy = Policy(tmp_path / "p")
+    rng = np.random.default_rng(1)
+    obs = {k: v[0] for k, v in _episode(rng, 2, False).observations.items()}
+    act, q = policy.act_q(obs)
+    with torch.no_grad():
+        state = torch.from_numpy(
+            np.concatenate([obs[k] for k in ("ft", "ctrl_error", "ee_velocity", "prev_action")])
+        )[None]  # noqa: E501
+        image = torch.from_numpy(obs["wrist"]).permute(2, 0, 1)[None]
+        x = agent.features(state, image)
+        expected = agent.actor(x)[2]
+        expected_q = agent.critics(x, expected).mean()
+    np.testing.assert_allclose(act, expected[0].numpy(), rtol=1e-5, atol=1e-6)
+    assert q == pytest.approx(float(expected_q), rel=1e-5)
+    assert policy.info["command"] == "test"
+
+
+def test_damaged_policy_files_are_refused_with_the_reason(tmp_path: Path) -> None:
+    agent = Agent(22, 4, TrainConfig(use_image=False))
+    weights, meta = save_policy(agent, tmp_path / "p", {})
+    good = weights.read_bytes()
+    weights.write_bytes(good[: len(good) // 2])  # truncated
+    with pytest.raises(PolicyFileError, match="sha256 differs"):
+        load_policy(tmp_path / "p")
+    info = json.loads(meta.read_text())
+    info["weights_sha256"] = None  # without the checksum, safetensors itself must refuse
+    meta.write_text(json.dumps(info))
+    with pytest.raises(PolicyFileError, match="not a readable safetensors file"):
+        load_policy(tmp_path / "p")
+    weights.unlink()
+    with pytest.raises(PolicyFileError, match="no such file"):
+        load_policy(tmp_path / "p")
+
+
+def test_crux_train_writes_a_policy_its_sidecar_and_plots(dataset: Path, tmp_path: Path) -> None:
+    out = tmp_path / "policies" / "tiny"
+    args = ["train", str(dataset), "--out", str(out), "--steps", "3", "--batch-size", "16"]
+    result = CliRunner().invoke(app, [*args, "--image"])
+    assert result.exit_code == 0, result.output
+    info = json.loads(out.with_suffix(".json").read_text())
+    assert info["steps"] == 3 and info["critic_updates"] == 15
+    assert info["config"]["use_image"] is True and info["dataset_episodes"] == 10
+    assert len(info["dataset_sha256"]) == 64
+    for name in ("metrics.csv", "losses.png", "q_over_time.png"):
+        assert (out.with_suffix(".train") / name).stat().st_size > 0
+    assert Policy(out).config.use_image
+    bad = CliRunner().invoke(app, ["train", str(dataset), "--out", str(out)])
+    assert bad.exit_code == 2 and "exactly one of --steps and --epochs" in bad.output
+
+
+def test_training_resumes_where_it_stopped(dataset: Path, tmp_path: Path) -> None:
+    cfg = TrainConfig(use_image=False, batch_size=16)
+    job = TrainJob(dataset, tmp_path / "p", 4, cfg, log_every=1, checkpoint_every=2)
+    train(job)
+    longer = TrainJob(dataset, tmp_path / "p", 7, cfg, log_every=1, checkpoint_every=2)
+    info = train(longer, resume=True)
+    assert info["steps"] == 7
+    with open(longer.workdir / "metrics.csv") as fh:
+        steps = [int(float(r["step"])) for r in csv.DictReader(fh)]
+    assert steps == [1, 2, 3, 4, 5, 6, 7]  # continued, not restarted
+
+
+def test_q_success_rule_with_hysteresis() -> None:
+    check = QSuccessCheck(10.0)  # 0.93 / 0.8 / 0.6
+    assert check.first_fire(np.array([1.0, 5.0, 9.4])) == 2  # above 9.3
+    assert check.first_fire(np.array([5.0, 8.5, 7.0, 5.9])) == 3  # passed 8, fell below 6
+    assert check.first_fire(np.array([5.0, 7.9, 5.0, 2.0])) is None  # never passed 8
+    scores = precision_recall([True, True, False, False], [True, False, True, False])
+    assert scores["precision"] == 0.5 and scores["recall"] == 0.5
