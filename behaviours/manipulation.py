@@ -244,6 +244,9 @@ class InsertConfig(LeafConfig):
     contact_force: float = Field(3.0, gt=0.0, le=50.0, description="|F_z| that switches to force")
     epsilon: float = Field(0.0005, gt=0.0, le=0.01, description="m above the goal that counts")
     timeout: float = Field(4.0, gt=0.0, le=60.0, description="s")
+    seat_travel: float | None = Field(
+        None, gt=0.0, le=0.05, description="m down after contact that means seated (clicks)"
+    )
 
     @model_validator(mode="after")
     def _frame(self) -> InsertConfig:
@@ -265,7 +268,9 @@ class PlannedInsertLeaf(MoveLeaf):
         goal = self.held_goal(c.target, c.held, c.waypoint)
         if isinstance(goal, str):
             return goal
-        self.skill.start(goal, c.force, c.speed, c.contact_force, c.epsilon, c.timeout)  # type: ignore[union-attr]
+        self.skill.start(
+            goal, c.force, c.speed, c.contact_force, c.epsilon, c.timeout, c.seat_travel
+        )  # type: ignore[union-attr]
         return ""
 
 
@@ -278,6 +283,9 @@ class SpiralConfig(LeafConfig):
     max_radius: float = Field(0.003, gt=0.0, le=0.02, description="m")
     speed: float = Field(0.005, gt=0.0, le=0.05, description="m/s along the spiral")
     epsilon: float = Field(0.001, gt=0.0, le=0.01, description="m above the goal: found")
+    seat_travel: float | None = Field(
+        None, gt=0.0, le=0.05, description="m dropped since the start: found (clicks)"
+    )
 
     @model_validator(mode="after")
     def _frame(self) -> SpiralConfig:
@@ -299,7 +307,7 @@ class SpiralSearchLeaf(MoveLeaf):
         goal = self.held_goal(c.target, c.held, c.waypoint)
         if isinstance(goal, str):
             return goal
-        self.skill.start(goal, c.force, c.pitch, c.max_radius, c.speed, c.epsilon)  # type: ignore[union-attr]
+        self.skill.start(goal, c.force, c.pitch, c.max_radius, c.speed, c.epsilon, c.seat_travel)  # type: ignore[union-attr]
         return ""
 
 

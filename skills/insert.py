@@ -5,19 +5,65 @@ waypoint, grasp offset). x, y and the rotations are impedance-controlled onto th
 descends at `speed` until the F/T reads contact (|F_z| > `contact_force`), then switches to
 force mode and presses with `force` N along -z (notes/sim.md: 2 cm/s, 3 N, 10 N); it also
 switches once the descending target is 2 mm past the goal (a soft contact the impedance alone
-would press with less than `contact_force`). SUCCESS once
-the TCP is within `epsilon` of the goal height (from the robot's own kinematics, not ground
-truth); FAILURE when it is still above it after `timeout` (jammed, misaligned, on the rim).
+would press with less than `contact_force`). SUCCESS once `SeatCheck` says seated (from the
+robot's own kinematics and F/T, never ground truth); FAILURE when not seated after `timeout`
+(jammed, misaligned, on the rim).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-from skills.robot import CartesianCommand, Pose, Robot
+from skills.robot import CartesianCommand, Pose, Robot, RobotState
 from skills.skill import RUNNING, Result, Skill, failure, success
 
-SETTLED_TICKS = 3  # ticks within epsilon before declaring success
+SETTLED_TICKS = 3  # ticks stalled under the press force before declaring the part seated
+STALL_SPEED = 0.002  # m/s: |v_z| below this counts as stalled
+
+
+@dataclass
+class SeatCheck:
+    """Whether the part is seated, judged from what the robot feels where it can be.
+
+    Parts that click (`seat_travel` set, e.g. LEGO): seated once the TCP has gone down
+    `seat_travel` since the first contact and stalls under the press force; this does not
+    depend on the estimated goal height, so z error in the pose estimates cannot make a part
+    resting on the studs look seated. Otherwise (a peg slides in without touching): seated when
+    it stalls under the press force within `epsilon` of the estimated goal height. Either way
+    the fingers must still hold the part.
+    """
+
+    goal_z: float
+    epsilon: float
+    force: float
+    contact_force: float
+    seat_travel: float | None = None
+    contact_z: float | None = None
+    stalled: int = 0
+
+    def update(self, state: RobotState) -> str:
+        """Feed one state; a success note once seated, else ''."""
+        z = float(state.ee_pose.p[2])
+        if self.contact_z is None and abs(state.wrench[2]) > self.contact_force:
+            self.contact_z = z
+        pressed = -state.wrench[2] >= 0.7 * self.force and abs(state.ee_twist[2]) < STALL_SPEED
+        # A part that left the fingers (dropped, flipped) lets the TCP sink: never "seated".
+        self.stalled = self.stalled + 1 if pressed and state.gripper_grasping else 0
+        if self.stalled < SETTLED_TICKS:
+            return ""
+        if self.seat_travel is not None:
+            travel = 0.0 if self.contact_z is None else self.contact_z - z
+            if travel >= self.seat_travel:
+                return (
+                    f"seated: {travel * 1e3:.2f} mm down since contact, stalled at the press force"
+                )
+            return ""
+        above = z - self.goal_z
+        if above <= self.epsilon:
+            return f"at the goal ({above * 1e3:+.2f} mm), stalled at the press force"
+        return ""
 
 
 def press_command(target: Pose, force: float) -> CartesianCommand:
@@ -40,32 +86,29 @@ class PlannedInsert(Skill):
         contact_force: float = 3.0,
         epsilon: float = 0.0005,
         timeout: float = 4.0,
+        seat_travel: float | None = None,
     ) -> None:
         self._goal = goal
+        self.seat = SeatCheck(goal.p[2], epsilon, force, contact_force, seat_travel)
         self._force = force
         self._dz = speed * self.robot.period
         self._contact = contact_force
-        self._eps = epsilon
         self._left = int(np.ceil(timeout / self.robot.period))
         self._timeout = timeout
         self._z = self.robot.state().ee_pose.p[2]
-        self._within = 0
         self.pressing = False
 
     def tick(self) -> Result:
         state = self.robot.state()
         above = float(state.ee_pose.p[2] - self._goal.p[2])
-        if above <= self._eps:
-            self._within += 1
-            if self._within >= SETTLED_TICKS:
-                return success(f"at the goal ({above * 1e3:+.2f} mm)")
-        else:
-            self._within = 0
+        seated = self.seat.update(state)
+        if seated:
+            return success(seated)
         self._left -= 1
         if self._left < 0:
             return failure(
-                f"still {above * 1e3:.1f} mm above the goal after {self._timeout:g} s "
-                f"(F_z {state.wrench[2]:.1f} N): jammed or misaligned"
+                f"not seated after {self._timeout:g} s ({above * 1e3:.1f} mm above the estimated "
+                f"goal, F_z {state.wrench[2]:.1f} N): jammed or misaligned"
             )
         floor = self._goal.p[2] - 0.002
         if not self.pressing and (abs(state.wrench[2]) > self._contact or self._z <= floor):

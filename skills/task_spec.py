@@ -103,6 +103,13 @@ class ActionBounds(Strict):
 class CriticalSegment(Strict):
     safe_sphere: SafeSphere
     success_epsilon: float = Field(gt=0.0, le=0.01, description="m from the goal that counts")
+    seat_travel: float | None = Field(
+        None,
+        gt=0.0,
+        le=0.05,
+        description="m down after first contact that means seated (parts that click); "
+        "None: the estimated goal height decides",
+    )
     force_threshold: float = Field(gt=0.0, le=100.0, description="N: contact detected")
     max_force: float = Field(40.0, gt=0.0, le=200.0, description="N: the contact guard halts")
     insert_force: float = Field(gt=0.0, le=70.0, description="N pressed along -z when inserting")

@@ -7,6 +7,7 @@ import numpy as np
 import trimesh
 from skills_cell import checker, robot, run, task
 
+from sim.scripted import ScriptedInsertion
 from skills.detect import Detect
 from skills.grasp import Grasp
 from skills.insert import PlannedInsert
@@ -46,7 +47,15 @@ def test_planned_insert_and_push_down_seat_the_brick() -> None:
     cs = spec.critical_segment
     insert = PlannedInsert(cell)
     goal = target @ wp["insert"].pose @ offset.inv()
-    insert.start(goal, cs.insert_force, cs.velocity, cs.force_threshold, cs.success_epsilon)
+    insert.start(
+        goal,
+        cs.insert_force,
+        cs.velocity,
+        cs.force_threshold,
+        cs.success_epsilon,
+        4.0,
+        cs.seat_travel,
+    )
     result, _ = run(insert, cell, 120)
     assert result.status == "success", result.reason
     assert insert.pressing  # it finished in force mode
@@ -69,3 +78,29 @@ def test_push_down_fails_with_nothing_underneath() -> None:
     assert result.status == "failure"
     assert "nothing underneath" in result.reason
     assert ticks == 16  # the 1 s timeout at 15 Hz, plus the tick that reports it
+
+
+def test_a_brick_resting_on_the_studs_is_not_taken_for_seated() -> None:
+    """The estimate says the goal is 3 mm aside and 2 mm higher than it is: the brick lands on
+    the stud tops, where the TCP is within epsilon of the (wrong) goal height. Judged by the
+    goal height alone that is "seated"; judged by travel since contact it is not."""
+    _, spec = task("lego_stack")
+    cs = spec.critical_segment
+    outcomes = {}
+    for seat_travel in (None, cs.seat_travel):
+        cell = robot("lego_stack", seed=1)
+        script = ScriptedInsertion(cell, cell.ground_truth)  # set-up with ground truth
+        for _ in script.pick():
+            pass
+        for _ in script.to_segment_start():
+            pass
+        true_goal = script.insert_tcp()
+        wrong = Pose(true_goal.p + np.array([0.003, 0.0, 0.002]), true_goal.q)
+        insert = PlannedInsert(cell)
+        insert.start(
+            wrong, cs.insert_force, cs.velocity, cs.force_threshold, 0.0005, 3.0, seat_travel
+        )
+        result, _ = run(insert, cell, 60)
+        outcomes[seat_travel] = (result.status.value, cell.ground_truth.outcome().success)
+    assert outcomes[None] == ("success", False)  # fooled by the estimated height
+    assert outcomes[cs.seat_travel] == ("failure", False)

@@ -31,6 +31,7 @@ demonstration:  # `crux demo record lego_stack` writes demo/ (waypoints.yaml amo
 critical_segment:
   safe_sphere: {centre: [0.0, 0.0, 0.0146], radius: 0.02}  # target frame, m
   success_epsilon: 0.0005
+  seat_travel: 0.001  # clicks: 1.7 mm studs; resting on the stud tops moves 0 after contact
   force_threshold: 3.0
   max_force: 60.0  # the demonstration peaked at 50 N when the brick snapped on
   insert_force: 15.0

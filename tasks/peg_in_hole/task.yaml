@@ -33,6 +33,7 @@ demonstration:
 critical_segment:
   safe_sphere: {centre: [0.0, 0.0, 0.034], radius: 0.02}
   success_epsilon: 0.001
+  seat_travel: null  # slides in without touching: the estimated goal height decides
   force_threshold: 3.0
   max_force: 40.0
   insert_force: 10.0

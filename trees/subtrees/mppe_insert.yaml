@@ -26,6 +26,7 @@ root:
                     speed: "${task.critical_segment.velocity}"
                     contact_force: "${task.critical_segment.force_threshold}"
                     epsilon: "${task.critical_segment.success_epsilon}"
+                    seat_travel: "${task.critical_segment.seat_travel}"
             - spiral_search:
                 target: "${params.target}"
                 held: "${params.held}"
@@ -34,6 +35,7 @@ root:
                 pitch: "${task.spiral.pitch}"
                 max_radius: "${task.spiral.max_radius}"
                 speed: "${task.spiral.speed}"
+                seat_travel: "${task.critical_segment.seat_travel}"
       - push_down: {force: "${task.push_down.force}", duration: "${task.push_down.duration}"}
       - release: {name: let_go}
       - retreat: {name: back_off, height: 0.08}
