@@ -100,7 +100,7 @@ def plot(
     ax[0].bar(idx[ok], lengths[ok], color="tab:green", label=f"success ({ok.sum()})")
     ax[0].bar(idx[~ok], lengths[~ok], color="tab:red", label=f"truncated ({(~ok).sum()})")
     ax[0].set(xlabel="episode", ylabel="steps", title="episode length")
-    ax[0].legend()
+    ax[0].legend(loc="lower right", framealpha=0.9)
     ax[1].plot(idx + 1, np.cumsum(ok) / (idx + 1), color="tab:blue")
     ax[1].set(xlabel="episodes", ylabel="success rate", ylim=(0, 1.05), title="success rate")
     for a, (i, j), names in ((ax[2], (0, 1), "xy"), (ax[3], (0, 2), "xz")):
