@@ -1,0 +1,44 @@
+"""The shipped Lego policy in its tree, in the simulated cell: the learned insert runs under
+the hybrid controller and puts a fresh Q on the blackboard every tick for q_success."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+
+import py_trees
+import pytest
+import torch
+from skills_cell import ROOT, robot, task
+
+from behaviours.context import RunContext
+from behaviours.learned import q_key
+from crux.compiler import compile_tree
+from crux.runner import Runner
+
+
+@pytest.fixture(autouse=True)
+def one_thread() -> Iterator[None]:
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
+
+def test_lego_tree_runs_the_learned_insert_with_q_every_tick() -> None:
+    data, _ = task("lego_stack")
+    data["perception"] = {**data["perception"], "adapter": "oracle"}
+    context = RunContext(robot=robot("lego_stack", seed=0))
+    tree = ROOT / "trees" / "lego_stack.yaml"
+    policy = str(ROOT / "policies" / "lego_stack")
+    compiled = compile_tree(tree, task=data, context=context, params={"policy": policy})
+    qs: list[float] = []
+
+    def watch(runner: Runner) -> None:
+        q = py_trees.blackboard.Blackboard.storage.get(q_key("brick"))
+        if q is not None and not math.isnan(q):
+            qs.append(float(q))
+
+    Runner(compiled, max_ticks=400, on_tick=watch).run()
+    assert len(qs) >= 5, "the learned insert never ran"
+    assert len(set(qs)) > len(qs) // 2  # recomputed on each tick, not a stale value
