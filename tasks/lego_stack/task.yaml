@@ -34,7 +34,7 @@ critical_segment:
   seat_travel: 0.001  # clicks: 1.7 mm studs; resting on the stud tops moves 0 after contact
   force_threshold: 3.0
   max_force: 60.0  # the demonstration peaked at 50 N when the brick snapped on
-  insert_force: 15.0
+  insert_force: 10.0  # 15 N let the brick slip up 1-2 mm in the fingers (reads as travel)
   max_steps: 60
   action_bounds: {translation: 0.002, rotation: 0.02}
   velocity: 0.01
