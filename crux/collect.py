@@ -150,6 +150,8 @@ def _results(
     spec: CollectSpec, seeds: Iterator[int], workers: int, wanted: Callable[[], int]
 ) -> Iterator[EpisodeResult]:
     """Episode results as they finish, keeping `workers` runs in flight while more are wanted."""
+    if wanted() <= 0:
+        return
     if workers == 1:
         runner = EpisodeRunner(spec)
         try:
