@@ -268,9 +268,9 @@ class PlannedInsertLeaf(MoveLeaf):
         goal = self.held_goal(c.target, c.held, c.waypoint)
         if isinstance(goal, str):
             return goal
-        self.skill.start(
+        self.skill.start(  # type: ignore[union-attr]
             goal, c.force, c.speed, c.contact_force, c.epsilon, c.timeout, c.seat_travel
-        )  # type: ignore[union-attr]
+        )
         return ""
 
 

@@ -85,7 +85,7 @@ class SkillLeaf(Leaf[C]):
 
 
 def yaw_turn(angle: float) -> Pose:
-    return Pose.from_xyz_rpy(np.zeros(3), (0.0, 0.0, angle))
+    return Pose.from_xyz_rpy(np.zeros(3), np.array([0.0, 0.0, angle]))
 
 
 def nearest_twin(

@@ -66,7 +66,9 @@ class ReachabilityChecker:
             err = self.task.compute_error(self.configuration)
             if np.linalg.norm(err[:3]) < self.tolerance[0] / 4 and np.linalg.norm(err[3:]) < 1e-3:
                 break
-            v = mink.solve_ik(self.configuration, [self.task], dt, "daqp", 1e-3, self.limits)
+            v = mink.solve_ik(
+                self.configuration, [self.task], dt, "daqp", damping=1e-3, limits=self.limits
+            )
             self.configuration.integrate_inplace(v, dt)
         err = self.task.compute_error(self.configuration)
         pe, re = float(np.linalg.norm(err[:3])), float(np.linalg.norm(err[3:]))

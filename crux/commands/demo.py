@@ -91,7 +91,7 @@ def record(task_dir: Path, spec: TaskSpec) -> dict[str, Any]:
     truth = sim.ground_truth
     pick, target = spec.demonstration.pick_object, spec.demonstration.target_object
     robot = RecordingRobot(sim)
-    script = ScriptedInsertion(robot, truth)
+    script = ScriptedInsertion(robot, truth)  # type: ignore[arg-type]  # scene is set
     rows: dict[str, list[Any]] = {k: [] for k in ("t", "ee", "width", "wrench", "phase", "obj")}
     phases: list[str] = []
     marks: dict[str, tuple[Pose, Pose, Pose]] = {}  # phase -> (tcp, pick, target) at its end
@@ -110,7 +110,7 @@ def record(task_dir: Path, spec: TaskSpec) -> dict[str, Any]:
         rows["wrench"].append(s.wrench)
         rows["phase"].append(phases.index(phase))
         rows["obj"].append([np.r_[p.p, p.q] for p in poses])
-        marks[phase] = (s.ee_pose, *poses)
+        marks[phase] = (s.ee_pose, poses[0], poses[1])
     outcome = script.outcome()
     sim.close()
     if grasp_at is None or not outcome.success:
