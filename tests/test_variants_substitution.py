@@ -155,8 +155,13 @@ def test_variant_schema_checks_variant_files(tmp_path: Path) -> None:
     schema = schema_of("variant", load_registry())
     jsonschema.Draft202012Validator.check_schema(schema)
     check = jsonschema.Draft202012Validator(schema)
-    shipped = ROOT / "tasks" / "peg_in_hole" / "variants" / "round_peg.yaml"
-    assert not list(check.iter_errors(yaml.safe_load(shipped.read_text())))
+    shipped = sorted(ROOT.glob("tasks/*/variants/*.yaml"))
+    assert len(shipped) == 5
+    for file in shipped:
+        assert not list(check.iter_errors(yaml.safe_load(file.read_text()))), file
+        assert file.read_text().startswith(
+            "# yaml-language-server: $schema=../../../build/variant.schema.json\n"
+        )
     bad = {"task": {"spiral": {"forse": 1.0}}, "substitute": {"**/x": {"spiral_search": {}}}}
     errors = [e.message for e in check.iter_errors(bad)]
     assert any("'forse' was unexpected" in e for e in errors)
