@@ -12,8 +12,10 @@ from pathlib import Path
 import jsonschema
 import pytest
 import yaml
+from typer.testing import CliRunner, Result
 
 from behaviours.registry import load_registry
+from crux.cli import app
 from crux.compiler import compile_tree
 from crux.problems import Problems, TreeInvalid
 from crux.runner import Runner
@@ -125,28 +127,34 @@ def crux(*args: str) -> subprocess.CompletedProcess[str]:
     )
 
 
-def test_diff_prints_task_values_and_substituted_nodes() -> None:
+def diff(*args: str) -> Result:
+    """`crux diff` in this process (the CLI's parsing and exit codes, without the start-up)."""
+    return CliRunner().invoke(app, ["diff", *args])
+
+
+def test_diff_prints_task_values_and_substituted_nodes(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(ROOT)  # task names and the paths shown are relative to the cwd
     tree = "trees/peg_insert_mppe.yaml"
-    shapes = crux("diff", tree, "-t", "peg_in_hole", "-V", "square_peg", "-V", "round_peg")
-    assert shapes.returncode == 1, shapes.stderr
-    assert "--- square_peg\n+++ round_peg" in shapes.stdout
-    assert "scene.config.peg_shape: 'square' -> 'round'" in shapes.stdout
+    shapes = diff(tree, "-t", "peg_in_hole", "-V", "square_peg", "-V", "round_peg")
+    assert shapes.exit_code == 1, shapes.output
+    assert "--- square_peg\n+++ round_peg" in shapes.output
+    assert "scene.config.peg_shape: 'square' -> 'round'" in shapes.output
     assert (
         "objects.peg.mesh: 'tasks/peg_in_hole/meshes/peg.stl' -> "
         "'tasks/peg_in_hole/meshes/peg_round.stl'"
-    ) in shapes.stdout
-    assert "nodes of peg_insert_mppe: 0 difference(s)" in shapes.stdout
-    swap = crux("diff", tree, "-t", "peg_in_hole", "-V", "round_peg", "-V", "round_peg_spiral")
-    assert swap.returncode == 1, swap.stderr
-    out = swap.stdout
+    ) in shapes.output
+    assert "nodes of peg_insert_mppe: 0 difference(s)" in shapes.output
+    swap = diff(tree, "-t", "peg_in_hole", "-V", "round_peg", "-V", "round_peg_spiral")
+    assert swap.exit_code == 1, swap.output
+    out = swap.output
     assert "task spec: 0 difference(s)" in out
     assert "~ mppe/place/insert/seat/guarded: guard -> spiral_search (substituted for guard" in out
     assert "- mppe/place/insert/seat/guarded/planned_insert: planned_insert" in out
-    base = crux("diff", tree, "-t", "peg_in_hole", "-V", "square_peg")  # against no variant
-    assert "--- (no variant)\n+++ square_peg" in base.stdout
-    assert "objects.peg.mesh" not in base.stdout  # the same file, named from the variant
-    same = crux("diff", tree, "-t", "peg_in_hole", "-V", "round_peg", "-V", "round_peg")
-    assert same.returncode == 0 and "0 difference(s)" in same.stdout
+    base = diff(tree, "-t", "peg_in_hole", "-V", "square_peg")  # against no variant
+    assert "--- (no variant)\n+++ square_peg" in base.output
+    assert "objects.peg.mesh" not in base.output  # the same file, named from the variant
+    same = diff(tree, "-t", "peg_in_hole", "-V", "round_peg", "-V", "round_peg")
+    assert same.exit_code == 0 and "0 difference(s)" in same.output
     orphan = crux("validate", tree, "--variant", "round_peg")
     assert orphan.returncode == 2 and "--variant needs --task" in orphan.stderr
 
