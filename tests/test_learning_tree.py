@@ -12,9 +12,9 @@ import torch
 from skills_cell import ROOT, robot, task
 
 from behaviours.context import RunContext
-from behaviours.learned import q_key
+from behaviours.learned import LearnedInsert, q_key
 from crux.compiler import compile_tree
-from crux.runner import Runner
+from crux.runner import Runner, preorder
 
 
 @pytest.fixture(autouse=True)
@@ -32,11 +32,13 @@ def test_lego_tree_runs_the_learned_insert_with_q_every_tick() -> None:
     tree = ROOT / "trees" / "lego_stack.yaml"
     policy = str(ROOT / "policies" / "lego_stack")
     compiled = compile_tree(tree, task=data, context=context, params={"policy": policy})
+    inserts = [n for n in preorder(compiled.root) if isinstance(n, LearnedInsert)]
     qs: list[float] = []
 
-    def watch(runner: Runner) -> None:
+    def watch(runner: Runner) -> None:  # Q of each tick on which the learned insert ran on
         q = py_trees.blackboard.Blackboard.storage.get(q_key("brick"))
-        if q is not None and not math.isnan(q):
+        running = any(n.status == py_trees.common.Status.RUNNING for n in inserts)
+        if running and q is not None and not math.isnan(q):
             qs.append(float(q))
 
     Runner(compiled, max_ticks=400, on_tick=watch).run()
