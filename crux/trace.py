@@ -4,57 +4,88 @@ Plain SQLite (stdlib `sqlite3`, WAL), one file per run folder, several trials pe
 (evaluation workers append to it concurrently). Times are
 seconds: `tree_time` is what the leaves saw in that tick (`RunContext.time`), `sim_time` the
 robot clock after the tick's control period. Statuses are py_trees' names (SUCCESS,
-FAILURE, RUNNING, INVALID). Schema (version 1):
+FAILURE, RUNNING, INVALID). Schema (version 2; `docs/trace.md` is the reference):
 
     meta(key TEXT PRIMARY KEY, value TEXT)            -- schema_version, tree, task, ...
     trials(trial INT PRIMARY KEY, seed INT)           -- one row per trial in the file
-    nodes(trial INT, path TEXT, type TEXT, depth INT, ord INT)   -- the tree, reading order
+    nodes(trial INT, path TEXT, type TEXT, depth INT, ord INT,   -- the tree, reading order
+          params TEXT, reads TEXT, writes TEXT)       -- v2: JSON params, blackboard keys
     ticks(trial INT, tick INT, tree_time REAL, sim_time REAL, status TEXT,
           ee_x, ee_y, ee_z, ee_qw, ee_qx, ee_qy, ee_qz REAL,    -- TCP pose, base frame
           fx, fy, fz, tx, ty, tz REAL,                           -- tared F/T (skills.robot)
-          gripper_width REAL, gripper_grasping INT)   -- sensor columns NULL without a robot
+          gripper_width REAL, gripper_grasping INT,   -- sensor columns NULL without a robot
+          q REAL)                                     -- v2: blackboard `q_value`, or NULL
     status_changes(trial INT, tick INT, tree_time REAL, path TEXT, old TEXT, new TEXT,
                    duration REAL, feedback TEXT)
         -- a node's status differs from the previous tick's end; `duration` is how long (s,
         -- tree time) it held `old`; `feedback` is its feedback_message after the tick
+    blackboard(trial INT, tick INT, tree_time REAL, key TEXT, writer TEXT, value TEXT)
+        -- v2: every write, from py_trees' activity stream; `value` a short summary
+    frames(trial INT, tick INT, camera TEXT, file TEXT)
+        -- v2: a wrist JPEG every `frames_every` ticks, `file` relative to the trace's folder
 
 Statuses are sampled at the end of each tick, so a node that starts and finishes within one
-tick shows a single change (INVALID -> SUCCESS). A later viewer reads this file; keep
+tick shows a single change (INVALID -> SUCCESS). The viewer reads this file; keep
 additions backward compatible (new tables or nullable columns, bump schema_version).
 """
 
 from __future__ import annotations
 
+import json
 import sqlite3
 from pathlib import Path
 from typing import Any
 
+import cv2
+import numpy as np
+from py_trees.blackboard import ActivityType, Blackboard
 from py_trees.common import Status
 
 from crux.runner import Runner, preorder
 from skills.robot import RobotState
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 BUSY_TIMEOUT_S = 60.0  # evaluation workers append to one file: wait for each other's commits
+FRAMES_EVERY = 15  # ticks between wrist frames: 1 Hz at the 15 Hz policy rate
+FRAME_CAMERA = "wrist"
+Q_KEY = "q_value"  # blackboard key of the Q-success estimate, recorded per tick when present
+VALUE_CHARS = 200  # blackboard value summaries are cut to this length
+STREAM_SIZE = 100_000  # activity stream capacity; drained every tick
+_WRITES = (ActivityType.WRITE.value, ActivityType.INITIALISED.value)  # items hold .value
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT);
 CREATE TABLE IF NOT EXISTS trials (trial INTEGER PRIMARY KEY, seed INTEGER);
 CREATE TABLE IF NOT EXISTS nodes (trial INTEGER, path TEXT, type TEXT, depth INTEGER,
-    ord INTEGER, PRIMARY KEY (trial, path));
+    ord INTEGER, params TEXT, reads TEXT, writes TEXT, PRIMARY KEY (trial, path));
 CREATE TABLE IF NOT EXISTS ticks (trial INTEGER, tick INTEGER, tree_time REAL, sim_time REAL,
     status TEXT, ee_x REAL, ee_y REAL, ee_z REAL, ee_qw REAL, ee_qx REAL, ee_qy REAL,
     ee_qz REAL, fx REAL, fy REAL, fz REAL, tx REAL, ty REAL, tz REAL, gripper_width REAL,
-    gripper_grasping INTEGER, PRIMARY KEY (trial, tick));
+    gripper_grasping INTEGER, q REAL, PRIMARY KEY (trial, tick));
 CREATE TABLE IF NOT EXISTS status_changes (trial INTEGER, tick INTEGER, tree_time REAL,
     path TEXT, old TEXT, new TEXT, duration REAL, feedback TEXT);
 CREATE INDEX IF NOT EXISTS status_changes_path ON status_changes (trial, path);
+CREATE TABLE IF NOT EXISTS blackboard (trial INTEGER, tick INTEGER, tree_time REAL,
+    key TEXT, writer TEXT, value TEXT);
+CREATE TABLE IF NOT EXISTS frames (trial INTEGER, tick INTEGER, camera TEXT, file TEXT,
+    PRIMARY KEY (trial, tick, camera));
 """
+
+
+def summarise_value(value: Any) -> str:
+    """A short, readable text for a blackboard value (arrays: shape, dtype, first values)."""
+    if isinstance(value, np.ndarray):
+        head = np.array2string(value.ravel()[:6], precision=4, separator=", ")
+        text = f"array{value.shape} {value.dtype} {head}"
+    else:
+        text = repr(value)
+    return text if len(text) <= VALUE_CHARS else text[: VALUE_CHARS - 1] + "…"
 
 
 class TraceWriter:
     """Appends one trial's ticks to a trace file; pass `record` as (part of) `on_tick`.
-    `meta` describes the run (the same for every trial of the file)."""
+    `meta` describes the run (the same for every trial of the file). With a robot, a wrist
+    frame every `frames_every` ticks (0: none) goes to `frames/` beside the trace file."""
 
     def __init__(
         self,
@@ -63,9 +94,12 @@ class TraceWriter:
         trial: int = 0,
         seed: int | None = None,
         meta: dict[str, Any] | None = None,
+        *,
+        frames_every: int = FRAMES_EVERY,
     ) -> None:
         self.path = Path(path)
         self.trial = trial
+        self.frames_every = frames_every
         self._db = sqlite3.connect(self.path, timeout=BUSY_TIMEOUT_S)
         self._db.execute("PRAGMA journal_mode=WAL")  # short per-tick commits, no fsync each
         self._db.execute("PRAGMA synchronous=NORMAL")
@@ -79,19 +113,25 @@ class TraceWriter:
         self._nodes = list(preorder(tree.root))
         self._paths = [tree.info(n).path for n in self._nodes]
         self._db.executemany(
-            "INSERT OR REPLACE INTO nodes VALUES (?, ?, ?, ?, ?)",
+            "INSERT OR REPLACE INTO nodes VALUES (?, ?, ?, ?, ?, ?, NULL, NULL)",
             [
-                (trial, p, tree.info(n).type, p.count("/"), i)
+                (trial, p, tree.info(n).type, p.count("/"), i, _json(tree.info(n).params))
                 for i, (n, p) in enumerate(zip(self._nodes, self._paths, strict=True))
             ],
         )
         self._last = [Status.INVALID] * len(self._nodes)
         self._since: list[float] | None = None  # when each node took its last status
+        self._keys_seen = -1  # blackboard registrations last written to `nodes`
+        self._own_stream = Blackboard.activity_stream is None  # py_trees' is process-wide
+        if self._own_stream:
+            Blackboard.enable_activity_stream(STREAM_SIZE)
+        Blackboard.activity_stream.clear()
 
     def record(self, runner: Runner, state: RobotState | None = None) -> None:
-        """After each tick (and its control period): one tick row and the status changes,
-        committed at once (a crash loses at most the tick in flight). `state`: the robot's
-        state after the tick if the caller has it already (read here otherwise)."""
+        """After each tick (and its control period): one tick row, the status changes, the
+        blackboard writes (and a wrist frame when due), committed at once (a crash loses at
+        most the tick in flight). `state`: the robot's state after the tick if the caller
+        has it already (read here otherwise)."""
         tick = runner.ticks - 1
         now = runner.context.time
         robot = runner.context.robot
@@ -107,10 +147,12 @@ class TraceWriter:
                 s.gripper_width,
                 int(s.gripper_grasping),
             ]
+        q = Blackboard.storage.get("/" + Q_KEY)
+        q = float(q) if isinstance(q, int | float | np.floating) else None
         root = runner.tree.root.status.name
         self._db.execute(
-            "INSERT INTO ticks VALUES (" + ",".join("?" * 20) + ")",
-            (self.trial, tick, now, sim_time, root, *sensors),
+            "INSERT INTO ticks VALUES (" + ",".join("?" * 21) + ")",
+            (self.trial, tick, now, sim_time, root, *sensors, q),
         )
         if self._since is None:
             self._since = [now] * len(self._nodes)
@@ -133,16 +175,81 @@ class TraceWriter:
                 self._last[i], self._since[i] = status, now
         if changes:
             self._db.executemany("INSERT INTO status_changes VALUES (?,?,?,?,?,?,?,?)", changes)
+        self._blackboard(tick, now)
+        if robot is not None and self.frames_every and tick % self.frames_every == 0:
+            self._frame(tick, robot.capture(FRAME_CAMERA).rgb)
         self._db.commit()
+
+    def _blackboard(self, tick: int, now: float) -> None:
+        stream = Blackboard.activity_stream
+        if stream is None:  # someone disabled it: nothing to record
+            return
+        writes = [
+            (
+                self.trial,
+                tick,
+                now,
+                a.key.lstrip("/"),
+                a.client_name,
+                summarise_value(a.current_value),
+            )
+            for a in stream.data
+            if a.activity_type in _WRITES
+        ]
+        stream.clear()
+        if writes:
+            self._db.executemany("INSERT INTO blackboard VALUES (?,?,?,?,?,?)", writes)
+        seen = sum(len(m.read) + len(m.write) for m in Blackboard.metadata.values())
+        if seen != self._keys_seen:  # a leaf registered a key: rewrite the nodes' key lists
+            self._keys_seen = seen
+            self._node_keys()
+
+    def _node_keys(self) -> None:
+        reads: dict[str, set[str]] = {}
+        writes: dict[str, set[str]] = {}
+        for key, meta in Blackboard.metadata.items():
+            for access, ids in ((reads, meta.read), (writes, meta.write)):
+                for cid in ids:
+                    name = Blackboard.clients.get(cid)
+                    if name is not None:
+                        access.setdefault(name, set()).add(key.lstrip("/"))
+        self._db.executemany(
+            "UPDATE nodes SET reads=?, writes=? WHERE trial=? AND path=?",
+            [
+                (_json(sorted(reads.get(p, ()))), _json(sorted(writes.get(p, ()))), self.trial, p)
+                for p in self._paths
+                if p in reads or p in writes
+            ],
+        )
+
+    def _frame(self, tick: int, rgb: np.ndarray) -> None:
+        folder = self.path.parent / "frames"
+        folder.mkdir(exist_ok=True)
+        name = f"frames/{FRAME_CAMERA}-{self.trial:03d}-{tick:06d}.jpg"
+        ok, jpeg = cv2.imencode(".jpg", cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
+        if not ok:
+            raise RuntimeError(f"could not encode the {FRAME_CAMERA} frame of tick {tick}")
+        (self.path.parent / name).write_bytes(jpeg.tobytes())
+        self._db.execute(
+            "INSERT OR REPLACE INTO frames VALUES (?, ?, ?, ?)",
+            (self.trial, tick, FRAME_CAMERA, name),
+        )
 
     def close(self) -> None:
         self._db.commit()
         self._db.close()
+        if self._own_stream:
+            Blackboard.disable_activity_stream()
+
+
+def _json(value: Any) -> str:
+    return json.dumps(value, default=str, sort_keys=True)
 
 
 def read_table(path: Path | str, table: str) -> list[dict[str, Any]]:
     """All rows of one trace table as dicts (for reports, tests and the viewer)."""
-    if table not in ("meta", "trials", "nodes", "ticks", "status_changes"):
+    tables = ("meta", "trials", "nodes", "ticks", "status_changes", "blackboard", "frames")
+    if table not in tables:
         raise ValueError(f"no table {table!r} in a trace")
     db = sqlite3.connect(Path(path))
     db.row_factory = sqlite3.Row

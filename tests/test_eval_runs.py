@@ -140,7 +140,7 @@ def test_trace_and_video_of_a_small_run(tree: str, tmp_path: Path) -> None:
     assert broken[0]["new"] == "FAILURE" and broken[0]["feedback"] == "the part is not there"
     assert read_table(trace, "trials") == [{"trial": 0, "seed": 3}]
     meta = {r["key"]: r["value"] for r in read_table(trace, "meta")}
-    assert meta["schema_version"] == "1" and meta["tree"] == tree
+    assert meta["schema_version"] == "2" and meta["tree"] == tree
     assert [n["path"] for n in read_table(trace, "nodes")] == [
         "main",
         "main/settle",
