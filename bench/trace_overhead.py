@@ -19,6 +19,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import cv2
+
 from behaviours.context import RunContext
 from crux.compiler import compile_tree
 from crux.problems import Problems
@@ -30,13 +32,13 @@ ROOT = Path(__file__).resolve().parents[1]
 TREE = ROOT / "trees/demo.yaml"
 
 
-def episode(task: dict, trace: Path | None) -> tuple[float, int, float, float]:
+def episode(task: dict, trace: Path | None, frames_every: int) -> tuple[float, int, float, float]:
     """Wall time of `Runner.run()`, its ticks, and the time in the robot's `state()` after
     each tick and in `record` given that state (as `crux eval` calls it)."""
     robot = make_sim_robot(task, 0)
     runner = Runner(compile_tree(TREE, context=RunContext(robot=robot, task=task)))
     spent = [0.0, 0.0]
-    writer = TraceWriter(trace, runner) if trace is not None else None
+    writer = TraceWriter(trace, runner, frames_every=frames_every) if trace else None
     if writer is not None:
 
         def on_tick(r: Runner) -> None:
@@ -56,9 +58,26 @@ def episode(task: dict, trace: Path | None) -> tuple[float, int, float, float]:
     return wall, result.ticks, spent[0], spent[1]
 
 
+def frame_cost(frames: int = 20) -> float:
+    """Seconds per wrist frame (capture + JPEG + file), the renderer already warm."""
+    spec, _ = load_task("lego_stack", Problems())
+    robot = make_sim_robot(dict(spec), 0)
+    robot.capture("wrist")  # the first render creates the GL context
+    with tempfile.TemporaryDirectory() as tmp:
+        t = time.perf_counter()
+        for i in range(frames):
+            rgb = robot.capture("wrist").rgb
+            ok, jpeg = cv2.imencode(".jpg", cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
+            (Path(tmp) / f"{i}.jpg").write_bytes(jpeg.tobytes())
+        return (time.perf_counter() - t) / frames
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=20, help="per variant")
+    parser.add_argument(
+        "--frames-every", type=int, default=0, help="wrist frame period in ticks (0: none)"
+    )
     args = parser.parse_args()
     spec, _ = load_task("lego_stack", Problems())
     assert spec is not None
@@ -70,15 +89,18 @@ def main() -> None:
     ticks = 0
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(args.episodes):
-            wall, ticks, _, _ = episode(task, None)
+            wall, ticks, _, _ = episode(task, None, 0)
             plain.append(wall / ticks)
-            wall, ticks, read, spent = episode(task, Path(tmp) / f"trace-{i}.sqlite")
+            wall, ticks, read, spent = episode(
+                task, Path(tmp) / f"trace-{i}.sqlite", args.frames_every
+            )
             traced.append(wall / ticks)
             state.append(read / ticks)
             record.append(spent / ticks)
     period = 1 / 15
     p, t, s, r = (statistics.median(x) for x in (plain, traced, state, record))
     print(f"{platform.processor() or platform.machine()}, Python {platform.python_version()}")
+    print(f"frames every {args.frames_every} ticks (0: none); {frame_cost() * 1e3:.2f} ms/frame")
     print(f"{args.episodes} episodes per variant, {ticks} ticks each ({TREE.name}, lego_stack)")
     print(f"tick wall time, untraced: {p * 1e3:.3f} ms (median per episode)")
     print(f"tick wall time, traced:   {t * 1e3:.3f} ms")
