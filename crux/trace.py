@@ -14,7 +14,7 @@ FAILURE, RUNNING, INVALID). Schema (version 2; `docs/trace.md` is the reference)
           ee_x, ee_y, ee_z, ee_qw, ee_qx, ee_qy, ee_qz REAL,    -- TCP pose, base frame
           fx, fy, fz, tx, ty, tz REAL,                           -- tared F/T (skills.robot)
           gripper_width REAL, gripper_grasping INT,   -- sensor columns NULL without a robot
-          q REAL)                                     -- v2: blackboard `q_value`, or NULL
+          q REAL)                          -- v2: blackboard q_value or */q (finite), or NULL
     status_changes(trial INT, tick INT, tree_time REAL, path TEXT, old TEXT, new TEXT,
                    duration REAL, feedback TEXT)
         -- a node's status differs from the previous tick's end; `duration` is how long (s,
@@ -32,6 +32,7 @@ additions backward compatible (new tables or nullable columns, bump schema_versi
 from __future__ import annotations
 
 import json
+import math
 import sqlite3
 from pathlib import Path
 from typing import Any
@@ -48,7 +49,8 @@ SCHEMA_VERSION = 2
 BUSY_TIMEOUT_S = 60.0  # evaluation workers append to one file: wait for each other's commits
 FRAMES_EVERY = 15  # ticks between wrist frames: 1 Hz at the 15 Hz policy rate
 FRAME_CAMERA = "wrist"
-Q_KEY = "q_value"  # blackboard key of the Q-success estimate, recorded per tick when present
+Q_KEY = "/q_value"  # the Q-success estimate on the blackboard: this key or any ending in /q
+Q_SUFFIX = "/q"  # behaviours.learned writes /learned/<object>/q
 VALUE_CHARS = 200  # blackboard value summaries are cut to this length
 STREAM_SIZE = 100_000  # activity stream capacity; drained every tick
 _WRITES = (ActivityType.WRITE.value, ActivityType.INITIALISED.value)  # items hold .value
@@ -147,8 +149,10 @@ class TraceWriter:
                 s.gripper_width,
                 int(s.gripper_grasping),
             ]
-        q = Blackboard.storage.get("/" + Q_KEY)
-        q = float(q) if isinstance(q, int | float | np.floating) else None
+        q = next(
+            (v for k, v in Blackboard.storage.items() if k == Q_KEY or k.endswith(Q_SUFFIX)), None
+        )
+        q = float(q) if isinstance(q, int | float | np.floating) and math.isfinite(q) else None
         root = runner.tree.root.status.name
         self._db.execute(
             "INSERT INTO ticks VALUES (" + ",".join("?" * 21) + ")",

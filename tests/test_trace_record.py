@@ -89,6 +89,24 @@ def test_wrist_frames_referenced_by_tick(run: tuple[Path, list[dict], int]) -> N
     assert first.std() > 5  # a real rendered view, not a blank image
 
 
+def test_q_from_the_learned_insert_key(tmp_path: Path) -> None:
+    """behaviours.learned writes /learned/<object>/q, NaN while it has no estimate."""
+    (tmp_path / "tree.yaml").write_text(
+        "tree: learned_q\nroot:\n  sequence:\n    children:\n"
+        "      - set: {key: learned/brick/q, value: .nan}\n"
+        "      - running: {ticks: 2}\n"
+        "      - set: {key: learned/brick/q, value: 0.5}\n"
+        "      - running: {ticks: 2}\n"
+    )
+    runner = Runner(compile_tree(tmp_path / "tree.yaml", context=RunContext()))
+    writer = TraceWriter(tmp_path / "trace.sqlite", runner)
+    runner.on_tick = writer.record
+    runner.run()
+    writer.close()
+    # NaN in ticks 0-1, 0.5 from tick 2 (the second running ends there and the set runs)
+    assert [t["q"] for t in read_table(writer.path, "ticks")] == [None, None, 0.5, 0.5, 0.5]
+
+
 def test_value_summaries_are_short() -> None:
     text = summarise_value(np.arange(100, dtype=np.float32).reshape(10, 10))
     assert text.startswith("array(10, 10) float32 [0., 1., 2., 3., 4., 5.]")
