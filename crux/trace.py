@@ -34,6 +34,7 @@ from __future__ import annotations
 import json
 import math
 import sqlite3
+import time
 from pathlib import Path
 from typing import Any
 
@@ -47,6 +48,7 @@ from skills.robot import RobotState
 
 SCHEMA_VERSION = 2
 BUSY_TIMEOUT_S = 60.0  # evaluation workers append to one file: wait for each other's commits
+COMMIT_EVERY_S = 0.25  # wall time between commits: a commit per tick cost ~5 % of a sim tick
 FRAMES_EVERY = 15  # ticks between wrist frames: 1 Hz at the 15 Hz policy rate
 FRAME_CAMERA = "wrist"
 Q_KEY = "/q_value"  # the Q-success estimate on the blackboard: this key or any ending in /q
@@ -121,6 +123,8 @@ class TraceWriter:
                 for i, (n, p) in enumerate(zip(self._nodes, self._paths, strict=True))
             ],
         )
+        self._db.commit()  # the run's description is visible before its first tick
+        self._committed = time.monotonic()
         self._last = [Status.INVALID] * len(self._nodes)
         self._since: list[float] | None = None  # when each node took its last status
         self._keys_seen = -1  # blackboard registrations last written to `nodes`
@@ -131,9 +135,10 @@ class TraceWriter:
 
     def record(self, runner: Runner, state: RobotState | None = None) -> None:
         """After each tick (and its control period): one tick row, the status changes, the
-        blackboard writes (and a wrist frame when due), committed at once (a crash loses at
-        most the tick in flight). `state`: the robot's state after the tick if the caller
-        has it already (read here otherwise)."""
+        blackboard writes (and a wrist frame when due), committed at most `COMMIT_EVERY_S`
+        of wall time apart (a crash loses at most that much; a live viewer lags by as much).
+        `state`: the robot's state after the tick if the caller has it already (read here
+        otherwise)."""
         tick = runner.ticks - 1
         now = runner.context.time
         robot = runner.context.robot
@@ -182,7 +187,10 @@ class TraceWriter:
         self._blackboard(tick, now)
         if robot is not None and self.frames_every and tick % self.frames_every == 0:
             self._frame(tick, robot.capture(FRAME_CAMERA).rgb)
-        self._db.commit()
+        wall = time.monotonic()
+        if wall - self._committed >= COMMIT_EVERY_S:
+            self._db.commit()
+            self._committed = wall
 
     def _blackboard(self, tick: int, now: float) -> None:
         stream = Blackboard.activity_stream

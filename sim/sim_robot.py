@@ -93,6 +93,7 @@ class SimRobot:
         self._finger_q = [m.joint(f"fr3_finger_joint{i}").qposadr[0] for i in (1, 2)]
         self._tcp = m.site("tcp").id
         self._synced = False
+        self._state: RobotState | None = None
         self.reset(seed)
 
     # ---- Robot protocol --------------------------------------------------------------------
@@ -111,6 +112,7 @@ class SimRobot:
             self._rng = np.random.default_rng(seed)
             self._ft.rng = self._rng
         mujoco.mj_resetData(m, d)
+        self._state = None
         d.qpos[:N_ARM] = self.config.controller.q_home
         self._steps_done = 0
         self._k = 0
@@ -129,14 +131,18 @@ class SimRobot:
         self.run_for(self.config.settle_s)
         self._sync()
         self.command(CartesianCommand.hold(self.state()))
-        self._ft.tare()
+        self.tare()
 
     def state(self) -> RobotState:
+        """The snapshot at the current instant; cached until physics, a command, the gripper
+        or a tare changes it (the tree, the trace and the evaluator all read it per tick)."""
+        if self._state is not None:
+            return self._state
         self._sync()
         d = self.data
         twist = np.empty(6)
         mujoco.mj_objectVelocity(self.model, d, mujoco.mjtObj.mjOBJ_SITE, self._tcp, twist, 0)
-        return RobotState(
+        self._state = RobotState(
             time=float(d.time),
             q=d.qpos[:N_ARM].copy(),
             dq=d.qvel[:N_ARM].copy(),
@@ -149,9 +155,11 @@ class SimRobot:
             gripper_grasping=self._grasping(),
             ctrl_error=self._controller.error(),
         )
+        return self._state
 
     def command(self, cmd: CartesianCommand) -> None:
         self._controller.set_command(cmd)
+        self._state = None
 
     def gripper(self, width: float, force: float) -> None:
         """Servo the (coupled) fingers to `width`, each pushing with at most `force` (<= 70 N).
@@ -168,6 +176,7 @@ class SimRobot:
         self._gripper_target = width
         self._gripper_force = force
         self._closing = width < self._gripper_width()
+        self._state = None
 
     def capture(self, camera: str) -> RGBDFrame:
         self._sync()
@@ -189,6 +198,7 @@ class SimRobot:
         """Zero the F/T reading as it is now (free space, current payload)."""
         self._sync()
         self._ft.tare()
+        self._state = None
 
     def close(self) -> None:
         """Free the rendering context."""
@@ -207,6 +217,7 @@ class SimRobot:
             else:
                 mujoco.mj_step(m, d, k)
             self._synced = False
+            self._state = None
             n -= k
 
     def _sync(self) -> None:

@@ -162,7 +162,7 @@ def test_live_run_updates_and_shows_failure(tmp_path: Path, page: Page) -> None:
         page.goto(match.group(1))
         expect(page.locator("#live")).to_be_visible()
         label = page.locator("#tick-label")
-        expect(label).to_contain_text("tick ", timeout=10_000)
+        expect(label).to_have_text(re.compile(r"tick \d+ / \d+"), timeout=10_000)
         first = int(re.search(r"/ (\d+)", label.inner_text()).group(1))
         # the leaf is FAILURE for one tick only (the fallback resets it): find it by its mark
         mark = page.locator(".failure-mark")
