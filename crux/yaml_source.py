@@ -22,6 +22,8 @@ Loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml when present: 
 TAG = "tag:yaml.org,2002:"
 MAP, SEQ, STR = TAG + "map", TAG + "seq", TAG + "str"
 _SCALARS = {TAG + "null", TAG + "bool", TAG + "int", TAG + "float", STR, TAG + "timestamp"}
+MAX_BYTES = 1 << 20  # 1 MiB: a tree or spec is a few kB; more is a mistake (or an attack)
+MAX_NODES = 100_000  # nodes after aliases are expanded: stops "billion laughs" alias bombs
 _constructor = SafeConstructor()
 _BUILD: dict[str, Callable[[yaml.ScalarNode], Any]] = {
     TAG + "null": _constructor.construct_yaml_null,
@@ -37,9 +39,20 @@ def compose_file(path: Path, shown: str, problems: Problems) -> yaml.Node | None
     `shown` is the file name used in messages (as the user typed it).
     """
     try:
-        text = path.read_text(encoding="utf-8")
+        data = path.read_bytes()
     except OSError as err:
         problems.at(shown, None, f"cannot read file: {err.strerror or err}")
+        return None
+    if len(data) > MAX_BYTES:
+        problems.at(shown, None, f"file is too large: {len(data)} bytes (the limit is 1 MiB)")
+        return None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        line = data.count(b"\n", 0, err.start)
+        col = err.start - (data.rfind(b"\n", 0, err.start) + 1)
+        mark = yaml.Mark(shown, err.start, line, col, None, None)
+        problems.at(shown, mark, f"not UTF-8 text: byte 0x{data[err.start]:02x} ({err.reason})")
         return None
     return compose_text(text, shown, problems)
 
@@ -68,8 +81,58 @@ def compose_text(text: str, shown: str, problems: Problems) -> yaml.Node | None:
         problems.at(shown, None, "file is empty")
         return None
     # Problems are recorded and compilation goes on to find more; only a graph with
-    # non-string keys is unusable (every consumer indexes mappings by string).
-    return node if _check(node, shown, problems) else None
+    # non-string keys (every consumer indexes mappings by string) or one too big to expand
+    # is unusable.
+    if not _check(node, shown, problems):
+        return None
+    return node if _expands_small(node, shown, problems) else None
+
+
+def _expands_small(root: yaml.Node, shown: str, problems: Problems) -> bool:
+    """False (with a problem) when aliases are recursive or expand past `MAX_NODES` nodes.
+
+    Sizes are memoised per shared node, so the check is linear in the composed graph even
+    when the expansion is exponential.
+    """
+    size: dict[int, int] = {}
+    active: set[int] = set()
+    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    while stack:
+        node, done = stack.pop()
+        children = _children(node)
+        if done:
+            active.discard(id(node))
+            size[id(node)] = 1 + sum(size[id(c)] for c in children)
+            if size[id(node)] > MAX_NODES:
+                problems.at(
+                    shown,
+                    node.start_mark,
+                    f"aliases expand to more than {MAX_NODES} nodes: not a tree",
+                )
+                return False
+            continue
+        if id(node) in size:
+            continue
+        if id(node) in active:
+            problems.at(shown, node.start_mark, "recursive alias: a node contains itself")
+            return False
+        active.add(id(node))
+        stack.append((node, True))
+        for child in children:
+            if id(child) in active:
+                problems.at(shown, child.start_mark, "recursive alias: a node contains itself")
+                return False
+            if id(child) not in size:
+                stack.append((child, False))
+    return True
+
+
+def _children(node: yaml.Node) -> list[yaml.Node]:
+    if isinstance(node, yaml.SequenceNode):
+        return list(node.value)
+    if isinstance(node, yaml.MappingNode):
+        return [n for pair in node.value for n in pair]
+    return []
 
 
 def _check(root: yaml.Node, shown: str, problems: Problems) -> bool:

@@ -1,0 +1,76 @@
+# The bad-input corpus (issue 10): every file here must fail `crux validate` with exit 2 and
+# a problem `FILE:LINE:COL: ...MESSAGE...`. `at` is LINE:COL in the file itself, or
+# OTHER_FILE:LINE:COL when the problem lives in a file it includes. Trees are checked with
+# --task peg_in_hole; task specs as --task FILE; variants as --task peg_in_hole --variant FILE,
+# both against trees/peg_insert_mppe.yaml. tests/test_bad_inputs.py runs them.
+trees:
+  syntax_unclosed_flow.yaml: {at: "6:16", message: "YAML syntax error: did not find expected ',' or '}' (a flow mapping opened at 5:18)"}
+  syntax_bad_indent.yaml: {at: "6:6", message: "YAML syntax error: did not find expected key"}
+  tabs.yaml: {at: "3:1", message: "found character that cannot start any token"}
+  empty.yaml: {at: "1:1", message: "file is empty"}
+  only_comment.yaml: {at: "1:1", message: "file is empty"}
+  non_utf8.yaml: {at: "2:18", message: "not UTF-8 text: byte 0xe9"}
+  binary_garbage.yaml: {at: "1:1", message: "not UTF-8 text: byte 0xff"}
+  python_apply_tag.yaml: {at: "3:18", message: "tag '!!python/object/apply:os.system' is not allowed"}
+  python_object_tag.yaml: {at: "2:7", message: "tag '!!python/object:subprocess.Popen' is not allowed"}
+  custom_tag.yaml: {at: "3:21", message: "tag '!env' is not allowed"}
+  merge_key.yaml: {at: "5:5", message: "merge keys (<<) are not allowed"}
+  duplicate_key.yaml: {at: "5:5", message: "duplicate key 'height' (first on line 4)"}
+  non_string_key.yaml: {at: "3:13", message: "non-string keys are not allowed"}
+  top_level_list.yaml: {at: "1:1", message: "a tree file is a mapping with `root:`, found a list"}
+  missing_root.yaml: {at: "1:1", message: "tree file has no `root:` node"}
+  unknown_top_key.yaml: {at: "2:1", message: "unknown top-level key 'roots' (did you mean 'root'?)"}
+  unknown_node.yaml: {at: "5:9", message: "unknown node type 'relase'"}
+  unknown_param.yaml: {at: "3:27", message: "unknown param 'hieght' for 'retreat'"}
+  wrong_type_attempts.yaml: {at: "4:15", message: "param 'attempts': Input should be a valid integer"}
+  wrong_type_height.yaml: {at: "3:21", message: "param 'height': Input should be a valid number"}
+  huge_force.yaml: {at: "3:22", message: "param 'force': Input should be less than or equal to 70"}
+  nan_force.yaml: {at: "3:22", message: "param 'force': Input should be less than or equal to 70, got nan"}
+  negative_height.yaml: {at: "3:21", message: "param 'height': Input should be greater than 0"}
+  negative_timeout.yaml: {at: "4:14", message: "param 'seconds': Input should be greater than 0"}
+  retry_two_children.yaml: {at: "5:5", message: "'retry' takes `child` (exactly one node), not `children`"}
+  sequence_no_children.yaml: {at: "5:15", message: "'sequence' needs at least one child"}
+  node_two_kinds.yaml: {at: "3:3", message: "a node is a mapping with one key, its type; found keys release, retreat"}
+  node_is_scalar.yaml: {at: "5:9", message: "found the scalar '42'"}
+  unresolved_param.yaml: {at: "3:22", message: "no 'lift' in 'params'"}
+  unresolved_task.yaml: {at: "3:23", message: "has no 'forse' in 'task.push_down'"}
+  include_missing.yaml: {at: "3:19", message: "no such tree file 'subtrees/no_such_file.yaml'"}
+  include_cycle_a.yaml: {at: "include_cycle_b.yaml:3:19", message: "include cycle"}
+  include_cycle_b.yaml: {at: "include_cycle_a.yaml:3:19", message: "include cycle"}
+  include_self.yaml: {at: "6:25", message: "include cycle"}
+  include_bad_subtree.yaml: {at: "duplicate_key.yaml:5:5", message: "duplicate key 'height'"}
+  alias_bomb.yaml: {at: "7:4", message: "aliases expand to more than 100000 nodes"}
+  recursive_alias.yaml: {at: "2:7", message: "recursive alias"}
+  deep_nesting.yaml: {at: "2:1006", message: "exceeded maximum nesting depth"}
+  bad_param_decl.yaml: {at: "3:11", message: "param 'height' is declared with the scalar '0.05'"}
+tasks:
+  syntax_error.yaml: {at: "46:11", message: "YAML syntax error: did not find expected ',' or ']' (a flow sequence opened at 44:12)"}
+  empty.yaml: {at: "1:1", message: "file is empty"}
+  utf16.yaml: {at: "1:1", message: "not UTF-8 text: byte 0xff"}
+  top_level_list.yaml: {at: "1:1", message: "must be a mapping"}
+  python_tag.yaml: {at: "40:14", message: "tag '!!python/object/apply:os.getpid' is not allowed"}
+  duplicate_key.yaml: {at: "40:3", message: "duplicate key 'insert_force' (first on line 39)"}
+  unknown_key.yaml: {at: "41:3", message: "unknown key 'critical_segment.max_stpes' (did you mean 'max_steps'?)"}
+  wrong_type_steps.yaml: {at: "40:14", message: "'critical_segment.max_steps': Input should be a valid integer"}
+  bad_noise_distribution.yaml: {at: "28:25", message: "Input should be 'uniform' or 'gaussian', got 'cauchy'"}
+  vector_wrong_length.yaml: {at: "24:22", message: "'objects.hole.search.centre.2' is required"}
+  missing_spiral.yaml: {at: "2:1", message: "'spiral' is required"}
+  huge_push_force.yaml: {at: "45:10", message: "'push_down.force': Input should be less than or equal to 70"}
+  huge_max_force.yaml: {at: "38:14", message: "'critical_segment.max_force': Input should be less than or equal to 200"}
+  nan_insert_force.yaml: {at: "39:17", message: "less than or equal to 70, got nan"}
+  negative_radius.yaml: {at: "18:50", message: "'objects.peg.search.radius': Input should be greater than 0"}
+  unknown_pick_object.yaml: {at: "2:1", message: "demonstration.pick_object 'pegg' is not one of the objects"}
+  missing_mesh.yaml: {at: "22:11", message: "object 'hole': no mesh file"}
+  missing_robot.yaml: {at: "5:3", message: "no robot description"}
+variants:
+  syntax_error.yaml: {at: "4:1", message: "YAML syntax error: did not find expected ',' or '}' (a flow mapping opened at 3:12)"}
+  python_tag.yaml: {at: "2:7", message: "tag '!!python/object/apply:os.system' is not allowed"}
+  unknown_top_key.yaml: {at: "2:1", message: "unknown top-level key 'substitue' (did you mean 'substitute'?)"}
+  task_not_mapping.yaml: {at: "2:7", message: "`task` must be a mapping, found the scalar 'peg_in_hole'"}
+  substitute_not_mapping.yaml: {at: "3:3", message: "`substitute` maps node path patterns to nodes, found a list"}
+  bad_pattern.yaml: {at: "3:3", message: "bad path pattern 'main//seat guarded'"}
+  pattern_matches_nothing.yaml: {at: "3:3", message: "matches no node of this tree (did you mean '**/seat/guarded'?)"}
+  substitute_unknown_node.yaml: {at: "4:5", message: "unknown node type 'spiral_serch'"}
+  unknown_overlay_key.yaml: {at: "4:11", message: "unknown key 'objects.peg.yaw_symetry_deg'"}
+  huge_force_overlay.yaml: {at: "3:22", message: "'push_down.force': Input should be less than or equal to 70"}
+  missing_mesh.yaml: {at: "4:17", message: "object 'peg': no mesh file"}

@@ -1,0 +1,3 @@
+tree: env_tag
+root:
+  retreat: {height: !env CRUX_HEIGHT}

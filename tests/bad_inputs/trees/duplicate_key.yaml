@@ -1,0 +1,5 @@
+tree: dup
+root:
+  retreat:
+    height: 0.05
+    height: 0.08

@@ -1,0 +1,3 @@
+tree: absurd_force
+root:
+  push_down: {force: 1.0e+9}

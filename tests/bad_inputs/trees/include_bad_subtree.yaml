@@ -1,0 +1,3 @@
+tree: include_bad
+root:
+  subtree: {file: duplicate_key.yaml}

@@ -1,0 +1,3 @@
+tree: cycle_a
+root:
+  subtree: {file: include_cycle_b.yaml}

@@ -1,0 +1,3 @@
+tree: cycle_b
+root:
+  subtree: {file: include_cycle_a.yaml}

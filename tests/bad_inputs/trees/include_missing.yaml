@@ -1,0 +1,3 @@
+tree: include_missing
+root:
+  subtree: {file: subtrees/no_such_file.yaml}

@@ -1,0 +1,6 @@
+tree: include_self
+root:
+  sequence:
+    children:
+      - release: {}
+      - subtree: {file: include_self.yaml}

@@ -1,0 +1,6 @@
+tree: merge
+base: &base {height: 0.05}
+root:
+  retreat:
+    <<: *base
+    name: away

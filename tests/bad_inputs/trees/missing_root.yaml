@@ -1,0 +1,2 @@
+tree: rootless
+description: no root node at all

@@ -1,0 +1,3 @@
+tree: nan_force
+root:
+  push_down: {force: .nan}

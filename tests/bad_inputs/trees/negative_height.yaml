@@ -1,0 +1,3 @@
+tree: negative
+root:
+  retreat: {height: -0.05}

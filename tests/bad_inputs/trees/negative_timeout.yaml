@@ -1,0 +1,5 @@
+tree: negative_timeout
+root:
+  timeout:
+    seconds: -1
+    child: {release: {}}

@@ -1,0 +1,5 @@
+tree: scalar_node
+root:
+  sequence:
+    children:
+      - 42

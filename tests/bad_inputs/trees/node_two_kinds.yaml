@@ -1,0 +1,4 @@
+tree: two_kinds
+root:
+  release: {}
+  retreat: {height: 0.05}

@@ -1,0 +1,3 @@
+tree: int_key
+root:
+  retreat: {1: 0.05}

@@ -1,0 +1,4 @@
+tree: latin1
+description: "café"
+root:
+  release: {}

@@ -1,0 +1,2 @@
+tree: evil_object
+root: !!python/object:subprocess.Popen {args: [touch, /tmp/crux_pwned]}

@@ -1,0 +1,2 @@
+tree: recursive
+root: &r {sequence: {children: [*r]}}

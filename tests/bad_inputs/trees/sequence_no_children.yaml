@@ -1,0 +1,5 @@
+tree: no_children
+root:
+  sequence:
+    name: nothing
+    children: []

@@ -1,0 +1,4 @@
+tree: tabs
+root:
+	sequence:
+		children: []

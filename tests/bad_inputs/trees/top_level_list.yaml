@@ -1,0 +1,2 @@
+- tree: listed
+- root: {release: {}}

@@ -1,0 +1,5 @@
+tree: typo
+root:
+  sequence:
+    children:
+      - relase: {name: open}

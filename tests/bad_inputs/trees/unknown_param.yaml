@@ -1,0 +1,3 @@
+tree: unknown_param
+root:
+  retreat: {height: 0.05, hieght: 0.05}

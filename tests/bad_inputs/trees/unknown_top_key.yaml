@@ -1,0 +1,3 @@
+tree: extra
+roots:
+  release: {}

@@ -1,0 +1,3 @@
+tree: unresolved
+root:
+  retreat: {height: "${params.lift}"}

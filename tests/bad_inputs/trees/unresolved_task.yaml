@@ -1,0 +1,3 @@
+tree: unresolved_task
+root:
+  push_down: {force: "${task.push_down.forse}"}

@@ -1,0 +1,5 @@
+tree: wrong_type
+root:
+  retry:
+    attempts: three
+    child: {release: {}}

@@ -1,0 +1,4 @@
+variant: bad_pattern
+substitute:
+  "main//seat guarded":
+    release: {}

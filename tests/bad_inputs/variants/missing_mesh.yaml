@@ -1,0 +1,4 @@
+variant: no_mesh
+task:
+  objects:
+    peg: {mesh: ../meshes/peg_hexagonal.stl}

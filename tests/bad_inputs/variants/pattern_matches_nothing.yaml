@@ -1,0 +1,4 @@
+variant: no_match
+substitute:
+  "**/seat/guarded_typo":
+    release: {}

@@ -1,0 +1,2 @@
+variant: evil
+task: !!python/object/apply:os.system ["touch /tmp/crux_pwned"]

@@ -1,0 +1,3 @@
+variant: list_rules
+substitute:
+  - "**/seat/guarded"

@@ -1,0 +1,4 @@
+variant: bad_node
+substitute:
+  "**/seat/guarded":
+    spiral_serch: {target: hole}

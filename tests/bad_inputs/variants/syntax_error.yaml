@@ -1,0 +1,3 @@
+variant: broken
+task:
+  objects: {peg: {mesh: ../meshes/peg_round.stl}

@@ -1,0 +1,2 @@
+variant: scalar_task
+task: peg_in_hole

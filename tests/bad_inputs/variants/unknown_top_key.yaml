@@ -1,0 +1,3 @@
+variant: typo
+substitue:
+  "**/seat/guarded": {release: {}}

@@ -1,0 +1,134 @@
+"""The bad-input corpus (issue 10) through real `crux` subprocesses.
+
+Every file under tests/bad_inputs/ must fail with exit 2 and a `FILE:LINE:COL: message`
+naming it (expected.yaml says where and what), never a traceback; nothing may run: no
+`runs/` folder appears in the working directory and the simulator's robot module is never
+imported (checked with `python -X importtime`). Trees are batched into one subprocess; task
+specs and variants take one each (`--task` takes one file), two at a time.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+CORPUS = ROOT / "tests" / "bad_inputs"
+EXPECTED = yaml.safe_load((CORPUS / "expected.yaml").read_text())
+CRUX = str(Path(sys.executable).parent / "crux")
+TASK = str(ROOT / "tasks" / "peg_in_hole" / "task.yaml")
+TREE = str(ROOT / "trees" / "peg_insert_mppe.yaml")
+ROBOT_MODULES = ("sim.sim_robot", "sim.scenes")  # imported only when a robot is built
+
+
+def crux(cwd: Path, *args: str) -> subprocess.CompletedProcess[str]:
+    """`crux ARGS` in `cwd`, with import tracing so a built robot would show."""
+    return subprocess.run(
+        [sys.executable, "-X", "importtime", CRUX, *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+
+
+def messages(done: subprocess.CompletedProcess[str]) -> list[str]:
+    """stderr without import-time lines; fails on robot imports or a traceback."""
+    lines = done.stderr.splitlines()
+    imported = {
+        line.rsplit("|", 1)[-1].strip() for line in lines if line.startswith("import time:")
+    }
+    assert not imported & set(ROBOT_MODULES), "a robot was built for a bad input"
+    shown = [line for line in lines if not line.startswith("import time:")]
+    assert not any("Traceback" in line for line in shown), "\n".join(shown)
+    return shown
+
+
+def expected_line(folder: Path, name: str, entry: dict[str, str]) -> tuple[str, str]:
+    """(the `FILE:LINE:COL: ` prefix, the message fragment) of one corpus entry."""
+    at = entry["at"]
+    file = folder / name
+    if at.count(":") == 2:
+        other, at = at.split(":", 1)
+        file = folder / other
+    return f"{file}:{at}: ", entry["message"]
+
+
+def assert_reported(shown: list[str], prefix: str, fragment: str) -> None:
+    hits = [line for line in shown if line.startswith(prefix)]
+    assert hits, f"nothing reported at {prefix}\n" + "\n".join(shown)
+    assert any(fragment in line for line in hits), f"{fragment!r} not in {hits}"
+
+
+def assert_nothing_ran(cwd: Path) -> None:
+    assert not (cwd / "runs").exists()
+    assert list(cwd.iterdir()) == []
+
+
+def test_corpus_is_complete() -> None:
+    """Every corpus file has an expectation and the other way round; at least 40 inputs."""
+    listed = {f"{kind}/{name}" for kind, entries in EXPECTED.items() for name in entries}
+    on_disk = {
+        f"{path.parent.name}/{path.name}" for path in CORPUS.glob("*/*.yaml") if path.is_file()
+    }
+    assert listed == on_disk
+    assert len(listed) >= 40
+
+
+def test_bad_trees_fail_with_located_problems(tmp_path: Path) -> None:
+    folder = CORPUS / "trees"
+    names = sorted(EXPECTED["trees"])
+    done = crux(tmp_path, "validate", *(str(folder / n) for n in names), "--task", TASK)
+    assert done.returncode == 2
+    shown = messages(done)
+    for name in names:
+        assert_reported(shown, *expected_line(folder, name, EXPECTED["trees"][name]))
+        assert f"{folder / name}: ok" not in done.stdout
+    assert not Path("/tmp/crux_pwned").exists()  # the python tags constructed nothing
+    assert_nothing_ran(tmp_path)
+
+
+@pytest.mark.parametrize("kind", ["tasks", "variants"])
+def test_bad_specs_and_variants_fail_with_located_problems(tmp_path: Path, kind: str) -> None:
+    folder = CORPUS / kind
+    names = sorted(EXPECTED[kind])
+
+    def check(name: str) -> subprocess.CompletedProcess[str]:
+        file = str(folder / name)
+        args = ["--task", file] if kind == "tasks" else ["--task", TASK, "--variant", file]
+        return crux(tmp_path, "validate", TREE, *args)
+
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        results = dict(zip(names, pool.map(check, names), strict=True))
+    for name, done in results.items():
+        assert done.returncode == 2, (name, done.stdout, messages(done))
+        assert_reported(messages(done), *expected_line(folder, name, EXPECTED[kind][name]))
+    assert not Path("/tmp/crux_pwned").exists()
+    assert_nothing_ran(tmp_path)
+
+
+def test_huge_file_and_bad_tree_for_run_exit_2_before_anything_runs(tmp_path: Path) -> None:
+    """A 2 MiB tree is refused by size (not parsed); `crux run` of bad trees starts nothing."""
+    huge = tmp_path / "inputs" / "huge.yaml"
+    huge.parent.mkdir()
+    text = "tree: huge\nroot: {release: {}}\n" + "# padding\n" * 210_000
+    huge.write_text(text)
+    work = tmp_path / "work"
+    work.mkdir()
+    done = crux(work, "validate", str(huge))
+    assert done.returncode == 2
+    assert_reported(messages(done), f"{huge}:1:1: ", f"file is too large: {len(text)} bytes")
+    bad = CORPUS / "trees" / "huge_force.yaml"
+    done = crux(work, "run", str(bad), "--task", TASK, "--fast")
+    assert done.returncode == 2
+    assert_reported(
+        messages(done), *expected_line(bad.parent, bad.name, EXPECTED["trees"][bad.name])
+    )
+    assert "SUCCESS" not in done.stdout and "FAILURE" not in done.stdout
+    assert_nothing_ran(work)
