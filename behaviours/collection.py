@@ -23,7 +23,14 @@ from pydantic import Field, model_validator
 from behaviours.context import RunContext
 from behaviours.leaf import Leaf, LeafConfig, NoParams
 from behaviours.registry import leaf
-from behaviours.skill_leaf import SkillLeaf, nearest_twin, offset_key, pose_key, score_key
+from behaviours.skill_leaf import (
+    MoveLeaf,
+    SkillLeaf,
+    frame_matches,
+    nearest_twin,
+    pose_key,
+    score_key,
+)
 from skills.explore import Explore, ExploreConfig, Segment
 from skills.learning.dataset import Episode
 from skills.motion import CartesianMove
@@ -83,45 +90,6 @@ def offset_pose(ds: np.ndarray) -> Pose:
     return Pose.from_xyz_rpy(np.array([ds[0], ds[1], 0.0]), (0.0, 0.0, float(ds[2])))
 
 
-class StartedLeaf(SkillLeaf):
-    """A leaf whose skill is started once from a goal computed at `initialise`."""
-
-    def make(self) -> Skill:
-        raise NotImplementedError
-
-    def begin(self) -> str:
-        """Start the skill; a reason instead when the goal cannot be computed."""
-        raise NotImplementedError
-
-    def initialise(self) -> None:
-        if self.skill is None:
-            self.skill = self.make()
-        self._error = self.begin()
-
-    def update(self) -> Status:
-        if self._error:
-            return self.fail(self._error)
-        return self.to_status(self.skill.tick())  # type: ignore[union-attr]
-
-    def held_goal(self, target: str, held: str, place: Pose) -> Pose | str:
-        """The TCP pose putting the held object at `place` (target frame), nearest twin."""
-        frame = self.object_pose(target)
-        if frame is None:
-            return f"'{target}' has no pose on the blackboard"
-        try:
-            offset: Pose = self.read(offset_key(held))
-        except KeyError:
-            return f"'{held}' is not held (no grasp offset on the blackboard)"
-        sym = self.spec.objects[target].yaw_symmetry_deg
-        now = self.robot.state().ee_pose
-        return nearest_twin(frame, sym, place, lambda obj: obj @ offset.inv(), now)
-
-
-def _frame_is(obj: str, waypoint: Waypoint, role: str) -> None:
-    if waypoint.frame != obj:
-        raise ValueError(f"waypoint is relative to '{waypoint.frame}' but {role} is '{obj}'")
-
-
 class ApproachOffsetConfig(LeafConfig):
     object: str = Field(min_length=1, description="the part the waypoint is relative to")
     waypoint: Waypoint = Field(description="TCP pose in the part's frame, before ds_grasp")
@@ -130,12 +98,12 @@ class ApproachOffsetConfig(LeafConfig):
 
     @model_validator(mode="after")
     def _frame(self) -> ApproachOffsetConfig:
-        _frame_is(self.object, self.waypoint, "the object")
+        frame_matches(self.object, self.waypoint, "the object")
         return self
 
 
 @leaf("approach_offset")
-class ApproachOffset(StartedLeaf):
+class ApproachOffset(MoveLeaf):
     """`approach`, with the waypoint shifted by the drawn ds_grasp (part frame)."""
 
     Config = ApproachOffsetConfig
@@ -181,12 +149,12 @@ class ExploreInsertConfig(LeafConfig):
 
     @model_validator(mode="after")
     def _frame(self) -> ExploreInsertConfig:
-        _frame_is(self.target, self.waypoint, "the target")
+        frame_matches(self.target, self.waypoint, "the target")
         return self
 
 
 @leaf("explore_insert")
-class ExploreInsert(StartedLeaf):
+class ExploreInsert(MoveLeaf):
     """pi_explore over the critical segment: SUCCESS on reaching the goal, FAILURE truncated."""
 
     Config = ExploreInsertConfig

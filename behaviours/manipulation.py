@@ -12,7 +12,7 @@ from pydantic import Field, model_validator
 
 from behaviours.leaf import LeafConfig
 from behaviours.registry import leaf
-from behaviours.skill_leaf import SkillLeaf, nearest_twin, offset_key
+from behaviours.skill_leaf import MoveLeaf, SkillLeaf, frame_matches, nearest_twin, offset_key
 from skills.contact import GuardedApproach
 from skills.grasp import Grasp, Release
 from skills.insert import PlannedInsert
@@ -24,54 +24,6 @@ from skills.spiral import SpiralSearch
 from skills.task_spec import Waypoint
 
 
-class MoveLeaf(SkillLeaf):
-    """A leaf that computes a goal once at start; `_error` fails the first tick."""
-
-    skill: Skill | None = None
-
-    def make(self) -> Skill:
-        raise NotImplementedError
-
-    def begin(self) -> str:
-        """Start the skill; an error message instead when the goal cannot be computed."""
-        raise NotImplementedError
-
-    def initialise(self) -> None:
-        if self.skill is None:
-            self.skill = self.make()
-        self._error = self.begin()
-
-    def update(self) -> Status:
-        if self._error:
-            return self.fail(self._error)
-        assert self.skill is not None
-        return self.to_status(self.skill.tick())  # type: ignore[attr-defined]
-
-    def held_goal(self, target: str, held: str, waypoint: Waypoint) -> Pose | str:
-        """TCP goal that puts the held object at `waypoint` in the target's frame."""
-        frame = self.object_pose(target)
-        if frame is None:
-            return f"'{target}' has not been detected (no {target} pose on the blackboard)"
-        try:
-            offset: Pose = self.read(offset_key(held))
-        except KeyError:
-            return f"'{held}' is not held (no grasp offset on the blackboard)"
-        sym = self.spec.objects[target].yaw_symmetry_deg
-        now = self.robot.state().ee_pose
-
-        def tcp_of(obj: Pose) -> Pose:
-            return obj @ offset.inv()
-
-        return nearest_twin(frame, sym, waypoint.pose, tcp_of, now)
-
-
-def _frame_matches(object_name: str, waypoint: Waypoint, role: str) -> None:
-    if waypoint.frame != object_name:
-        raise ValueError(
-            f"waypoint is relative to '{waypoint.frame}' but {role} is '{object_name}'"
-        )
-
-
 class ApproachConfig(LeafConfig):
     object: str = Field(min_length=1, description="detected object the waypoint is relative to")
     waypoint: Waypoint = Field(description="TCP pose in the object's frame")
@@ -80,7 +32,7 @@ class ApproachConfig(LeafConfig):
 
     @model_validator(mode="after")
     def _frame(self) -> ApproachConfig:
-        _frame_matches(self.object, self.waypoint, "the object")
+        frame_matches(self.object, self.waypoint, "the object")
         return self
 
 
@@ -114,7 +66,7 @@ class TransportConfig(LeafConfig):
 
     @model_validator(mode="after")
     def _frame(self) -> TransportConfig:
-        _frame_matches(self.target, self.waypoint, "the target")
+        frame_matches(self.target, self.waypoint, "the target")
         return self
 
 
@@ -129,7 +81,7 @@ class Transport(MoveLeaf):
 
     def begin(self) -> str:
         c = self.config
-        goal = self.held_goal(c.target, c.held, c.waypoint)
+        goal = self.held_goal(c.target, c.held, c.waypoint.pose)
         if isinstance(goal, str):
             return goal
         self.skill.start(goal, speed=c.speed, tolerance=c.tolerance)  # type: ignore[union-attr]
@@ -250,7 +202,7 @@ class InsertConfig(LeafConfig):
 
     @model_validator(mode="after")
     def _frame(self) -> InsertConfig:
-        _frame_matches(self.target, self.waypoint, "the target")
+        frame_matches(self.target, self.waypoint, "the target")
         return self
 
 
@@ -265,7 +217,7 @@ class PlannedInsertLeaf(MoveLeaf):
 
     def begin(self) -> str:
         c = self.config
-        goal = self.held_goal(c.target, c.held, c.waypoint)
+        goal = self.held_goal(c.target, c.held, c.waypoint.pose)
         if isinstance(goal, str):
             return goal
         self.skill.start(  # type: ignore[union-attr]
@@ -289,7 +241,7 @@ class SpiralConfig(LeafConfig):
 
     @model_validator(mode="after")
     def _frame(self) -> SpiralConfig:
-        _frame_matches(self.target, self.waypoint, "the target")
+        frame_matches(self.target, self.waypoint, "the target")
         return self
 
 
@@ -304,7 +256,7 @@ class SpiralSearchLeaf(MoveLeaf):
 
     def begin(self) -> str:
         c = self.config
-        goal = self.held_goal(c.target, c.held, c.waypoint)
+        goal = self.held_goal(c.target, c.held, c.waypoint.pose)
         if isinstance(goal, str):
             return goal
         self.skill.start(goal, c.force, c.pitch, c.max_radius, c.speed, c.epsilon, c.seat_travel)  # type: ignore[union-attr]

@@ -19,7 +19,7 @@ from behaviours.leaf import C, Leaf
 from skills.robot import Pose, Robot
 from skills.skill import Result, Skill
 from skills.skill import Status as SkillStatus
-from skills.task_spec import TaskSpec
+from skills.task_spec import TaskSpec, Waypoint
 
 if TYPE_CHECKING:  # mink loads in 0.4 s: `crux validate` never needs it
     from skills.reach import ReachabilityChecker
@@ -82,6 +82,50 @@ class SkillLeaf(Leaf[C]):
     def halt(self) -> None:
         if self.skill is not None:
             self.skill.halt()
+
+
+class MoveLeaf(SkillLeaf[C]):
+    """A leaf whose skill is started once from a goal computed at `initialise`; a reason
+    from `begin` (no pose, not held, ...) fails the first tick."""
+
+    def make(self) -> Skill:
+        raise NotImplementedError
+
+    def begin(self) -> str:
+        """Start the skill; a reason instead when the goal cannot be computed."""
+        raise NotImplementedError
+
+    def initialise(self) -> None:
+        if self.skill is None:
+            self.skill = self.make()
+        self._error = self.begin()
+
+    def update(self) -> Status:
+        if self._error:
+            return self.fail(self._error)
+        assert self.skill is not None
+        return self.to_status(self.skill.tick())
+
+    def held_goal(self, target: str, held: str, place: Pose) -> Pose | str:
+        """TCP goal that puts the held object at `place` (target frame), nearest twin."""
+        frame = self.object_pose(target)
+        if frame is None:
+            return f"'{target}' has not been detected (no {target} pose on the blackboard)"
+        try:
+            offset: Pose = self.read(offset_key(held))
+        except KeyError:
+            return f"'{held}' is not held (no grasp offset on the blackboard)"
+        sym = self.spec.objects[target].yaw_symmetry_deg
+        now = self.robot.state().ee_pose
+        return nearest_twin(frame, sym, place, lambda obj: obj @ offset.inv(), now)
+
+
+def frame_matches(object_name: str, waypoint: Waypoint, role: str) -> None:
+    """Config check: a waypoint must be relative to the object the leaf names."""
+    if waypoint.frame != object_name:
+        raise ValueError(
+            f"waypoint is relative to '{waypoint.frame}' but {role} is '{object_name}'"
+        )
 
 
 def yaw_turn(angle: float) -> Pose:
