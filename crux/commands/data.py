@@ -11,7 +11,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from skills.learning.dataset import MAIN_FILE, episode_attrs
+from skills.learning.dataset import MAIN_FILE, DatasetFileError, episode_attrs
 
 app = typer.Typer(no_args_is_help=True, add_completion=False, help=__doc__)
 
@@ -47,7 +47,11 @@ def _hms(seconds: float) -> str:
 @app.command()
 def info(dataset: Dataset) -> None:
     """Episodes, failures, datapoints and collection time (the paper's data table)."""
-    s = summary(dataset)
+    try:
+        s = summary(dataset)
+    except DatasetFileError as err:
+        typer.echo(f"error: {err}", err=True)
+        raise typer.Exit(2) from None
     table = Table(title=f"{s['dataset_id']} ({dataset})")
     for column in ("episodes", "successes", "failures", "datapoints", "mean length", "time"):
         table.add_column(column, justify="right")

@@ -38,6 +38,37 @@ METADATA_FILE = "metadata.json"
 FT_LIMIT = 500.0  # N / Nm bound of the F/T observation space
 
 
+class DatasetFileError(RuntimeError):
+    """A dataset file is missing, truncated or corrupt; the message names the file and why.
+
+    Committed files are only ever replaced whole (tmp, fsync, rename), so a crash cannot cause
+    this: it means the files were damaged afterwards, and guessing would hide lost episodes.
+    """
+
+
+def read_metadata(data: Path) -> dict[str, Any]:
+    """metadata.json of the dataset folder `data`, checked for the episode count."""
+    path = data / METADATA_FILE
+    try:
+        value = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise DatasetFileError(f"{path}: no such file (not a dataset?)") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise DatasetFileError(f"{path}: not valid JSON ({err})") from None
+    count = value.get("total_episodes") if isinstance(value, dict) else None
+    if not isinstance(count, int) or isinstance(count, bool) or count < 0:
+        raise DatasetFileError(f"{path}: no valid total_episodes count")
+    return value
+
+
+def _shard_attrs(shard: Path, node: h5py.Group | h5py.File) -> dict[str, Any]:
+    """The attributes of one episode, or DatasetFileError when its file is unreadable."""
+    try:
+        return _plain(dict(node.attrs))
+    except (OSError, KeyError) as err:
+        raise DatasetFileError(f"{shard}: unreadable episode file ({err})") from None
+
+
 def observation_space(crop_px: int) -> gym.spaces.Dict:
     """The observation of the critical segment (no absolute pose: the policy is local)."""
     return gym.spaces.Dict(
@@ -154,7 +185,7 @@ class DatasetWriter:
     def open(cls, root: Path, started: float | None = None) -> DatasetWriter:
         """An existing dataset, rebuilt from its shards (drops a half-written `.tmp`)."""
         data = Path(root) / "data"
-        metadata = json.loads((data / METADATA_FILE).read_text())
+        metadata = read_metadata(data)
         for tmp in data.rglob("*.tmp"):
             tmp.unlink()
         totals = []
@@ -162,8 +193,11 @@ class DatasetWriter:
         for k, shard in enumerate(shards):
             if shard.name != _shard_name(k):
                 raise ValueError(f"{shard}: episode shards must be numbered 0..N-1")
-            with h5py.File(shard, "r") as f:
-                totals.append(_plain(dict(f.attrs)))
+            try:
+                with h5py.File(shard, "r") as f:
+                    totals.append(_shard_attrs(shard, f))
+            except OSError as err:
+                raise DatasetFileError(f"{shard}: unreadable episode file ({err})") from None
         writer = cls(Path(root), metadata, totals, started)
         writer._publish()
         return writer
@@ -232,9 +266,17 @@ def load(root: Path | str) -> minari.MinariDataset:
 def episode_attrs(root: Path | str) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """(metadata, per-episode attributes) without reading the step data."""
     data = Path(root) / "data"
-    metadata = json.loads((data / METADATA_FILE).read_text())
+    metadata = read_metadata(data)
     attrs = []
-    with h5py.File(data / MAIN_FILE, "r") as f:
-        for k in range(int(metadata["total_episodes"])):
-            attrs.append(_plain(dict(f[f"episode_{k}"].attrs)))
+    try:
+        with h5py.File(data / MAIN_FILE, "r") as f:
+            for k in range(metadata["total_episodes"]):
+                shard = data / SHARDS / _shard_name(k)
+                try:
+                    node = f[f"episode_{k}"]
+                except (OSError, KeyError) as err:
+                    raise DatasetFileError(f"{shard}: unreadable episode file ({err})") from None
+                attrs.append(_shard_attrs(shard, node))
+    except OSError as err:
+        raise DatasetFileError(f"{data / MAIN_FILE}: unreadable link file ({err})") from None
     return metadata, attrs
