@@ -4,14 +4,14 @@ Every file under tests/bad_inputs/ must fail with exit 2 and a `FILE:LINE:COL: m
 naming it (expected.yaml says where and what), never a traceback; nothing may run: no
 `runs/` folder appears in the working directory and the simulator's robot module is never
 imported (checked with `python -X importtime`). Trees are batched into one subprocess; task
-specs and variants take one each (`--task` takes one file), two at a time.
+specs and variants are batched as several CLI invocations in one process (see BATCH).
 """
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -24,6 +24,22 @@ CRUX = str(Path(sys.executable).parent / "crux")
 TASK = str(ROOT / "tasks" / "peg_in_hole" / "task.yaml")
 TREE = str(ROOT / "trees" / "peg_insert_mppe.yaml")
 ROBOT_MODULES = ("sim.sim_robot", "sim.scenes")  # imported only when a robot is built
+MARK = "@@@ crux"
+# `--task` takes one file, so task specs and variants are batched as several `crux validate`
+# command lines through the real CLI (typer/click, `standalone_mode=False` returns the exit
+# code) in one process: the 2 s import is paid once, not 29 times.
+BATCH = f"""
+import json, sys, traceback
+from crux.cli import app
+for args in json.loads(sys.argv[1]):
+    print("{MARK}", file=sys.stderr, flush=True)
+    try:
+        rc = app(args, prog_name="crux", standalone_mode=False)
+    except Exception:
+        traceback.print_exc()
+        rc = 1
+    print(f"rc {{rc or 0}}", file=sys.stderr, flush=True)
+"""
 
 
 def crux(cwd: Path, *args: str) -> subprocess.CompletedProcess[str]:
@@ -98,17 +114,27 @@ def test_bad_trees_fail_with_located_problems(tmp_path: Path) -> None:
 def test_bad_specs_and_variants_fail_with_located_problems(tmp_path: Path, kind: str) -> None:
     folder = CORPUS / kind
     names = sorted(EXPECTED[kind])
-
-    def check(name: str) -> subprocess.CompletedProcess[str]:
+    calls = []
+    for name in names:
         file = str(folder / name)
         args = ["--task", file] if kind == "tasks" else ["--task", TASK, "--variant", file]
-        return crux(tmp_path, "validate", TREE, *args)
-
-    with ThreadPoolExecutor(max_workers=2) as pool:
-        results = dict(zip(names, pool.map(check, names), strict=True))
-    for name, done in results.items():
-        assert done.returncode == 2, (name, done.stdout, messages(done))
-        assert_reported(messages(done), *expected_line(folder, name, EXPECTED[kind][name]))
+        calls.append(["validate", TREE, *args])
+    done = subprocess.run(
+        [sys.executable, "-X", "importtime", "-c", BATCH, json.dumps(calls)],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    shown = messages(done)
+    runs = "\n".join(shown).split(MARK)[1:]
+    assert len(runs) == len(names)
+    for name, run in zip(names, runs, strict=True):
+        lines = run.strip().splitlines()
+        assert lines[-1] == "rc 2", (name, lines)
+        assert_reported(lines, *expected_line(folder, name, EXPECTED[kind][name]))
     assert not Path("/tmp/crux_pwned").exists()
     assert_nothing_ran(tmp_path)
 
