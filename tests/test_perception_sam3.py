@@ -15,6 +15,8 @@ from tokenizers import Tokenizer, models, pre_tokenizers
 from transformers import PreTrainedTokenizerFast, Sam3Config, Sam3Model
 
 from skills.perception.sam3 import Sam3Segmenter
+from skills.perception.service import PerceptionClient
+from skills.perception.service_server import make_server, serve_in_thread
 
 WORDS = ["[PAD]", "[UNK]", "red", "blue", "lego", "brick", "peg", "orange"]
 
@@ -93,3 +95,29 @@ def test_missing_or_incomplete_folders_say_what_to_do(tmp_path: Path) -> None:
     (tmp_path / "config.json").write_text("{}")
     with pytest.raises(ValueError, match="not a complete SAM3 model folder"):
         Sam3Segmenter(tmp_path)
+
+
+def test_served_over_loopback_as_in_process(model_dir: Path) -> None:
+    rgb = np.random.default_rng(1).integers(0, 256, (40, 40, 3), dtype=np.uint8)
+    local = Sam3Segmenter(model_dir, threshold=0.0).segment(rgb, "orange peg")
+    server = make_server("sam3", "127.0.0.1", 0, model_dir=model_dir)
+    served = server.service.segmenter
+    assert isinstance(served, Sam3Segmenter)
+    served.threshold = 0.0  # a random model scores ~0.25: keep every query, as `local` does
+    serve_in_thread(server)
+    try:
+        client = PerceptionClient(server.url)
+        assert client.health()["backend"] == "sam3"
+        remote = client.segment(rgb, "orange peg")
+    finally:
+        server.shutdown()
+        server.server_close()
+    assert len(remote) == len(local) > 0
+    assert [m.score for m in remote] == pytest.approx([m.score for m in local])
+    for a, b in zip(remote, local, strict=True):
+        assert np.array_equal(a.mask, b.mask)
+
+
+def test_sam3_backend_without_a_model_folder_says_so() -> None:
+    with pytest.raises(RuntimeError, match="needs --model DIR"):
+        make_server("sam3", "127.0.0.1", 0)

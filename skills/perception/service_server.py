@@ -1,7 +1,9 @@
 """The perception service: a Segmenter and a PoseEstimator served as JSON over HTTP.
 
 Perception usually runs on a GPU host (FoundationPose is CUDA-only); the robot side talks to
-it through `skills.perception.service.PerceptionClient`. Endpoints:
+it through `skills.perception.service.PerceptionClient`. Backends: `classical` (colour +
+registration), `sam3` (SAM3 masks from a local model folder, classical registration) and
+`foundationpose` (colour masks, FoundationPose when importable). Endpoints:
 
 - `GET /health` -> {"status": "ok", "backend", "segmenter", "estimator"}
 - `POST /segment` {"rgb": png, "prompt": str} -> {"masks": [mask, ...]} best first
@@ -19,6 +21,7 @@ import threading
 from collections.abc import Callable
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+from pathlib import Path
 from typing import Any
 
 from skills.perception import wire
@@ -28,22 +31,36 @@ MAX_BODY_BYTES = 64 * 1024 * 1024
 log = logging.getLogger(__name__)
 
 
-def _classical() -> tuple[Segmenter, PoseEstimator]:
+def _classical(model_dir: Path | None) -> tuple[Segmenter, PoseEstimator]:
     from skills.perception.classical import classical_backend
 
     return classical_backend()
 
 
-def _foundationpose() -> tuple[Segmenter, PoseEstimator]:
+def _foundationpose(model_dir: Path | None) -> tuple[Segmenter, PoseEstimator]:
     from skills.perception.colour_segmentation import ColourSegmenter
     from skills.perception.foundationpose import FoundationPoseEstimator
 
     return ColourSegmenter(), FoundationPoseEstimator()
 
 
-BACKENDS: dict[str, Callable[[], tuple[Segmenter, PoseEstimator]]] = {
+def _sam3(model_dir: Path | None) -> tuple[Segmenter, PoseEstimator]:
+    """SAM3 masks from the prompt, poses by the classical registration (CPU)."""
+    from skills.perception.classical import ClassicalPoseEstimator
+    from skills.perception.sam3 import Sam3Segmenter
+
+    if model_dir is None:
+        raise RuntimeError("the sam3 backend needs --model DIR (a local SAM3 model folder)")
+    try:
+        return Sam3Segmenter(model_dir), ClassicalPoseEstimator()
+    except (ImportError, OSError, ValueError) as e:
+        raise RuntimeError(str(e)) from e
+
+
+BACKENDS: dict[str, Callable[[Path | None], tuple[Segmenter, PoseEstimator]]] = {
     "classical": _classical,
     "foundationpose": _foundationpose,
+    "sam3": _sam3,
 }
 
 
@@ -165,11 +182,14 @@ class PerceptionHTTPServer(ThreadingHTTPServer):
         return f"http://{host}:{port}"
 
 
-def make_server(backend: str, host: str = "127.0.0.1", port: int = 0) -> PerceptionHTTPServer:
-    """A server for a named backend; port 0 picks a free port (see `.url`)."""
+def make_server(
+    backend: str, host: str = "127.0.0.1", port: int = 0, model_dir: Path | None = None
+) -> PerceptionHTTPServer:
+    """A server for a named backend; port 0 picks a free port (see `.url`); `model_dir` is
+    the local model folder of a backend with weights (sam3)."""
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; choose one of {sorted(BACKENDS)}")
-    segmenter, estimator = BACKENDS[backend]()
+    segmenter, estimator = BACKENDS[backend](model_dir)
     return PerceptionHTTPServer(PerceptionService(backend, segmenter, estimator), host, port)
 
 
