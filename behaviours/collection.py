@@ -22,18 +22,17 @@ from pydantic import Field, model_validator
 
 from behaviours.context import RunContext
 from behaviours.leaf import Leaf, LeafConfig, NoParams
+from behaviours.manipulation import Approach
 from behaviours.registry import leaf
 from behaviours.skill_leaf import (
     MoveLeaf,
     SkillLeaf,
     frame_matches,
-    nearest_twin,
     pose_key,
     score_key,
 )
 from skills.explore import Explore, ExploreConfig, Segment
 from skills.learning.dataset import Episode
-from skills.motion import CartesianMove
 from skills.robot import Pose
 from skills.skill import Skill
 from skills.task_spec import Waypoint
@@ -90,42 +89,17 @@ def offset_pose(ds: np.ndarray) -> Pose:
     return Pose.from_xyz_rpy(np.array([ds[0], ds[1], 0.0]), (0.0, 0.0, float(ds[2])))
 
 
-class ApproachOffsetConfig(LeafConfig):
-    object: str = Field(min_length=1, description="the part the waypoint is relative to")
-    waypoint: Waypoint = Field(description="TCP pose in the part's frame, before ds_grasp")
-    speed: float = Field(0.1, gt=0.0, le=0.5, description="m/s")
-    tolerance: float = Field(0.001, gt=0.0, le=0.02, description="m at the end")
-
-    @model_validator(mode="after")
-    def _frame(self) -> ApproachOffsetConfig:
-        frame_matches(self.object, self.waypoint, "the object")
-        return self
-
-
 @leaf("approach_offset")
-class ApproachOffset(MoveLeaf):
+class ApproachOffset(Approach):
     """`approach`, with the waypoint shifted by the drawn ds_grasp (part frame)."""
 
-    Config = ApproachOffsetConfig
-
-    def make(self) -> Skill:
-        return CartesianMove(self.robot, self.checker)
-
-    def begin(self) -> str:
+    def place(self) -> Pose | str:
         c = self.config
-        frame = self.object_pose(c.object)
-        if frame is None:
-            return f"'{c.object}' has no pose on the blackboard"
         try:
             ds = self.read(ds_key(c.object))
         except KeyError:
             return f"no ds_grasp drawn for '{c.object}' (draw_grasp_offset first)"
-        sym = self.spec.objects[c.object].yaw_symmetry_deg
-        now = self.robot.state().ee_pose
-        place = offset_pose(ds) @ c.waypoint.pose
-        goal = nearest_twin(frame, sym, place, lambda t: t, now)
-        self.skill.start(goal, speed=c.speed, tolerance=c.tolerance)  # type: ignore[union-attr]
-        return ""
+        return offset_pose(ds) @ c.waypoint.pose
 
 
 class ExploreInsertConfig(LeafConfig):

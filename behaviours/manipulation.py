@@ -45,14 +45,21 @@ class Approach(MoveLeaf):
     def make(self) -> Skill:
         return CartesianMove(self.robot, self.checker)
 
+    def place(self) -> Pose | str:
+        """The TCP goal in the object's frame (a reason instead when it cannot be had)."""
+        return self.config.waypoint.pose
+
     def begin(self) -> str:
         c = self.config
         frame = self.object_pose(c.object)
         if frame is None:
             return f"'{c.object}' has not been detected (no pose on the blackboard)"
+        place = self.place()
+        if isinstance(place, str):
+            return place
         sym = self.spec.objects[c.object].yaw_symmetry_deg
         now = self.robot.state().ee_pose
-        goal = nearest_twin(frame, sym, c.waypoint.pose, lambda t: t, now)
+        goal = nearest_twin(frame, sym, place, lambda t: t, now)
         self.skill.start(goal, speed=c.speed, tolerance=c.tolerance)  # type: ignore[union-attr]
         return ""
 
