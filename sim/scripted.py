@@ -60,17 +60,6 @@ class ScriptedConfig(BaseModel):
     settle_time: float = Field(0.3, ge=0.0, description="s at each waypoint")
 
 
-def _slerp(a: np.ndarray, b: np.ndarray, t: float) -> np.ndarray:
-    d = float(np.dot(a, b))
-    if d < 0:
-        b, d = -b, -d
-    if d > 0.9995:
-        q = a + t * (b - a)
-        return q / np.linalg.norm(q)
-    th = np.arccos(d)
-    return (np.sin((1 - t) * th) * a + np.sin(t * th) * b) / np.sin(th)
-
-
 class ScriptedInsertion:
     """Pick the scene's pick object, carry it above the goal and insert it, with ground truth."""
 
@@ -133,7 +122,7 @@ class ScriptedInsertion:
         for i in range(1, n + 1):
             s = i / n
             s = s * s * (3 - 2 * s)  # smoothstep: no velocity jump at either end
-            self.target = Pose(start.p + s * (goal.p - start.p), _slerp(start.q, goal.q, s))
+            self.target = start.interpolate(goal, s)
             self.robot.command(CartesianCommand(target=self.target))
             self.robot.step()
             yield

@@ -19,21 +19,6 @@ if TYPE_CHECKING:  # mink loads in 0.4 s: only when a checker is built
     from skills.reach import ReachabilityChecker
 
 
-def slerp(a: np.ndarray, b: np.ndarray, t: float) -> np.ndarray:
-    d = float(np.dot(a, b))
-    if d < 0:
-        b, d = -b, -d
-    if d > 0.9995:
-        q = a + t * (b - a)
-        return q / np.linalg.norm(q)
-    th = np.arccos(d)
-    return (np.sin((1 - t) * th) * a + np.sin(t * th) * b) / np.sin(th)
-
-
-def interpolate(start: Pose, goal: Pose, s: float) -> Pose:
-    return Pose(start.p + s * (goal.p - start.p), slerp(start.q, goal.q, s))
-
-
 class CartesianMove(Skill):
     """Move the TCP to a goal pose at a bounded speed (see module docstring)."""
 
@@ -79,7 +64,7 @@ class CartesianMove(Skill):
             self._i += 1
             s = self._i / self._n
             s = s * s * (3 - 2 * s)
-            self.robot.command(CartesianCommand(target=interpolate(self._start, self._goal, s)))
+            self.robot.command(CartesianCommand(target=self._start.interpolate(self._goal, s)))
             return RUNNING
         dp, dr = self.robot.state().ee_pose.distance(self._goal)
         if dp <= self._tol[0] and dr <= self._tol[1]:

@@ -104,6 +104,19 @@ class Pose:
         mujoco.mju_rotVecQuat(p, other.p, self.q)
         return Pose(self.p + p, q)
 
+    def interpolate(self, goal: Pose, s: float) -> Pose:
+        """The pose a fraction `s` in [0, 1] of the way to `goal`: straight line, slerp."""
+        a, b = self.q, goal.q
+        d = float(np.dot(a, b))
+        if d < 0:
+            b, d = -b, -d
+        if d > 0.9995:  # nearly equal: a normalised lerp avoids dividing by sin(~0)
+            q = a + s * (b - a)
+        else:
+            th = np.arccos(d)
+            q = (np.sin((1 - s) * th) * a + np.sin(s * th) * b) / np.sin(th)
+        return Pose(self.p + s * (goal.p - self.p), q)
+
     def apply(self, point: NDArray) -> Vec:
         """Transform a point given in this frame into the parent frame."""
         out = np.empty(3)
