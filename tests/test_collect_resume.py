@@ -55,7 +55,7 @@ def test_sigkill_then_resume_reaches_n(tmp_path: Path) -> None:
     before = list(survived.iterate_episodes())
     for ep in before:
         t = len(ep.actions)
-        assert 1 <= t <= 40 and len(ep.observations["wrist"]) == t + 1
+        assert t >= 1 and t <= 40 and len(ep.observations["wrist"]) == t + 1
         assert ep.terminations[-1] or ep.truncations[-1]
     seeds = [m["seed"] for m in survived.storage.get_episode_metadata(range(k))]
 

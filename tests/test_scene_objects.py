@@ -53,7 +53,7 @@ def test_brick_separates_in_the_documented_force_range() -> None:
     # Module docstring of sim/scenes/lego_stack.py: 1.5-3.5 N at the default 20 um.
     _, model, data = _seated()
     force = _lift_force_to_separate(model, data, rate=5.0)
-    assert 1.5 < force < 3.5
+    assert force > 1.5 and force < 3.5
 
 
 def test_more_interference_needs_more_force_to_separate() -> None:
