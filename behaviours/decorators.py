@@ -19,7 +19,24 @@ from behaviours.context import RunContext
 EPS = 1e-9  # tick times are n / rate: compare with a tolerance
 
 
-class Timeout(py_trees.decorators.Decorator):
+class _Preempting(py_trees.decorators.Decorator):
+    """A decorator whose `tick` decides first whether the child runs at all."""
+
+    def tick_child(self) -> Iterator[Behaviour]:
+        """Tick the child and take its status, stopping this node when the child finished."""
+        yield from self.decorated.tick()
+        status = self.decorated.status
+        if status != Status.RUNNING:
+            self.stop(status)
+        self.status = status
+        yield self
+
+    def update(self) -> Status:
+        """Abstract in py_trees; unused, since `tick` decides."""
+        return self.decorated.status
+
+
+class Timeout(_Preempting):
     """FAILURE once `seconds` of tree time have passed since the child started.
 
     The deadline is checked before the child is ticked, so a child that is still RUNNING at
@@ -43,19 +60,10 @@ class Timeout(py_trees.decorators.Decorator):
             self.stop(Status.FAILURE)  # Decorator.stop halts the RUNNING child
             yield self
             return
-        yield from self.decorated.tick()
-        status = self.decorated.status
-        if status != Status.RUNNING:
-            self.stop(status)
-        self.status = status
-        yield self
-
-    def update(self) -> Status:
-        """Abstract in py_trees; unused, since `tick` decides."""
-        return self.decorated.status
+        yield from self.tick_child()
 
 
-class Guard(py_trees.decorators.Decorator):
+class Guard(_Preempting):
     """Tick `condition` every tick before the child; the tick it is not SUCCESS, halt the
     child and fail.
 
@@ -83,16 +91,7 @@ class Guard(py_trees.decorators.Decorator):
             yield self
             return
         self.feedback_message = ""
-        yield from self.decorated.tick()
-        status = self.decorated.status
-        if status != Status.RUNNING:
-            self.stop(status)
-        self.status = status
-        yield self
-
-    def update(self) -> Status:
-        """Abstract in py_trees; unused, since `tick` decides."""
-        return self.decorated.status
+        yield from self.tick_child()
 
     def stop(self, new_status: Status) -> None:
         if new_status == Status.INVALID and self.condition.status != Status.INVALID:
