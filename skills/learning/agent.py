@@ -28,6 +28,17 @@ def state_vector(obs: dict[str, NDArray]) -> NDArray[np.float32]:
     return np.concatenate([np.asarray(obs[k], np.float32) for k in STATE_KEYS], -1)
 
 
+def state_columns(keys: tuple[str, ...], act_dim: int) -> list[int]:
+    """Columns of `state_vector`'s output that hold `keys` (F/T, error, twist: 6 each)."""
+    widths = {"ft": 6, "ctrl_error": 6, "ee_velocity": 6, "prev_action": act_dim}
+    columns, start = [], 0
+    for key in STATE_KEYS:
+        if key in keys:
+            columns.extend(range(start, start + widths[key]))
+        start += widths[key]
+    return columns
+
+
 class Agent(nn.Module):
     """Encoder, actor, critic ensemble and their Polyak targets, plus the state statistics."""
 
@@ -37,10 +48,15 @@ class Agent(nn.Module):
         c = config
         self.register_buffer("state_mean", torch.zeros(state_dim))
         self.register_buffer("state_std", torch.ones(state_dim))
+        # The whole state is standardised; the networks read only the configured keys.
+        self.columns = None
+        if set(c.observations) != set(STATE_KEYS):
+            self.columns = torch.tensor(state_columns(c.observations, act_dim))
+        dim = state_dim if self.columns is None else len(self.columns)
         img = c.image_dim if c.use_image else 0
         self.encoder = CNNEncoder(c.image_dim) if c.use_image else None
-        self.actor = Actor(state_dim + img, act_dim, c.hidden, (c.log_std_min, c.log_std_max))
-        self.critics = StackedCritics(c.n_critics, state_dim + img + act_dim, c.hidden)
+        self.actor = Actor(dim + img, act_dim, c.hidden, (c.log_std_min, c.log_std_max))
+        self.critics = StackedCritics(c.n_critics, dim + img + act_dim, c.hidden)
         self.target_encoder = copy.deepcopy(self.encoder)
         self.target_critics = copy.deepcopy(self.critics)
         for p in self.target_parameters():
@@ -64,6 +80,8 @@ class Agent(nn.Module):
     ) -> Tensor:
         """Network input: standardised state (+ encoded crop, by the target encoder if asked)."""
         x = (state - self.state_mean) / self.state_std
+        if self.columns is not None:
+            x = x[..., self.columns]
         encoder = self.target_encoder if target else self.encoder
         if encoder is None:
             return x

@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 from pydantic import BaseModel, ConfigDict, Field
+
+StateKey = Literal["ft", "ctrl_error", "ee_velocity", "prev_action"]
 
 
 class TrainConfig(BaseModel):
@@ -23,6 +27,11 @@ class TrainConfig(BaseModel):
     log_std_min: float = -5.0
     log_std_max: float = 2.0
     use_image: bool = Field(True, description="wrist crop through the CNN encoder")
+    observations: tuple[StateKey, ...] = Field(
+        ("ft", "ctrl_error", "ee_velocity", "prev_action"),
+        min_length=1,
+        description="state keys the networks read (the sensing ablation drops 'ft')",
+    )
     image_px: int = Field(32, ge=8, description="the crop is resized to this before the CNN")
     image_dim: int = Field(16, gt=0, description="encoder output (the paper: 16)")
     shift_pad: int = Field(4, ge=0, description="random-shift augmentation, px at image_px")
