@@ -3,10 +3,17 @@
 from __future__ import annotations
 
 from sim.scenes.base import Outcome, Scene, SceneConfig
+from sim.scenes.fan_cover import FanCover, FanCoverConfig
 from sim.scenes.lego_stack import LegoStack, LegoStackConfig
 from sim.scenes.peg_in_hole import PegInHole, PegInHoleConfig
+from sim.scenes.shelf_stock import ShelfStock, ShelfStockConfig
 
-SCENES: dict[str, type[Scene]] = {LegoStack.name: LegoStack, PegInHole.name: PegInHole}
+SCENES: dict[str, type[Scene]] = {
+    FanCover.name: FanCover,
+    LegoStack.name: LegoStack,
+    PegInHole.name: PegInHole,
+    ShelfStock.name: ShelfStock,
+}
 
 
 def make_scene(name: str, **config: object) -> Scene:
@@ -20,6 +27,8 @@ def make_scene(name: str, **config: object) -> Scene:
 
 __all__ = [
     "SCENES",
+    "FanCover",
+    "FanCoverConfig",
     "LegoStack",
     "LegoStackConfig",
     "Outcome",
@@ -27,5 +36,7 @@ __all__ = [
     "PegInHoleConfig",
     "Scene",
     "SceneConfig",
+    "ShelfStock",
+    "ShelfStockConfig",
     "make_scene",
 ]
