@@ -11,7 +11,12 @@ import gymnasium
 
 from sim.envs.insert_env import InsertEnv, InsertEnvConfig, insert_command, move_target
 
-ENV_IDS = {"crux/LegoStack-Insert-v0": "lego_stack", "crux/PegInHole-Insert-v0": "peg_in_hole"}
+ENV_IDS = {
+    "crux/LegoStack-Insert-v0": "lego_stack",
+    "crux/PegInHole-Insert-v0": "peg_in_hole",
+    "crux/ShelfStock-Insert-v0": "shelf_stock",
+    "crux/FanCover-Insert-v0": "fan_cover",
+}
 
 for _env_id, _scene in ENV_IDS.items():
     if _env_id not in gymnasium.registry:

@@ -37,10 +37,12 @@ class ShelfStockConfig(SceneConfig):
     box_size: tuple[float, float, float] = Field(
         (0.04, 0.05, 0.07), description="salt box: along the row, across it (fingers), height"
     )
-    box_mass: float = Field(0.15, gt=0.0, description="kg")
+    box_mass: float = Field(
+        0.04, gt=0.0, description="kg: an empty carton (at 0.15 kg the 600 N/m arm sags 2.5 mm)"
+    )
     neighbour_height: float = Field(0.03, gt=0.0, description="the gap's depth, m")
     neighbour_width: float = Field(0.04, gt=0.0, description="along the row, m")
-    neighbour_mass: float = Field(0.15, gt=0.0, description="kg")
+    neighbour_mass: float = Field(0.04, gt=0.0, description="kg")
     clearance: float = Field(0.0015, ge=0.0, description="per side between box and neighbour, m")
     slack: float = Field(0.004, ge=0.0, description="neighbour to upright: how far it can shift")
     board: float = Field(0.02, gt=0.0, description="board thickness = its top's height, m")

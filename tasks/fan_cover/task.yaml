@@ -1,0 +1,44 @@
+# Press a cyan fan cover over the two studs of the fixed purple base until its two hooks snap.
+task: fan_cover
+description: Pick the cyan fan cover by its hub, align its holes over the base's studs and press until the hooks snap (MP & PE).
+robot:
+  description: ../../sim/assets/fr3.xml
+  tcp_site: tcp
+scene:  # sim runner only; skills never read it
+  name: fan_cover
+  config: {}
+  fixture: false
+objects:
+  cover:
+    prompt: cyan plastic fan cover
+    mesh: meshes/cover.stl
+    colour: cyan
+    search: {centre: [0.47, -0.13, 0.0], radius: 0.08}
+    yaw_symmetry_deg: 180
+  base:
+    prompt: purple fan base
+    mesh: meshes/base.stl
+    colour: purple
+    search: {centre: [0.5, 0.08, 0.0], radius: 0.04}
+    yaw_symmetry_deg: 180
+perception:
+  adapter: classical
+  noise: {distribution: gaussian, trans_mm: 0.0, rot_deg: 0.0, bias_mm: 0.0, bias_deg: 0.0}
+demonstration:  # `crux demo record fan_cover` writes demo/ (waypoints.yaml among it)
+  dir: demo
+  pick_object: cover
+  target_object: base
+critical_segment:
+  safe_sphere: {centre: [0.0, 0.0, 0.03], radius: 0.02}  # base frame: 20 mm base, 8 mm studs
+  success_epsilon: 0.0005
+  seat_travel: 0.005  # snaps: from the hook ramps (6 mm proud) down to the base
+  force_threshold: 3.0
+  max_force: 60.0  # the hooks snap at ~21 N
+  insert_force: 30.0
+  max_steps: 60
+  action_bounds: {translation: 0.002, rotation: 0.02}
+  velocity: 0.01
+spiral: {force: 5.0, pitch: 0.0004, max_radius: 0.003, speed: 0.003}  # 0.3 mm stud clearance
+push_down:
+  force: 30.0  # above the ~21 N the hooks need
+  duration: 1.0
