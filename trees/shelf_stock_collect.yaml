@@ -1,0 +1,54 @@
+# yaml-language-server: $schema=../build/tree.schema.json
+# Autonomous data collection for the salt box into the shelf gap (one episode; `crux collect` repeats it):
+# back to the fixture, replay the demonstration with a randomised grasp offset, then explore
+# the critical segment under `record`. Run: crux collect trees/shelf_stock_collect.yaml ...
+tree: shelf_stock_collect
+description: One collection episode - fixture reset, demonstration replay, pi_explore recorded.
+params:
+  p: {default: 0.8, description: probability of a random action}
+  max_steps: {default: 150, description: truncation (10 s at 15 Hz)}
+root:
+  sequence:
+    name: episode
+    children:
+      - reset_scene: {name: reset}
+      - draw_grasp_offset: {name: ds_grasp, object: salt_box, x: 0.002}  # along the pads: the closing fingers re-centre y and yaw
+      - release: {name: open}
+      # The replay's free-space moves at 0.2 m/s (MP & PE trees: 0.1): 3 s less per episode,
+      # same greedy success (5/5 seeds either way); the descent to the grasp stays at 3 cm/s.
+      - approach_offset:
+          name: pregrasp
+          object: salt_box
+          waypoint: "${task.waypoints.pregrasp}"
+          speed: 0.2
+      - approach_offset:
+          name: descend
+          object: salt_box
+          waypoint: "${task.waypoints.grasp}"
+          speed: 0.03
+      - grasp: {name: close, object: salt_box, force: 70.0}
+      - retreat: {name: lift, height: 0.08, speed: 0.2}
+      - transport:
+          name: to_preinsert
+          target: shelf
+          held: salt_box
+          waypoint: "${task.waypoints.preinsert}"
+          speed: 0.2
+      - record:
+          name: record
+          child:
+            explore_insert:
+              name: explore
+              target: shelf
+              held: salt_box
+              waypoint: "${task.waypoints.insert}"
+              safe_centre: "${task.critical_segment.safe_sphere.centre}"
+              safe_radius: "${task.critical_segment.safe_sphere.radius}"
+              epsilon: "${task.critical_segment.success_epsilon}"
+              velocity: "${task.critical_segment.velocity}"
+              translation_bound: "${task.critical_segment.action_bounds.translation}"
+              rotation_bound: "${task.critical_segment.action_bounds.rotation}"
+              force_threshold: "${task.critical_segment.force_threshold}"
+              insert_force: "${task.critical_segment.insert_force}"
+              p: "${params.p}"
+              max_steps: "${params.max_steps}"
