@@ -71,7 +71,7 @@ class FanCoverConfig(SceneConfig):
     base_rgba: tuple[float, float, float, float] = PURPLE
     distractors: int = Field(0, ge=0, le=3, description="boxes placed near the cover at reset")
     distractor_distance: tuple[float, float] = Field(
-        (0.055, 0.075), description="from the cover's centre, m"
+        (0.07, 0.09), description="from the cover's centre, m: the open fingers reach 44 mm"
     )
     mat_rgba: tuple[float, float, float, float] | None = Field(
         None, description="a 1 mm mat under the pick region in this colour (surface change)"

@@ -1,6 +1,6 @@
 # yaml-language-server: $schema=../../../build/variant.schema.json
 # Fan cover (difficult), after the paper: distractor objects near the part and changed surface
-# colours. Three boxes (red, yellow, green: none in the cover's cyan band) land 55-75 mm from
+# colours. Three boxes (red, yellow, green: none in the cover's cyan band) land 70-90 mm from
 # the cover at seeded bearings each reset; a grey-blue mat (too unsaturated for the colour
 # segmenter) covers the pick region; the base is magenta instead of purple. Same geometry, so
 # the same meshes, waypoints and trees; a policy trained on the plain task is evaluated here.
