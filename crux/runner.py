@@ -11,6 +11,13 @@ control period) or advances the tick count. With a robot the rate is its control
 (1 / `robot.period`); another rate is refused rather than silently mis-timing leaves. The
 wall clock is only used to pace ticks when `realtime` is set and to time each node's work.
 
+Safety: when the robot is under a safety envelope (`skills.safety.SafeRobot`, which `crux run`
+and `crux eval` always use) and it stops, the run ends after that tick with outcome
+`safety_stop`: the tree is halted through its halt path and the failure names the limit, the
+value, the bound and the time. What the robot's wrappers report (`RobotEvent`s: the stop, a
+watchdog hold, injected faults) is written to the blackboard as `/<source>/<kind>` by a client
+named after the source, so the trace records it with the tick.
+
 Failure cause: a node "originates" a FAILURE when it fails while none of its children did
 (a leaf, a timeout that fired, an inverter); the last such node's path and
 `feedback_message` are the run's failure reason.
@@ -28,6 +35,7 @@ from py_trees.behaviour import Behaviour
 from py_trees.common import Status
 
 from crux.compiler import CompiledTree
+from skills.safety import RobotEvent, SafetyStop, envelope_of
 
 
 class Outcome(StrEnum):
@@ -35,6 +43,7 @@ class Outcome(StrEnum):
     FAILURE = "failure"
     MAX_TICKS = "max_ticks"  # still RUNNING after the tick budget: halted, counts as failure
     INTERRUPTED = "interrupted"  # SIGINT or `interrupt()`: halted
+    SAFETY_STOP = "safety_stop"  # the safety envelope stopped the robot: halted
 
 
 DEFAULT_RATE = 15.0  # Hz, the policy rate (DESIGN.md: Time)
@@ -43,7 +52,9 @@ EXIT_CODES = {
     Outcome.FAILURE: 1,
     Outcome.MAX_TICKS: 1,
     Outcome.INTERRUPTED: 130,
+    Outcome.SAFETY_STOP: 1,
 }
+SAFETY_PATH = "safety"  # the failure path of a safety stop: no node failed
 
 
 @dataclass
@@ -84,6 +95,7 @@ class RunResult:
     failure: Failure | None
     stats: list[NodeStats]
     halted: list[str] = field(default_factory=list)  # leaves halted at the end
+    safety: SafetyStop | None = None  # what stopped the robot (outcome safety_stop)
 
     @property
     def exit_code(self) -> int:
@@ -126,6 +138,8 @@ class Runner:
         self.ticks = 0
         self.failure: Failure | None = None
         self._interrupted = False
+        self.envelope = envelope_of(robot)
+        self._boards: dict[str, py_trees.blackboard.Client] = {}
         self._stats = {  # keyed by node: identity hashing, cheaper than the uuid per tick
             node: NodeStats(tree.info(node).path, tree.info(node).type)
             for node in preorder(tree.root)
@@ -172,6 +186,26 @@ class Runner:
             self.context.robot.step()
         return self.tree.root.status
 
+    def post(self, event: RobotEvent) -> None:
+        """Write a robot event on the blackboard (`/<source>/<kind>` = its text)."""
+        board = self._boards.get(event.source)
+        if board is None:
+            board = self._boards[event.source] = py_trees.blackboard.Client(name=event.source)
+        key = f"/{event.source}/{event.kind}"
+        if not board.is_registered(key, py_trees.common.Access.WRITE):
+            board.register_key(key, access=py_trees.common.Access.WRITE)
+        board.set(key, f"t={event.time:.3f} s: {event.detail}")
+
+    def _safety(self) -> SafetyStop | None:
+        """Post the envelope's new events; its stop, if it stopped."""
+        env = self.envelope
+        if env is None:
+            return None
+        for event in env.events:
+            self.post(event)
+        env.events.clear()
+        return env.stop
+
     def halt(self) -> list[str]:
         """Halt every RUNNING leaf through its halt path; the paths halted."""
         running = [self.tree.info(n).path for n in self.tree.leaves() if n.status == Status.RUNNING]
@@ -189,21 +223,28 @@ class Runner:
         start = time.monotonic()
         status = Status.RUNNING
         halted: list[str] = []
+        stop: SafetyStop | None = None
         try:
             while not self._interrupted:
                 if self.max_ticks is not None and self.ticks >= self.max_ticks:
                     break
                 status = self.tick()
+                stop = self._safety()
+                if stop is not None:
+                    status = Status.RUNNING  # whatever the tree said: the robot stopped
                 if self.on_tick is not None:
                     self.on_tick(self)
-                if status in (Status.SUCCESS, Status.FAILURE):
+                if stop is not None or status in (Status.SUCCESS, Status.FAILURE):
                     break
                 if self.realtime:
                     time.sleep(max(0.0, start + self.ticks / self.rate - time.monotonic()))
         finally:
             if status not in (Status.SUCCESS, Status.FAILURE):
                 halted = self.halt()  # also on exceptions: leave the robot holding still
-        if status == Status.SUCCESS:
+        if stop is not None:
+            outcome = Outcome.SAFETY_STOP
+            self.failure = Failure(SAFETY_PATH, stop.describe(), self.ticks - 1, stop.time)
+        elif status == Status.SUCCESS:
             outcome = Outcome.SUCCESS
         elif status == Status.FAILURE:
             outcome = Outcome.FAILURE
@@ -224,4 +265,5 @@ class Runner:
             self.failure if outcome != Outcome.SUCCESS else None,
             list(self._stats.values()),
             halted,
+            stop,
         )

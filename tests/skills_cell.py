@@ -11,7 +11,7 @@ from pathlib import Path  # noqa: E402
 from typing import Any  # noqa: E402
 
 from crux.problems import Problems  # noqa: E402
-from crux.task import load_task, make_sim_robot, parse_task  # noqa: E402
+from crux.task import build_cell, load_task, parse_task  # noqa: E402
 from sim.sim_robot import SimRobot  # noqa: E402
 from skills.reach import ReachabilityChecker  # noqa: E402
 from skills.skill import Result, Skill  # noqa: E402
@@ -36,8 +36,7 @@ def robot(name: str, seed: int = 0) -> SimRobot:
     while _OPEN:
         _OPEN.pop().close()
     data, _ = task(name)
-    made = make_sim_robot(data, seed)
-    assert isinstance(made, SimRobot)
+    made = build_cell(data, seed).sim  # the bare cell: skills tests drive it directly
     _OPEN.append(made)
     return made
 
