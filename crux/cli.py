@@ -9,6 +9,7 @@ from crux.commands.eval import eval_command
 from crux.commands.run import run
 from crux.commands.schema import schema
 from crux.commands.show import show
+from crux.commands.sweep import sweep_command
 from crux.commands.train import train_command
 from crux.commands.validate import validate
 from crux.commands.view import view
@@ -28,6 +29,7 @@ app.add_typer(trace.app, name="trace")
 app.command(name="collect")(collect_command)
 app.add_typer(data.app, name="data")
 app.command(name="train")(train_command)
+app.command(name="sweep")(sweep_command)
 
 
 @app.callback()
