@@ -73,6 +73,18 @@ def _locate(root: yaml.Node, loc: tuple[str | int, ...], extra: bool) -> yaml.Ma
     return mark
 
 
+def untagged(loc: tuple[str | int, ...]) -> tuple[str | int, ...]:
+    """`loc` without the tags pydantic puts after a list index of a tagged union (`faults.0.slip`
+    is item 0 of `faults`, a slip): they are not keys in the file."""
+    from skills.task_spec import FAULT_TYPES
+
+    return tuple(
+        p
+        for i, p in enumerate(loc)
+        if not (i > 0 and isinstance(loc[i - 1], int) and p in FAULT_TYPES)
+    )
+
+
 def _report(
     err: ValidationError,
     roots: dict[str, tuple[yaml.Node, str]],
@@ -85,7 +97,7 @@ def _report(
     """
     main_node, main_file = roots[""]
     for e in err.errors(include_url=False):
-        loc = tuple(e["loc"])
+        e["loc"] = loc = untagged(tuple(e["loc"]))
         node, file = main_node, main_file
         extra = e["type"] == "extra_forbidden"
         written = in_overlay(variant, loc, e["type"] == "missing", extra) if variant else None

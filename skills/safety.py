@@ -53,17 +53,17 @@ class SafetyLimits(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
-    max_force: float = Field(80.0, gt=0.0, le=500.0, description="N at the TCP, measured or asked")
+    max_force: float = Field(150.0, gt=0.0, le=500.0, description="N at the TCP, measured or asked")
     max_torque: float = Field(15.0, gt=0.0, le=100.0, description="Nm at the TCP")
     workspace: Workspace = Field(default_factory=Workspace)
     joint_margin: float = Field(0.02, ge=0.0, le=0.5, description="rad kept from each limit")
     max_speed: float = Field(1.0, gt=0.0, le=3.0, description="m/s of the TCP")
     max_angular_speed: float = Field(3.0, gt=0.0, le=10.0, description="rad/s of the TCP")
-    max_accel: float = Field(20.0, gt=0.0, le=200.0, description="m/s^2 of the TCP, per period")
+    max_accel: float = Field(5.0, gt=0.0, le=200.0, description="m/s^2 of the TCP, per period")
     max_stiffness: tuple[float, float] = Field(
         (5000.0, 500.0), description="commanded stiffness: N/m, Nm/rad"
     )
-    watchdog_periods: int = Field(30, ge=1, le=10_000, description="periods without a command")
+    watchdog_periods: int = Field(15, ge=1, le=10_000, description="periods without a command")
 
 
 @dataclass(frozen=True)

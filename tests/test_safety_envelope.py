@@ -53,8 +53,8 @@ def test_a_1e9_newton_press_is_refused_and_the_robot_holds(sim: SimRobot) -> Non
     robot.command(_press(robot, -1e9))
     stop = robot.stop
     assert stop is not None and stop.limit == "command_force"
-    assert stop.value == pytest.approx(1e9) and stop.bound == 80.0
-    assert "1e+09 N > 80 N" in stop.detail and stop.time == pytest.approx(robot.state().time)
+    assert stop.value == pytest.approx(1e9) and stop.bound == 150.0
+    assert "1e+09 N > 150 N" in stop.detail and stop.time == pytest.approx(robot.state().time)
     assert _drift_after(robot) < 1e-3
     assert [e.kind for e in robot.events] == ["stop"]
 
@@ -185,7 +185,7 @@ JOINTS = np.array([[-2.7, 2.7], [-1.7, 1.7], [-2.9, 2.9], [-3.0, -0.15], [-2.8, 
     ("changes", "limit"),
     [
         ({"wrench": np.array([0, 0, np.nan, 0, 0, 0])}, "sensor_not_finite"),
-        ({"wrench": np.array([0, 0, -81.0, 0, 0, 0])}, "force"),
+        ({"wrench": np.array([0, 0, -151.0, 0, 0, 0])}, "force"),
         ({"wrench": np.array([0, 0, 0, 16.0, 0, 0])}, "torque"),
         ({"ee_pose": Pose(np.array([0.4, 0.6, 0.3]))}, "workspace"),
         ({"q": np.array([0.0, -0.785, 0.0, -0.16, 0.0, 1.571, 0.785])}, "joint_margin"),

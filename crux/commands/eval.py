@@ -1,5 +1,8 @@
 """`crux eval TREE --task T --trials N --seed S`: seeded trials in sim, judged by ground truth.
 
+Every trial runs under the task's safety envelope (`safety:`); faults are injected as the
+task's `faults:` section says, or as `--faults SPEC.yaml` says instead (docs/safety.md).
+
 Exit codes: 0 all trials ran (whatever their outcome) and the success rate is at least
 `--fail-under`; 1 a trial raised an error or the rate is below `--fail-under`; 2 the tree,
 task or an option is invalid, or no display and no MUJOCO_GL (nothing ran).
@@ -66,6 +69,10 @@ def eval_command(
     ] = None,
     video: Annotated[bool, typer.Option(help="record overview+wrist video per trial")] = False,
     trace: Annotated[bool, typer.Option(help="record the trace (trace.sqlite)")] = False,
+    faults: Annotated[
+        Path | None,
+        typer.Option(help="fault spec (YAML, `faults:` list): replaces the task's faults"),
+    ] = None,
     fail_under: Annotated[
         float, typer.Option(min=0.0, max=100.0, help="exit 1 below this success %")
     ] = 0.0,
@@ -107,8 +114,16 @@ def eval_command(
         trace=trace,
     )
     command = shlex.join(["crux", *sys.argv[1:]])
-    perception = merge(spec, overrides).get("perception")
-    ev = Evaluation(base, trials, workers, perception, command)
+    as_run = merge(spec, overrides)
+    ev = Evaluation(
+        base,
+        trials,
+        workers,
+        as_run.get("perception"),
+        command,
+        faults=list(as_run.get("faults") or []),
+        safety=as_run.get("safety"),
+    )
     run_dir = out if out is not None else new_run_dir(str(tree))
     console = Console(stderr=True)
     with Progress(

@@ -35,6 +35,8 @@ class Evaluation:
     perception: dict[str, Any] | None = None  # the task's perception section as run
     command: str = ""
     extra: dict[str, Any] = field(default_factory=dict)
+    faults: list[dict[str, Any]] = field(default_factory=list)  # the faults section as run
+    safety: dict[str, Any] | None = None  # the task's safety section as run
 
     def specs(self, run_dir: Path) -> list[TrialSpec]:
         return [
@@ -100,7 +102,9 @@ def evaluate(
         "max_ticks": ev.base.max_ticks,
         "perception": ev.perception,
         "noise": oracle_noise(ev.perception),
-        "summary": summarise(rows),
+        "safety": ev.safety,
+        "faults": ev.faults,
+        "summary": summarise(rows, [f["type"] for f in ev.faults]),
         "rows": rows,
         "timing": {
             "workers": ev.workers,

@@ -13,6 +13,8 @@ from typing import Any
 
 import matplotlib
 
+from crux.evaluation.faults import fault_counts
+
 matplotlib.use("Agg")  # files only, no display
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
@@ -49,13 +51,17 @@ def failure_cause(row: dict[str, Any]) -> str | None:
     if row["outcome"] == "success":
         state = "partial (on the goal, not seated)" if row["partial"] else "not on the goal"
         return f"tree SUCCESS but ground truth: {state}"
+    if row["outcome"] == "safety_stop" and row.get("safety_stop"):
+        return f"safety stop: {row['safety_stop']['limit']}"
     if row["failed_node"]:
         return f"{row['failed_node']}: {row['failure_reason']}"
     return row["failure_reason"] or row["outcome"]
 
 
-def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
-    """Success and partial-success rates (with intervals), force, time, failure causes."""
+def summarise(rows: list[dict[str, Any]], faults: list[str] | None = None) -> dict[str, Any]:
+    """Success and partial-success rates (with intervals), force, time, failure causes,
+    safety stops per limit, unsafe trials, and per fault type (`faults`: the configured
+    types) the injected / recovered / aborted safely / unsafe counts."""
     n = len(rows)
     ok = sum(r["success"] for r in rows)
     part = sum(r["partial"] for r in rows)
@@ -76,6 +82,11 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "max_torque_nm": _stats([r["max_torque_nm"] for r in rows if r["outcome"] != "error"]),
         "cycle_time_s": _stats([r["cycle_time_s"] for r in rows if r["outcome"] != "error"]),
         "failure_causes": dict(causes.most_common()),
+        "safety_stops": dict(
+            Counter(r["safety_stop"]["limit"] for r in rows if r.get("safety_stop")).most_common()
+        ),
+        "unsafe": sum(bool(r.get("unsafe")) for r in rows),
+        "faults": fault_counts(rows, faults or []),
     }
 
 
@@ -164,6 +175,7 @@ def write_report(doc: dict[str, Any], plots: list[str], run_dir: Path) -> Path:
     ]
     causes = s["failure_causes"]
     lines += [f"- {n} x {cause}" for cause, n in causes.items()] or ["- none"]
+    lines += _safety_lines(doc)
     lines += ["", "## Plots", ""] + [f"![{p}]({p})" for p in plots]
     recordings = sorted(p.name for p in run_dir.glob("video-*.mp4"))
     if (run_dir / "trace.sqlite").is_file():
@@ -189,6 +201,44 @@ def write_report(doc: dict[str, Any], plots: list[str], run_dir: Path) -> Path:
     path = run_dir / "report.md"
     path.write_text("\n".join(lines) + "\n")
     return path
+
+
+def _safety_lines(doc: dict[str, Any]) -> list[str]:
+    """The safety section: stops per limit, each stop, unsafe trials, the fault table."""
+    s = doc["summary"]
+    rows = doc["rows"]
+    lines = ["", "## Safety", "", f"- unsafe trials (a limit exceeded and not stopped): "
+             f"{s.get('unsafe', 0)}"]  # fmt: skip
+    stops = [r for r in rows if r.get("safety_stop")]
+    lines += [f"- safety stops: {len(stops)} {s.get('safety_stops', {})}"]
+    for r in stops:
+        st = r["safety_stop"]
+        lines.append(
+            f"  - trial {r['index']} (seed {r['seed']}): {st['limit']} at t={st['time']} s: "
+            f"{st['detail']}"
+        )
+    lines += [f"  - trial {r['index']} UNSAFE: {r['unsafe']}" for r in rows if r.get("unsafe")]
+    counts = s.get("faults") or {}
+    if counts:
+        lines += [
+            "",
+            "## Faults",
+            "",
+            "| fault | trials | injected | recovered | aborted safely | silent failure | unsafe |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for kind, c in counts.items():
+            lines.append(
+                f"| {kind} | {c['trials']} | {c['injected']} | {c['recovered']} "
+                f"| {c['aborted_safely']} | {c['silent_failure']} | {c['unsafe']} |"
+            )
+        lines += [
+            "",
+            "Recovered: ground-truth success; aborted safely: the tree failed or the envelope "
+            "stopped it with every limit kept; silent failure: tree SUCCESS, ground truth "
+            "denies; unsafe: a limit exceeded without a stop (true readings).",
+        ]
+    return lines
 
 
 def _num(v: float | None) -> str:

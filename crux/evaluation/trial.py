@@ -5,7 +5,13 @@ The trial seed places the scene's objects (`SimRobot(seed=...)`) and, through a 
 stream derived from it, seeds perception (the task mapping's `perception.seed`), so one seed
 fixes one result whatever process runs it. Ground truth is read here, through `sim/`, after
 the run: success and partial success from `ground_truth.outcome()`, the start pose of the
-pick object. Force and torque maxima are the magnitudes of the tared wrist F/T at every tick.
+pick object. Force and torque maxima are the magnitudes of the tared wrist F/T at every tick,
+read from the bare simulator (true readings, whatever faults the sensors were given).
+
+Every trial runs under the task's safety envelope; with a `faults` section (the task's or
+`crux eval --faults`) the faults are drawn from a third seed stream and injected
+(`sim.faults`, `skills.perception.faulty`), each injection is logged in the row and the
+trace, and `crux.evaluation.faults.Audit` judges whether the trial stayed safe.
 """
 
 from __future__ import annotations
@@ -21,12 +27,15 @@ import numpy as np
 
 from behaviours.context import RunContext
 from crux.compiler import compile_tree
+from crux.evaluation.faults import Audit
 from crux.problems import Problems, TreeInvalid
 from crux.runner import Runner
-from crux.task import load_task, make_sim_robot, task_path
+from crux.task import build_cell, load_task, parse_task, task_path
 from crux.variants import Variant, load_variant
+from skills.safety import RobotEvent, envelope_of
 
 PERCEPTION_STREAM = 1  # SeedSequence key of the perception seed beside the scene's
+FAULT_STREAM = 2  # ... and of the fault draws
 
 
 @dataclass(frozen=True)
@@ -52,7 +61,7 @@ class TrialResult:
 
     index: int
     seed: int
-    outcome: str  # the runner's: success | failure | max_ticks | interrupted | error
+    outcome: str  # the runner's: success | failure | max_ticks | interrupted | safety_stop | error
     success: bool  # ground truth
     partial: bool  # ground truth
     depth_residual_mm: float | None
@@ -66,6 +75,9 @@ class TrialResult:
     failed_node: str | None
     failure_reason: str | None
     pick_start: list[float] | None  # (x, y, yaw) of the pick object at the start
+    safety_stop: dict[str, Any] | None = None  # SafetyStop.as_dict() when the envelope stopped
+    faults: list[dict[str, Any]] = field(default_factory=list)  # injected: time, kind, detail
+    unsafe: str | None = None  # why the audit judged the trial unsafe
 
     def row(self) -> dict[str, Any]:
         return asdict(self)
@@ -74,6 +86,11 @@ class TrialResult:
 def perception_seed(seed: int) -> int:
     """The perception stream's seed for a trial seed (independent of the scene's draws)."""
     return int(np.random.SeedSequence([seed, PERCEPTION_STREAM]).generate_state(1)[0])
+
+
+def fault_seed(seed: int) -> int:
+    """The fault stream's seed for a trial seed."""
+    return int(np.random.SeedSequence([seed, FAULT_STREAM]).generate_state(1)[0])
 
 
 def merge(base: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
@@ -137,10 +154,25 @@ def run_trial(spec: TrialSpec) -> TrialResult:
 
 def _run(spec: TrialSpec) -> TrialResult:
     task = trial_task(spec)
-    robot = make_sim_robot(task, spec.seed)  # the cell `crux run` builds: a SimRobot
-    truth = robot.ground_truth  # type: ignore[attr-defined]
+    cell = build_cell(task, spec.seed, fault_seed(spec.seed))  # the cell `crux run` builds
+    robot, sim, injector = cell.robot, cell.sim, cell.injector
+    truth = sim.ground_truth
     start = truth.object_pose(truth.scene.pick_object)
     context = RunContext(robot=robot, task=task)
+    envelope = envelope_of(robot)
+    assert envelope is not None  # build_cell always puts the cell under one
+    audit = Audit(envelope.limits, envelope.joint_range)
+    if injector is not None:
+        from skills.perception.adapters import make_perception
+        from skills.perception.faulty import FaultyPerception
+
+        parsed = parse_task(task)
+        seg, est = make_perception(parsed, robot, parsed.perception.seed)
+        faulty = FaultyPerception(
+            seg, est, injector.perception, injector.perception_seed, injector.log
+        )
+        context.resources["perception"] = (faulty, faulty)
+    injected: list[RobotEvent] = []
     compiled = compile_tree(spec.tree, task=task, task_file=spec.task, params=spec.params,
                             context=context, variant=trial_variant(spec))  # fmt: skip
     runner = Runner(compiled, max_ticks=spec.max_ticks)
@@ -169,11 +201,18 @@ def _run(spec: TrialSpec) -> TrialResult:
         closers.append(video.close)
 
     def on_tick(r: Runner) -> None:
-        state = robot.state()
+        if injector is not None:
+            for event in injector.events:
+                r.post(event)
+            injected.extend(injector.events)
+            injector.events.clear()
+        state = sim.state()
+        audit.observe(state, envelope.stop)
         w = state.wrench
         np.maximum(peaks, (np.linalg.norm(w[:3]), np.linalg.norm(w[3:])), out=peaks)
+        seen = robot.state()  # what the tree saw (faulty sensors included)
         for observe in observers:
-            observe(r, state)
+            observe(r, seen)
 
     runner.on_tick = on_tick
     try:
@@ -183,7 +222,7 @@ def _run(spec: TrialSpec) -> TrialResult:
         for close in closers:
             close()
         close_resources(context.resources)
-        robot.close()  # type: ignore[attr-defined]
+        sim.close()
     failure = result.failure
     return TrialResult(
         index=spec.index,
@@ -202,4 +241,7 @@ def _run(spec: TrialSpec) -> TrialResult:
         failed_node=failure.path if failure else None,
         failure_reason=failure.reason if failure else None,
         pick_start=[round(float(v), 6) for v in (*start.p[:2], start.yaw)],
+        safety_stop=result.safety.as_dict() if result.safety else None,
+        faults=[{"time": round(e.time, 4), "kind": e.kind, "detail": e.detail} for e in injected],
+        unsafe=audit.unsafe,
     )

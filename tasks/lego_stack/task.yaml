@@ -42,3 +42,14 @@ spiral: {force: 8.0, pitch: 0.0005, max_radius: 0.003, speed: 0.005}  # studs ha
 push_down:
   force: 15.0  # the demonstration's press force (demo/summary.json: press_force)
   duration: 1.0
+safety:  # the envelope under every skill (skills/safety.py, docs/safety.md)
+  # 100 seeds of lego_stack_mppe (oracle, 0 noise): |F| <= 27 N in 96, but the snap's
+  # one-period transient read 81-147 N in 4 (all seated): 200 N lets them through
+  max_force: 200.0
+  max_torque: 10.0  # peak 0.57 Nm
+  workspace: {min: [0.2, -0.45, -0.01], max: [0.8, 0.45, 0.7]}  # TCP 0.31-0.52, -0.16-0.08, 0.012-0.49
+  joint_margin: 0.05  # closest approach to a joint limit: 0.41 rad
+  max_speed: 0.5  # peak 0.20 m/s
+  max_angular_speed: 2.0  # peak 1.03 rad/s
+  max_accel: 3.0  # peak 0.54 m/s^2 (per period)
+  watchdog_periods: 15  # the tree's longest gap between commands: 2 periods

@@ -44,3 +44,14 @@ spiral: {force: 3.0, pitch: 0.00015, max_radius: 0.0015, speed: 0.002}  # 0.1 mm
 push_down:
   force: 10.0
   duration: 1.0
+safety:  # the envelope under every skill (skills/safety.py, docs/safety.md)
+  # 30 seeds of peg_insert_mppe (oracle, 0 noise): |F| <= 13.8 N; the insert's 40 N contact
+  # guard acts first, the envelope is the backstop
+  max_force: 60.0
+  max_torque: 10.0  # peak 0.23 Nm
+  workspace: {min: [0.2, -0.45, -0.01], max: [0.8, 0.45, 0.7]}  # TCP 0.31-0.52, -0.13-0.08, 0.046-0.49
+  joint_margin: 0.05  # closest approach to a joint limit: 0.46 rad
+  max_speed: 0.5  # peak 0.21 m/s
+  max_angular_speed: 2.0  # peak 1.03 rad/s
+  max_accel: 3.0  # peak 0.66 m/s^2 (per period)
+  watchdog_periods: 15  # the tree's longest gap between commands: 2 periods
