@@ -1,7 +1,8 @@
 """`crux sweep` on the real simulator at the smoke sizes: locally, SIGKILLed in the middle
-of the second cell and run again (it skips what was finished and continues the half-collected
-dataset); then on a local Ray cluster started here (`ray start --head` in its own session,
-killed with it), which retrains and re-evaluates to the same results table."""
+of the second cell and run again on worker processes (it skips what was finished and
+continues the half-collected dataset); then on a local Ray cluster started here (`ray start
+--head` in its own session, killed with it), which retrains and re-evaluates to the same
+results table."""
 
 from __future__ import annotations
 
@@ -78,7 +79,8 @@ def _shards(folder: Path) -> int:
 
 @pytest.fixture(scope="module")
 def interrupted(tmp_path_factory: pytest.TempPathFactory) -> Interrupted:
-    """`crux sweep` SIGKILLed while collecting the second cell, then run again."""
+    """`crux sweep` (one worker: in its process) SIGKILLed while collecting the second cell,
+    then run again with two spawned local workers."""
     out = tmp_path_factory.mktemp("local") / "sweep"
     plan = prepare(SMOKE, out)
     first, second = plan.cells
@@ -100,7 +102,7 @@ def interrupted(tmp_path_factory: pytest.TempPathFactory) -> Interrupted:
     assert done_record(second_collect.out, second_collect.key) is None
     finished = {k: (Path(plan.jobs[k].out) / DONE).read_bytes() for k in first.jobs.values()}
     seen: list[Outcome] = []
-    result = run_sweep(prepare(SMOKE, out), on_outcome=seen.append)
+    result = run_sweep(prepare(SMOKE, out), workers=2, on_outcome=seen.append)
     return Interrupted(out, kept, finished, seen, result)
 
 
@@ -109,6 +111,7 @@ def test_a_killed_sweep_resumes_and_skips_the_finished_cell(interrupted: Interru
     first, second = plan.cells
     assert not result.failed, [o.error for o in result.failed]
     assert {o.job.key for o in interrupted.seen} == set(second.jobs.values())
+    assert all(o.record and o.record["pid"] != os.getpid() for o in interrupted.seen)  # spawned
     for key, before in interrupted.finished.items():  # not run again, files untouched
         assert result.outcomes[key].record["skipped"]  # type: ignore[index]
         assert (Path(plan.jobs[key].out) / DONE).read_bytes() == before

@@ -48,8 +48,8 @@ def _estimate(plan: Plan, timings: Path, workers: int) -> list[str]:
             continue
         total += n * per
         lines.append(f"  {kind}: {n} {UNIT[kind]} x {per} s = {n * per / 3600:.2f} h")
-    lines.append(f"  total {total / 3600:.1f} h on one worker, ~{total / 3600 / workers:.1f} h "
-                 f"on {workers} (if they do not share cores)")  # fmt: skip
+    lines.append(f"  total {total:.0f} s on one worker = {total / 3600:.1f} h; "
+                 f"~{total / 3600 / workers:.1f} h on {workers} that share no cores")  # fmt: skip
     return lines
 
 
@@ -64,7 +64,8 @@ def sweep_command(
     ] = None,
     dry_run: Annotated[bool, typer.Option(help="print the plan, run nothing")] = False,
     estimate_from: Annotated[
-        Path | None, typer.Option(help="with --dry-run: scale this sweep folder's timings")
+        Path | None,
+        typer.Option(help="with --dry-run: seconds per unit from this sweep folder's timing.json"),
     ] = None,
 ) -> None:
     """Run every cell of the spec's grid (collect -> train -> eval), skipping stages whose

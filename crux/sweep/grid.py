@@ -31,14 +31,18 @@ class StageJob:
     key: str
     inputs: dict[str, Any]
     out: str  # absolute: OUT/<kind>/<key>
-    upstream: str | None  # the consumed stage's `out` (collect: None)
+    needs: str | None  # key of the job whose output this one reads
+    upstream: str | None  # that job's `out`
     cwd: str  # where the inputs' relative paths (trees, tasks/NAME) resolve
     label: str  # the first cell that needs it, for progress lines
 
     @property
-    def needs(self) -> str | None:
-        """The key of the job this one consumes."""
-        return self.inputs.get("dataset") or self.inputs.get("policy")
+    def units(self) -> int:
+        """Episodes to collect, steps to train or trials to run (what its cost scales with)."""
+        i = self.inputs
+        if self.kind == "collect":
+            return i["episodes"] - (i["grows"]["episodes"] if i["grows"] else 0)
+        return int(i["steps"] if self.kind == "train" else i["trials"])
 
 
 @dataclass(frozen=True)
@@ -49,7 +53,8 @@ class Cell:
 
     @property
     def name(self) -> str:
-        return " ".join(f"{a}={v}" for a, v in self.values.items()) or "base"
+        text = lambda v: f"{v:g}" if isinstance(v, float) else str(v)  # noqa: E731
+        return " ".join(f"{a}={text(v)}" for a, v in self.values.items()) or "base"
 
 
 @dataclass(frozen=True)
@@ -70,40 +75,66 @@ def job_key(inputs: dict[str, Any]) -> str:
 
 
 def plan(spec: SweepSpec, out: Path, cwd: Path | None = None) -> Plan:
-    """Every cell of the grid and the distinct stage jobs behind them."""
+    """Every cell of the grid and the distinct stage jobs behind them.
+
+    Along an `episodes` axis a dataset grows from the next smaller one (a copy, then collect
+    resumes it: seeds continue after the largest committed one), so 100, 200 ... 1000
+    episodes cost 1000 collected episodes, not 5500.
+    """
     cwd = (cwd or Path.cwd()).resolve()
     out = out.resolve()
     task_sha = file_sha(task_path(spec.task))
     axes = spec.grid.axes()
-    cells: list[Cell] = []
     jobs: dict[str, StageJob] = {}
     c, t, e = spec.collect, spec.train, spec.eval
-    for index, combo in enumerate(itertools.product(*axes.values())):
-        values = dict(zip(axes, combo, strict=True))
-        seed = values.get("seed", spec.seed)
-        collect = {
+
+    def add(kind: Stage, inputs: dict[str, Any], needs: str | None, label: str) -> str:
+        hashed = {k: v for k, v in inputs.items() if not (kind == "eval" and k == "workers")}
+        key = job_key(hashed)
+        if key not in jobs:
+            upstream = jobs[needs].out if needs is not None else None
+            jobs[key] = StageJob(kind, key, inputs, str(out / kind / key), needs, upstream,
+                                 str(cwd), label)  # fmt: skip
+        return key
+
+    def collect(values: dict[str, Any], episodes: int, label: str) -> str:
+        smaller = [n for n in axes.get("episodes", []) if n < episodes]
+        grows = None
+        if smaller:
+            below = max(smaller)
+            grows = {"key": collect(values, below, label), "episodes": below}
+        inputs = {
             "stage": "collect",
             "task": spec.task,
             "task_sha256": task_sha,
             "tree": c.tree,
             "tree_sha256": file_sha(c.tree),
             "params": {**c.params, "p": values.get("p", c.p)},
-            "episodes": values.get("episodes", c.episodes),
-            "first_seed": seed * c.seed_stride,
+            "episodes": episodes,
+            "first_seed": values.get("seed", spec.seed) * c.seed_stride,
             "workers": c.workers,  # in flight together: which seeds abort can differ
+            "grows": grows,
         }
+        return add("collect", inputs, grows["key"] if grows else None, label)
+
+    cells: list[Cell] = []
+    for index, combo in enumerate(itertools.product(*axes.values())):
+        values = dict(zip(axes, combo, strict=True))
+        label = Cell(index, values, {}).name
+        dataset = collect(values, values.get("episodes", c.episodes), label)
         sensing = values.get("sensing", t.sensing)
         train = {
             "stage": "train",
-            "dataset": job_key(collect),
+            "dataset": dataset,
             "steps": values.get("steps", t.steps),
-            "seed": seed,
+            "seed": values.get("seed", spec.seed),
             "sensing": sensing,
             "config": train_config(t, sensing).model_dump(mode="json"),
         }
+        policy = add("train", train, dataset, label)
         evaluation = {
             "stage": "eval",
-            "policy": job_key(train),
+            "policy": policy,
             "task": spec.task,
             "task_sha256": task_sha,
             "tree": e.tree,
@@ -115,16 +146,10 @@ def plan(spec: SweepSpec, out: Path, cwd: Path | None = None) -> Plan:
             "max_ticks": e.max_ticks,
             "workers": e.workers,  # rows do not depend on it, but it travels with the job
         }
-        keys: dict[Stage, str] = {}
-        upstream = None
-        for kind, inputs in zip(STAGES, (collect, train, evaluation), strict=True):
-            hashed = {k: v for k, v in inputs.items() if not (kind == "eval" and k == "workers")}
-            key = job_key(hashed)
-            keys[kind] = key
-            stage_out = str(out / kind / key)
-            if key not in jobs:
-                cell = Cell(index, values, {})
-                jobs[key] = StageJob(kind, key, inputs, stage_out, upstream, str(cwd), cell.name)
-            upstream = stage_out
+        keys: dict[Stage, str] = {
+            "collect": dataset,
+            "train": policy,
+            "eval": add("eval", evaluation, policy, label),
+        }
         cells.append(Cell(index, values, keys))
     return Plan(spec, out, cells, jobs)

@@ -178,6 +178,14 @@ def plots(plan: Plan, merged: list[dict[str, Any]], folder: Path) -> list[Path]:
     return made
 
 
+def _ran(outcome: Outcome) -> int:
+    """Units the job's recorded wall time paid for (a resumed collection: only its new ones)."""
+    assert outcome.record is not None
+    if outcome.job.kind == "collect":
+        return int(outcome.record["metrics"]["episodes_this_run"])
+    return outcome.job.units
+
+
 def timing(plan: Plan, outcomes: dict[str, Outcome]) -> dict[str, Any]:
     """Per stage kind: jobs, wall seconds and seconds per unit (episode, step, trial) of
     the jobs that ran (the estimate of a bigger sweep scales these)."""
@@ -185,7 +193,7 @@ def timing(plan: Plan, outcomes: dict[str, Outcome]) -> dict[str, Any]:
     for kind in STAGES:
         done = [o for o in outcomes.values() if o.job.kind == kind and o.record]
         wall = sum(o.record["wall_s"] for o in done if o.record)
-        units = sum(o.job.inputs[UNIT[kind]] for o in done)
+        units = sum(_ran(o) for o in done)
         per = round(wall / units, 4) if units else None
         out[kind] = {"jobs": len(done), "wall_s": round(wall, 2), "unit": UNIT[kind],
                      "units": units, "s_per_unit": per}  # fmt: skip
@@ -196,7 +204,7 @@ def units(plan: Plan) -> dict[str, int]:
     """Episodes, training steps and trials the whole plan needs (distinct jobs)."""
     total = dict.fromkeys(STAGES, 0)
     for job in plan.jobs.values():
-        total[job.kind] += int(job.inputs[UNIT[job.kind]])
+        total[job.kind] += job.units
     return total
 
 

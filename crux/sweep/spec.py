@@ -23,6 +23,7 @@ from skills.learning.config import TrainConfig
 
 Sensing = Literal["ft", "camera", "both"]
 AXES = ("p", "seed", "episodes", "noise_mm", "sensing", "steps")
+POLICY_TO_BE = "sweep-policy-not-trained-yet"  # the eval tree's policy param at validation
 
 
 class _Strict(BaseModel):
@@ -202,16 +203,16 @@ def _check_stages(spec: SweepSpec, root: yaml.Node, shown: str, problems: Proble
         return
     for stage, params in (
         ("collect", {**spec.collect.params, "p": spec.collect.p}),
-        ("eval", {**spec.eval.params, "policy": "policies/placeholder"}),
+        ("eval", {**spec.eval.params, "policy": POLICY_TO_BE}),
     ):
         tree = getattr(spec, stage).tree
         if not Path(tree).is_file():
             problems.at(shown, _locate(root, (stage, "tree")), f"no tree file {tree}")
             continue
         overrides = noise_overrides(spec.eval, spec.eval.noise_mm) if stage == "eval" else {}
-        problems.extend(
-            validate_tree(tree, task=merge(task, overrides), task_file=task_file, params=params)
-        )
+        found = validate_tree(tree, task=merge(task, overrides), task_file=task_file, params=params)
+        # The policy is what the train stage will make: its file is checked when eval runs.
+        problems.extend(p for p in found if POLICY_TO_BE not in p.message)
     for sensing in spec.grid.sensing or [spec.train.sensing]:
         try:
             train_config(spec.train, sensing)

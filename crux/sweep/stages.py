@@ -1,4 +1,5 @@
-"""Running one stage job: collect, train or eval through their Python entry points.
+"""Running one stage job: collect, train or eval through their Python entry points (in
+whatever process the runner picked: no CLI subprocess, the results come back as data).
 
 A stage works in `OUT/<stage>/<key>.tmp/` and, once complete, writes `done.json` there (its
 inputs, key, metrics, wall time) and renames the folder to `OUT/<stage>/<key>/` (atomic on
@@ -49,6 +50,13 @@ def _collect(job: StageJob, work: Path) -> dict[str, Any]:
     i = job.inputs
     dataset = work / "dataset"
     resume = (dataset / "data" / "metadata.json").exists()
+    grown = not resume and job.upstream is not None
+    if grown:  # grow a copy of the next smaller dataset
+        copy = work / "dataset.copy"
+        shutil.rmtree(copy, ignore_errors=True)
+        shutil.copytree(Path(job.upstream) / "dataset", copy)
+        os.replace(copy, dataset)  # a crash mid-copy never leaves a dataset with gaps
+        resume = True
     spec = CollectSpec(i["tree"], i["task"], dict(i["params"]))
     progress = collect(spec, dataset, i["episodes"], workers=i["workers"], resume=resume,
                        first_seed=i["first_seed"])  # fmt: skip
@@ -59,7 +67,8 @@ def _collect(job: StageJob, work: Path) -> dict[str, Any]:
         "datapoints": progress.datapoints,
         "aborted": progress.aborted,
         "episodes_this_run": progress.session_episodes,
-        "resumed": resume,
+        "resumed": resume and not grown,
+        "grown_from": i["grows"]["episodes"] if i["grows"] else None,
     }
 
 

@@ -1,0 +1,30 @@
+# The paper's MuJoCo ablation of the exploration rate (PAPER.md): trained-policy success vs
+# the probability p of a random action in pi_explore, 3 seeds, 1000 rollouts each. The paper
+# finds low success for p <= 0.3 and for p = 1, high for 0.6 <= p <= 0.85.
+# Run: MUJOCO_GL=egl crux sweep sweeps/exploration_rate.yaml --workers 2   (or --ray ADDRESS)
+sweep: exploration_rate
+description: >-
+  Eval success of the learned insert vs the collection's random-action probability p
+  (Lego, 1000 collected episodes per cell, 3 seeds).
+task: lego_stack
+collect:
+  tree: trees/lego_stack_collect.yaml
+  episodes: 1000
+train:
+  # The shipped policy's recipe (policies/README.md): 2400 steps = 12 000 critic updates at
+  # batch 512, state only (F/T, controller error, TCP twist, previous action). The paper's
+  # policy also reads the wrist camera; the CNN costs ~6x per step on CPU (bench/RESULTS.md),
+  # and sensing.yaml measures what the camera adds.
+  steps: 2400
+  sensing: ft
+eval:
+  tree: trees/lego_stack.yaml
+  trials: 100
+  # The paper quotes pose uncertainty in mm only. 6 deg of rotation noise on top makes a
+  # third of our picks fail before the insert (bench/RESULTS.md, issue 6), which would
+  # measure the pick, not the policy: 2 deg here.
+  noise_mm: 6
+  noise_deg: 2
+grid:
+  p: [0.0, 0.3, 0.6, 0.8, 1.0]
+  seed: [0, 1, 2]

@@ -1,0 +1,26 @@
+# The paper's MuJoCo sensing ablation (PAPER.md): wrist F/T only, wrist camera only, both
+# (the paper: both reach 100 % in simulation). 3 seeds, 1000 rollouts each.
+# ft: the state alone (F/T, controller error, TCP twist, previous action); camera: the wrist
+# crop through the CNN plus the state without F/T (the controller error and twist stay: they
+# are proprioception, not force sensing, though under impedance control the error carries
+# contact information too); both: crop and full state. One dataset per seed serves all three.
+# Run: MUJOCO_GL=egl crux sweep sweeps/sensing.yaml --workers 2   (or --ray ADDRESS)
+sweep: sensing
+description: >-
+  Eval success of the learned insert by what it senses: F/T, camera, both (Lego, p = 0.8,
+  1000 collected episodes, 3 seeds).
+task: lego_stack
+collect:
+  tree: trees/lego_stack_collect.yaml
+  episodes: 1000
+  p: 0.8
+train:
+  steps: 2400
+eval:
+  tree: trees/lego_stack.yaml
+  trials: 100
+  noise_mm: 6
+  noise_deg: 2  # see exploration_rate.yaml
+grid:
+  sensing: [ft, camera, both]
+  seed: [0, 1, 2]
