@@ -105,7 +105,6 @@ class FaultInjector:
         self._target_body = m.body(self._target).id
         self._hand = m.body("hand").id
         self.below = FaultySensors(self)
-        self._t0: float | None = None
         self._tared = np.zeros(3)  # drift removed by the last tare, as on a real sensor
 
     def above(self, robot: Robot) -> FaultyCommands:
@@ -119,8 +118,6 @@ class FaultInjector:
     def before_step(self) -> None:
         """Apply the disturbances that are due (they act from this period's physics on)."""
         t = self.sim.state().time
-        if self._t0 is None:
-            self._t0 = t
         for s in self.timed:
             if not self._due(s, t):
                 continue
