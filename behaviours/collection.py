@@ -1,8 +1,10 @@
 """Leaves and the `record` decorator of the autonomous data-collection trees.
 
 A collection tree is one episode: `reset_scene` (fixture state, fixture poses on the
-blackboard), `draw_grasp_offset` (ds_grasp), the demonstration replayed by the MP & PE leaves
-(`approach_offset` shifts the grasp by ds_grasp), then `record: {child: explore_insert}`.
+blackboard), `draw_grasp_offset` (ds_grasp), `perturb_estimate` (the target's pose as a pose
+estimator with that error would report it; the fixture truth stays beside it for the goal), the
+demonstration replayed by the MP & PE leaves (`approach_offset` shifts the grasp by ds_grasp),
+then `record: {child: explore_insert}`.
 `crux collect` runs it once per episode. The run's shared resources (`context.resources`)
 carry what the collector provides: `reset_scene` (a callable returning the fixture poses by
 object name; the sim resets the cell, hardware would reverse the demonstration), `rng` (the
@@ -40,6 +42,10 @@ from skills.task_spec import Waypoint
 
 def ds_key(name: str) -> str:
     return f"/collect/{name}/ds_grasp"
+
+
+def fixture_key(name: str) -> str:
+    return f"/collect/{name}/fixture_pose"
 
 
 def episode_rng(context: RunContext) -> np.random.Generator:
@@ -82,6 +88,42 @@ class DrawGraspOffset(Leaf[GraspOffsetConfig]):
         rng = episode_rng(self.context)
         ds = rng.uniform(-1.0, 1.0, 3) * np.array([c.x, c.y, c.yaw])
         self.write(ds_key(c.object), ds)
+        return Status.SUCCESS
+
+
+class PerturbConfig(LeafConfig):
+    object: str = Field(min_length=1, description="the object whose estimate is perturbed")
+    radius: float = Field(0.0, ge=0.0, le=0.015, description="m: xy error uniform in a disc")
+    yaw: float = Field(0.0, ge=0.0, le=0.5, description="rad: yaw error uniform in +-yaw")
+
+
+@leaf("perturb_estimate")
+class PerturbEstimate(Leaf[PerturbConfig]):
+    """Replace the object's pose with a perturbed one, as a pose estimator with that error
+    would report it, and keep the fixture truth at `/collect/<object>/fixture_pose`.
+
+    Why: at deployment the approach, the safe sphere and the wrist crop are placed from an
+    estimate, so the learned insert starts off the goal and sees the target off the crop's
+    centre; episodes collected from the truth alone never show either. Everything downstream
+    uses the perturbed pose, except `explore_insert`'s goal and reward (the truth). Fails if
+    the object has no pose yet (run `reset_scene` first)."""
+
+    Config = PerturbConfig
+
+    def update(self) -> Status:
+        c = self.config
+        try:
+            truth: Pose = self.read(pose_key(c.object))
+        except KeyError:
+            return self.fail(f"'{c.object}' has no pose to perturb (reset_scene first)")
+        rng = episode_rng(self.context)
+        r, phi = c.radius * np.sqrt(rng.uniform()), rng.uniform(0.0, 2.0 * np.pi)
+        dyaw = rng.uniform(-c.yaw, c.yaw)
+        shift = Pose.from_xyz_rpy(np.array([r * np.cos(phi), r * np.sin(phi), 0.0]), (0, 0, 0))
+        turn = Pose.from_xyz_rpy(np.zeros(3), (0.0, 0.0, dyaw))
+        self.write(fixture_key(c.object), truth)
+        self.write(pose_key(c.object), shift @ truth @ turn)
+        self.feedback_message = f"{r * 1e3:.1f} mm, {np.degrees(dyaw):.1f} deg off"
         return Status.SUCCESS
 
 
@@ -138,7 +180,11 @@ class ExploreInsert(MoveLeaf):
 
     def begin(self) -> str:
         c = self.config
-        goal = self.held_goal(c.target, c.held, c.waypoint.pose)
+        try:  # collection with a perturbed estimate: the goal is the fixture truth
+            truth: Pose | None = self.read(fixture_key(c.target))
+        except KeyError:
+            truth = None
+        goal = self.held_goal(c.target, c.held, c.waypoint.pose, frame=truth)
         if isinstance(goal, str):
             return goal
         safe = self.held_goal(c.target, c.held, Pose(np.array(c.safe_centre), c.waypoint.q))

@@ -106,9 +106,12 @@ class MoveLeaf(SkillLeaf[C]):
         assert self.skill is not None
         return self.to_status(self.skill.tick())
 
-    def held_goal(self, target: str, held: str, place: Pose) -> Pose | str:
-        """TCP goal that puts the held object at `place` (target frame), nearest twin."""
-        frame = self.object_pose(target)
+    def held_goal(
+        self, target: str, held: str, place: Pose, frame: Pose | None = None
+    ) -> Pose | str:
+        """TCP goal that puts the held object at `place` (target frame), nearest twin; the
+        target's pose is its blackboard estimate unless `frame` is given."""
+        frame = self.object_pose(target) if frame is None else frame
         if frame is None:
             return f"'{target}' has not been detected (no {target} pose on the blackboard)"
         try:

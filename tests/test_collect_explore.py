@@ -102,6 +102,24 @@ def test_ds_grasp_is_drawn_in_range_and_recorded(greedy: list[Episode]) -> None:
         np.testing.assert_allclose(ep.infos["ds_grasp"], np.tile(d, (ep.steps + 1, 1)), atol=1e-6)
 
 
+def test_the_estimate_is_perturbed_but_the_goal_stays_the_fixture_truth(
+    greedy: list[Episode],
+) -> None:
+    # tcp_rel_goal - tcp_rel_safe = sphere centre - goal: the sphere is placed from the
+    # perturbed estimate, the goal from the fixture. Both sit on the target's z axis, so with
+    # an exact estimate their xy difference is 0 and here it is the drawn error (<= 8 mm,
+    # trees/lego_stack_collect.yaml estimate_error), the same on every step of an episode.
+    shifts = []
+    for ep in greedy:
+        d = ep.infos["tcp_rel_goal"][:, :3] - ep.infos["tcp_rel_safe"]
+        assert np.ptp(d, axis=0).max() < 1e-6
+        shifts.append(float(np.linalg.norm(d[0, :2])))
+    assert max(shifts) <= 0.008 + 5e-4 and len({round(s, 6) for s in shifts}) == len(shifts)
+    assert sum(s > 1e-3 for s in shifts) >= 2, shifts
+    # and greedy exploration still seats the brick: the goal it reached is the true one (the
+    # studs would not let it reach a seated pose a few mm beside the true one)
+
+
 def test_the_peg_tree_collects_too() -> None:
     runner = EpisodeRunner(CollectSpec("trees/peg_insert_collect.yaml", "peg_in_hole", {"p": 0.0}))
     try:

@@ -31,7 +31,7 @@ demonstration:
   pick_object: peg
   target_object: hole
 critical_segment:
-  safe_sphere: {centre: [0.0, 0.0, 0.034], radius: 0.02}
+  safe_sphere: {centre: [0.0, 0.0, 0.019], radius: 0.02}  # between pre-insert (34 mm) and inserted (0): both inside
   success_epsilon: 0.001
   seat_travel: null  # slides in without touching: the estimated goal height decides
   force_threshold: 3.0
