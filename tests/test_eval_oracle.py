@@ -67,6 +67,15 @@ def test_uniform_error_is_bounded_with_the_uniform_spread(robot: SimRobot) -> No
     assert np.abs(dp).max() > 5.9  # the whole interval is used
 
 
+def test_planar_noise_moves_x_y_and_yaw_only(robot: SimRobot) -> None:
+    noise = {"distribution": "uniform", "trans_mm": 6.0, "rot_deg": 3.0, "axes": "planar"}
+    dp, dr = _errors(robot, noise)
+    assert np.abs(dp[:, 2]).max() < 1e-9  # not lifted
+    assert np.abs(dr[:, :2]).max() < 1e-6  # not tilted (rotation vector about z only)
+    np.testing.assert_allclose(dp[:, :2].std(axis=0), 6.0 / np.sqrt(3.0), rtol=0.05)
+    np.testing.assert_allclose(dr[:, 2].std(), 3.0 / np.sqrt(3.0), rtol=0.05)
+
+
 def test_bias_shifts_the_mean(robot: SimRobot) -> None:
     noise = {"trans_mm": 1.0, "rot_deg": 1.0, "bias_mm": [3.0, -2.0, 0.5], "bias_deg": 4.0}
     dp, dr = _errors(robot, noise)

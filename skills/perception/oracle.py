@@ -50,6 +50,9 @@ class OracleNoise(BaseModel):
     distribution: Literal["uniform", "gaussian"] = "gaussian"
     trans_mm: float = 0.0  # Gaussian sigma or uniform half-width, per axis
     rot_deg: float = 0.0
+    # "planar": the spread moves x, y and turns about z only (a part resting on a table is
+    # mislocated in the plane, not lifted or tilted: the paper's pose uncertainty)
+    axes: Literal["all", "planar"] = "all"
     bias_mm: tuple[float, float, float] = (0.0, 0.0, 0.0)  # base frame
     bias_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)  # rotation vector, base frame
 
@@ -78,7 +81,9 @@ class OracleNoise(BaseModel):
 
     def describe(self) -> str:
         bias = f"bias {list(self.bias_mm)} mm / {list(self.bias_deg)} deg"
-        return f"oracle: {self.distribution} {self.trans_mm} mm / {self.rot_deg} deg, {bias}"
+        spread = f"{self.distribution} {self.trans_mm} mm / {self.rot_deg} deg"
+        planar = " (x, y, yaw only)" if self.axes == "planar" else ""
+        return f"oracle: {spread}{planar}, {bias}"
 
 
 class OracleAdapter:
@@ -141,17 +146,22 @@ class OracleAdapter:
     def perturb(self, truth: Pose) -> Pose:
         """`truth` with one draw of the noise model (the estimate's error is this draw)."""
         n = self.noise
-        dp = self._draw(n.trans_mm, n.bias_mm) * 1e-3
-        dr = np.radians(self._draw(n.rot_deg, n.bias_deg))
+        planar = n.axes == "planar"
+        xy, z = np.array([1.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0])
+        dp = self._draw(n.trans_mm, n.bias_mm, xy if planar else np.ones(3)) * 1e-3
+        dr = np.radians(self._draw(n.rot_deg, n.bias_deg, z if planar else np.ones(3)))
         dq = np.empty(4)
         mujoco.mju_axisAngle2Quat(dq, dr / max(np.linalg.norm(dr), 1e-300), np.linalg.norm(dr))
         rotated = Pose(np.zeros(3), dq) @ Pose(np.zeros(3), truth.q)
         return Pose(truth.p + dp, rotated.q)
 
-    def _draw(self, spread: float, bias: tuple[float, float, float]) -> NDArray[np.float64]:
+    def _draw(
+        self, spread: float, bias: tuple[float, float, float], axes: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """bias + one draw of the spread on the `axes` (1.0 = drawn, 0.0 = bias only)."""
         if self.noise.distribution == "gaussian":
-            return np.asarray(bias) + self._rng.normal(0.0, spread, 3)
-        return np.asarray(bias) + self._rng.uniform(-spread, spread, 3)
+            return np.asarray(bias) + axes * self._rng.normal(0.0, spread, 3)
+        return np.asarray(bias) + axes * self._rng.uniform(-spread, spread, 3)
 
     # ---- internals -------------------------------------------------------------------------
     def _body(self, prompt: str) -> str:
