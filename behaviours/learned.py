@@ -16,13 +16,14 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 from py_trees.common import Status
-from pydantic import Field
+from pydantic import Field, field_validator
 
 from behaviours.collection import ExploreInsert, ExploreInsertConfig
 from behaviours.leaf import Leaf, LeafConfig
 from behaviours.registry import leaf
 from skills.explore import Explore
 from skills.learning.policy import Policy
+from skills.learning.policy_files import PolicyFileError, read_sidecar
 from skills.learning.q_success import QSuccessCheck
 from skills.robot import Robot, RobotState
 from skills.skill import Skill
@@ -50,9 +51,24 @@ class PolicyInsert(Explore):
         return act.astype(float), False
 
 
+def intact_policy(path: str) -> str:
+    """Config check: the policy's sidecar and weights are there and match (no torch needed),
+    so a missing or damaged policy stops the tree at load time, before any robot moves."""
+    try:
+        read_sidecar(path)
+    except PolicyFileError as err:
+        raise ValueError(str(err)) from None
+    return path
+
+
 class LearnedInsertConfig(ExploreInsertConfig):
     policy: str = Field(min_length=1, description="policies/NAME (.safetensors + .json)")
     p: float = Field(0.0, ge=0.0, le=0.0, description="no random actions at deployment")
+
+    @field_validator("policy")
+    @classmethod
+    def _intact(cls, path: str) -> str:
+        return intact_policy(path)
 
 
 @leaf("learned_insert")
@@ -83,17 +99,36 @@ class QSuccessConfig(LeafConfig):
     lambda_success: float = Field(0.93, gt=0.0)
     lambda_high: float = Field(0.8, gt=0.0)
     lambda_low: float = Field(0.6, gt=0.0)
+    policy: str | None = Field(
+        None,
+        description="policies/NAME: use the lambdas calibrated for its critics on held-out "
+        "episodes (its sidecar's q_success_calibrated) instead of the three above",
+    )
+
+    @field_validator("policy")
+    @classmethod
+    def _intact(cls, path: str | None) -> str | None:
+        return None if path is None else intact_policy(path)
 
 
 @leaf("q_success")
 class QSuccess(Leaf[QSuccessConfig]):
-    """SUCCESS when Q > lambda_success R, or Q passed lambda_high R and fell below lambda_low R."""
+    """SUCCESS when Q > lambda_success R, or Q passed lambda_high R and fell below lambda_low R.
+
+    With `policy`, the lambdas are the ones `crux train` calibrated for that policy's critics
+    (the paper's, when its sidecar has none). RUNNING until then; it never fails: the insert
+    it watches ends the attempt by timing out."""
 
     Config = QSuccessConfig
 
     def initialise(self) -> None:
         c = self.config
-        self.check = QSuccessCheck(c.reward, c.lambda_success, c.lambda_high, c.lambda_low)
+        lam = {"lambda_success": c.lambda_success, "lambda_high": c.lambda_high,
+               "lambda_low": c.lambda_low}  # fmt: skip
+        if c.policy is not None:
+            calibrated = read_sidecar(c.policy).get("q_success_calibrated") or {}
+            lam = {k: float(calibrated.get(k, v)) for k, v in lam.items()}
+        self.check = QSuccessCheck(c.reward, **lam)
 
     def update(self) -> Status:
         try:

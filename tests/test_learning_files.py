@@ -19,7 +19,7 @@ from skills.learning.checkpoint import PolicyFileError, load_policy, save_policy
 from skills.learning.config import TrainConfig
 from skills.learning.dataset import DatasetWriter, Episode
 from skills.learning.policy import Policy
-from skills.learning.q_success import QSuccessCheck, precision_recall
+from skills.learning.q_success import QSuccessCheck, calibrate, precision_recall
 from skills.learning.train import TrainJob, train
 
 
@@ -134,3 +134,34 @@ def test_q_success_rule_with_hysteresis() -> None:
     assert check.first_fire(np.array([5.0, 7.9, 5.0, 2.0])) is None  # never passed 8
     scores = precision_recall([True, True, False, False], [True, False, True, False])
     assert scores["precision"] == 0.5 and scores["recall"] == 0.5
+
+
+def test_calibration_scales_the_lambdas_to_critics_that_fall_short_of_r() -> None:
+    # under-trained critics: successes peak near 6-7 (not 9.3 = 0.93 R), failures stay <= 4
+    rng = np.random.default_rng(0)
+    ok = [(np.r_[rng.uniform(0, 3, 20), np.linspace(3, rng.uniform(6, 7), 10)], True)
+          for _ in range(12)]  # fmt: skip
+    bad = [(rng.uniform(0, 4, 40), False) for _ in range(12)]
+    paper = precision_recall(
+        [QSuccessCheck(10.0).first_fire(q) is not None for q, _ in ok + bad],
+        [True] * 12 + [False] * 12,
+    )
+    assert paper["recall"] == 0.0  # the paper's thresholds never fire on these critics
+    cal = calibrate(ok + bad, 10.0, (0.93, 0.8, 0.6))
+    assert cal["precision"] == 1.0 and cal["recall"] == 1.0
+    assert 4.0 < cal["lambda_success"] * 10.0 <= 6.0  # between the failures' and the peaks
+    assert cal["lambda_high"] / cal["lambda_success"] == pytest.approx(0.8 / 0.93)
+
+
+def test_a_damaged_policy_stops_the_tree_at_validation(tmp_path: Path) -> None:
+    agent = Agent(22, 4, TrainConfig(use_image=False))
+    weights, _ = save_policy(agent, tmp_path / "p", {})
+    args = ["validate", "trees/lego_stack.yaml", "--task", "lego_stack", "-p"]
+    good = CliRunner().invoke(app, [*args, f"policy={tmp_path / 'p'}"])
+    assert good.exit_code == 0, good.output
+    weights.write_bytes(weights.read_bytes()[:-10])  # truncated
+    bad = CliRunner().invoke(app, [*args, f"policy={tmp_path / 'p'}"])
+    assert bad.exit_code == 2
+    assert "p.safetensors: sha256 differs" in bad.output and "learned_insert.yaml:" in bad.output
+    missing = CliRunner().invoke(app, [*args, f"policy={tmp_path / 'nothing'}"])
+    assert missing.exit_code == 2 and "nothing.json: no sidecar" in missing.output

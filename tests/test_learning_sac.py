@@ -107,7 +107,7 @@ def _reach_data(n: int, gen: torch.Generator) -> Transitions:
     zeros = torch.zeros(n, dtype=torch.long)
     return Transitions(
         x, x2, None, None, a, 10.0 * done, done, torch.zeros(n, dtype=torch.bool),
-        zeros, zeros, torch.zeros(n, dtype=torch.bool),
+        zeros, zeros, torch.zeros(n, dtype=torch.bool), torch.zeros(n, 4),
     )  # fmt: skip
 
 

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+from pydantic import ValidationError
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -26,8 +27,12 @@ def train_command(
         float, typer.Option(min=0.0, help="passes of critic batches over the data")
     ] = 0.0,
     seed: Annotated[int, typer.Option(min=0)] = 0,
-    image: Annotated[bool, typer.Option(help="encode the wrist crop (CNN)")] = False,
+    image: Annotated[bool, typer.Option(help="encode the wrist crop (CNN)")] = True,
     batch_size: Annotated[int, typer.Option(min=1)] = 512,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option("--set", help="config override KEY=VALUE (skills.learning.config)"),
+    ] = None,
     resume: Annotated[bool, typer.Option(help="continue from NAME.train/resume")] = False,
 ) -> None:
     """Train SAC + REDQ + LayerNorm offline on a collected dataset; writes NAME.safetensors,
@@ -38,7 +43,21 @@ def train_command(
     if not (dataset / "data").is_dir():
         typer.echo(f"{dataset}: not a dataset directory (no data/)", err=True)
         raise typer.Exit(EXIT_INVALID)
-    config = TrainConfig(use_image=image, batch_size=batch_size)
+    overrides: dict[str, str] = {}
+    for item in set_ or []:
+        key, eq, value = item.partition("=")
+        if not eq or key not in TrainConfig.model_fields:
+            known = ", ".join(TrainConfig.model_fields)
+            typer.echo(f"--set {item}: expected KEY=VALUE with KEY one of: {known}", err=True)
+            raise typer.Exit(EXIT_INVALID)
+        overrides[key] = value
+    try:
+        config = TrainConfig.model_validate(
+            {"use_image": image, "batch_size": batch_size, **overrides}
+        )
+    except ValidationError as err:
+        typer.echo(f"--set: {err}", err=True)
+        raise typer.Exit(EXIT_INVALID) from None
     if epochs:
         n = len(load_transitions(dataset, None))
         steps = max(1, round(epochs * n / (config.batch_size * config.utd)))
@@ -57,7 +76,10 @@ def train_command(
             )
             bar.update(task, completed=step, line=line)
 
-        sidecar = train(job, resume=resume, on_progress=show)
+        def pretrain(epoch: int, loss: float) -> None:
+            bar.update(task, line=f"encoder pre-training: epoch {epoch}, loss {loss:.3f}")
+
+        sidecar = train(job, resume=resume, on_progress=show, on_pretrain=pretrain)
     qs = sidecar["q_success_held_out"]
     console.print(
         f"done: {sidecar['steps']} steps in {sidecar['train_wall_s']} s -> {job.out}.safetensors; "
@@ -65,3 +87,12 @@ def train_command(
         f"recall {qs['recall']:.2f}",
         markup=False,
     )
+    probe = sidecar["encoder"].get("held_out")
+    if probe:
+        console.print(
+            f"frozen encoder localises the goal on held-out frames to "
+            f"{', '.join(f'{v:.2f}' for v in probe['rmse_mm'])} mm (x, y, z RMSE), "
+            f"{probe['rmse_yaw_deg']:.2f} deg yaw (guessing the mean: "
+            f"{', '.join(f'{v:.2f}' for v in probe['spread_mm'])} mm)",
+            markup=False,
+        )

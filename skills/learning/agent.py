@@ -2,8 +2,10 @@
 
 Observation -> network input: the state (F/T, controller error, TCP twist, previous action:
 `STATE_KEYS`, the collection's observation keys) standardised with the dataset's statistics,
-concatenated with the encoded wrist crop. The critics own the encoder (it is trained by the TD
-loss, as in DrQ/SERL); the actor reads its features detached.
+concatenated with the encoded wrist crop. Either the encoder is pre-trained and frozen
+(`encoder_training: goal_offset`: training passes its precomputed float features instead of
+the uint8 crop) or the critics own it (`td`: trained by the TD loss, as in DrQ/SERL, with a
+Polyak target copy); the actor reads its features detached.
 """
 
 from __future__ import annotations
@@ -57,17 +59,19 @@ class Agent(nn.Module):
         self.encoder = CNNEncoder(c.image_dim) if c.use_image else None
         self.actor = Actor(dim + img, act_dim, c.hidden, (c.log_std_min, c.log_std_max))
         self.critics = StackedCritics(c.n_critics, dim + img + act_dim, c.hidden)
-        self.target_encoder = copy.deepcopy(self.encoder)
+        self.frozen_encoder = c.use_image and c.encoder_training == "goal_offset"
+        self.target_encoder = None if self.frozen_encoder else copy.deepcopy(self.encoder)
         self.target_critics = copy.deepcopy(self.critics)
         for p in self.target_parameters():
             p.requires_grad_(False)
 
     def target_parameters(self) -> list[nn.Parameter]:
-        mods = [self.target_critics] + ([self.target_encoder] if self.encoder else [])
+        mods = [self.target_critics] + ([self.target_encoder] if self.target_encoder else [])
         return [p for m in mods for p in m.parameters()]
 
     def online_critic_parameters(self) -> list[nn.Parameter]:
-        mods = [self.critics] + ([self.encoder] if self.encoder else [])
+        trained = self.encoder if self.target_encoder else None  # a frozen one is not
+        mods = [self.critics] + ([trained] if trained else [])
         return [p for m in mods for p in m.parameters()]
 
     def set_statistics(self, states: NDArray) -> None:
@@ -78,14 +82,18 @@ class Agent(nn.Module):
     def features(
         self, state: Tensor, image: Tensor | None, target: bool = False, augment: bool = False
     ) -> Tensor:
-        """Network input: standardised state (+ encoded crop, by the target encoder if asked)."""
+        """Network input: standardised state (+ encoded crop, by the target encoder if asked;
+        a float `image` is the frozen encoder's precomputed features, used as they are)."""
         x = (state - self.state_mean) / self.state_std
         if self.columns is not None:
             x = x[..., self.columns]
-        encoder = self.target_encoder if target else self.encoder
-        if encoder is None:
+        if self.encoder is None:
             return x
         assert image is not None, "this agent encodes the wrist crop: pass it"
+        if image.is_floating_point():
+            assert self.frozen_encoder, "precomputed features need a frozen encoder"
+            return torch.cat([x, image], -1)
+        encoder = self.target_encoder if target and self.target_encoder else self.encoder
         if augment:
             image = random_shift(image, self.config.shift_pad)
         return torch.cat([x, encoder(image)], -1)

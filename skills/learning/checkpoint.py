@@ -4,7 +4,6 @@ corrupted or truncated file is refused with a message that says which file and w
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import subprocess
@@ -17,24 +16,7 @@ from safetensors.torch import load_file, save_file
 
 from skills.learning.agent import Agent
 from skills.learning.config import TrainConfig
-
-FORMAT = "crux-policy-v1"
-
-
-class PolicyFileError(RuntimeError):
-    """A policy file that cannot be trusted (missing, corrupted, truncated, mismatched)."""
-
-
-def paths(stem: Path | str) -> tuple[Path, Path]:
-    """policies/NAME -> (policies/NAME.safetensors, policies/NAME.json)."""
-    s = Path(stem)
-    if s.suffix in (".safetensors", ".json"):
-        s = s.with_suffix("")
-    return s.with_suffix(".safetensors"), s.with_suffix(".json")
-
-
-def sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
+from skills.learning.policy_files import FORMAT, PolicyFileError, paths, read_sidecar, sha256
 
 
 def git_commit() -> str:
@@ -90,20 +72,8 @@ def save_policy(agent: Agent, stem: Path | str, sidecar: dict[str, Any]) -> tupl
 
 def load_policy(stem: Path | str) -> tuple[Agent, dict[str, Any]]:
     """(agent in eval mode, sidecar); PolicyFileError for anything that does not check out."""
-    weights, meta = paths(stem)
-    if not meta.is_file():
-        raise PolicyFileError(f"{meta}: no sidecar beside {weights.name}")
-    try:
-        info = json.loads(meta.read_text())
-    except json.JSONDecodeError as err:
-        raise PolicyFileError(f"{meta}: not valid JSON ({err})") from None
-    if info.get("format") != FORMAT:
-        raise PolicyFileError(f"{meta}: format {info.get('format')!r}, expected {FORMAT!r}")
-    expected = info.get("weights_sha256")  # always written; absent only in hand-made sidecars
-    if expected is not None and weights.is_file() and sha256(weights) != expected:
-        raise PolicyFileError(
-            f"{weights}: sha256 differs from the one in {meta.name} (corrupted or replaced)"
-        )
+    weights, _ = paths(stem)
+    info = read_sidecar(stem)
     tensors = load_tensors(weights)
     agent = Agent(info["state_dim"], info["act_dim"], TrainConfig(**info["config"]))
     try:

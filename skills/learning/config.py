@@ -35,6 +35,12 @@ class TrainConfig(BaseModel):
     image_px: int = Field(32, ge=8, description="the crop is resized to this before the CNN")
     image_dim: int = Field(16, gt=0, description="encoder output (the paper: 16)")
     shift_pad: int = Field(4, ge=0, description="random-shift augmentation, px at image_px")
+    encoder_training: Literal["goal_offset", "td"] = Field(
+        "goal_offset",
+        description="goal_offset: pre-trained to regress the collection's goal offset, then "
+        "frozen (skills.learning.encoder_pretrain); td: trained by the critic loss (DrQ)",
+    )
+    pretrain_epochs: int = Field(10, ge=1, description="goal_offset pre-training epochs")
     success_reward: float = Field(10.0, gt=0.0, description="R")
     lambda_success: float = Field(0.93, gt=0.0)
     lambda_high: float = Field(0.8, gt=0.0)

@@ -55,3 +55,29 @@ def precision_recall(fired: list[bool], success: list[bool]) -> dict[str, float]
         "successes": int(s.sum()),
         "fired": int(f.sum()),
     }
+
+
+def calibrate(
+    episodes: list[tuple[NDArray, bool]], reward: float, base: tuple[float, float, float]
+) -> dict[str, float]:
+    """The thresholds for these critics, from held-out episodes ((Q sequence, success) each).
+
+    Offline critics are off in scale (overestimating, or short of R after too few updates),
+    so the paper's lambdas are scaled together by the factor in [0.2, 1.5] that maximises
+    F_0.5 (precision counts double: a false success skips the rest of the insert); ties go
+    to the factor nearest 1. Returns the lambdas and the precision / recall they reach."""
+    success = [ok for _, ok in episodes]
+    best: tuple[float, float, dict[str, float]] | None = None
+    for scale in np.round(np.arange(0.2, 1.5001, 0.01), 2):
+        lam = [float(scale * b) for b in base]
+        check = QSuccessCheck(reward, *lam)
+        fired = [check.first_fire(q) is not None for q, _ in episodes]
+        pr = precision_recall(fired, success)
+        p_, r_ = pr["precision"], pr["recall"]
+        f = 1.25 * p_ * r_ / max(0.25 * p_ + r_, 1e-12)
+        key = (f, -abs(scale - 1.0))
+        if best is None or key > best[:2]:
+            names = ("lambda_success", "lambda_high", "lambda_low")
+            best = (*key, {"scale": float(scale), **dict(zip(names, lam, strict=True)), **pr})
+    assert best is not None
+    return best[2]

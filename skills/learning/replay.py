@@ -46,6 +46,7 @@ class Transitions:
     episode: Tensor  # (N,) int64
     step: Tensor  # (N,) int64
     success: Tensor  # (N,) bool: the transition's episode ended in success
+    goal_offset: Tensor  # (N, 4) TCP - goal (dx, dy, dz, dyaw) at s: a label, never observed
 
     def __len__(self) -> int:
         return int(self.action.shape[0])
@@ -89,6 +90,7 @@ def load_transitions(root: Path | str, image_px: int | None) -> Transitions:
             add("episode", np.full(t, k))
             add("step", np.arange(t))
             add("success", np.full(t, bool(t and term[-1])))
+            add("goal_offset", ep["infos"]["tcp_rel_goal"][()][:-1].astype(np.float32))
             if image_px is not None:
                 frames = to_input(torch.from_numpy(ep["observations"][IMAGE_KEY][()]), image_px)
                 add("image", frames[:-1].numpy())

@@ -3,15 +3,18 @@
 Writes beside the policy `policies/NAME.train/`: metrics.csv (one row per `log_every` steps),
 losses.png, q_over_time.png (Q(s, pi(s)) along held-out successful vs truncated episodes: the
 paper's appendix figure) and resume.safetensors (agent + optimisers + RNG + step, written
-every `checkpoint_every` steps; training continues from it when asked to resume).
+every `checkpoint_every` steps; training continues from it when asked to resume). With the
+default frozen encoder, the encoder is pre-trained first (`encoder_pretrain`; its held-out
+localisation error goes to encoder.json and the sidecar) and every frame embedded once.
 """
 
 from __future__ import annotations
 
 import csv
+import json
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +30,8 @@ from skills.learning.checkpoint import (
     save_tensors,
 )
 from skills.learning.config import TrainConfig
-from skills.learning.q_success import QSuccessCheck, precision_recall
+from skills.learning.encoder_pretrain import embed, pretrain_encoder, probe_score
+from skills.learning.q_success import QSuccessCheck, calibrate, precision_recall
 from skills.learning.replay import (
     Transitions,
     dataset_hash,
@@ -129,6 +133,13 @@ def q_check_scores(agent: Agent, held: Transitions) -> dict[str, Any]:
     return scores
 
 
+def calibrated_thresholds(agent: Agent, held: Transitions) -> dict[str, Any]:
+    """The Q-success lambdas scaled to these critics on held-out episodes (`calibrate`)."""
+    c = agent.config
+    base = (c.lambda_success, c.lambda_high, c.lambda_low)
+    return calibrate(episode_q(agent, held), c.success_reward, base)
+
+
 def plot_losses(rows: list[dict[str, float]], path: Path) -> None:
     steps = [r["step"] for r in rows]
     fig = Figure(figsize=(12, 3.2))
@@ -158,12 +169,60 @@ def plot_q_over_time(agent: Agent, held: Transitions, path: Path) -> None:
     fig.savefig(path, dpi=90)
 
 
+def frozen_features(agent: Agent, data: Transitions) -> Transitions:
+    """`data` with both frame columns replaced by the frozen encoder's features."""
+    assert agent.encoder is not None and data.image is not None and data.next_image is not None
+    encoder = agent.encoder
+    return replace(
+        data, image=embed(encoder, data.image), next_image=embed(encoder, data.next_image)
+    )
+
+
+def prepare_encoder(
+    agent: Agent,
+    train_data: Transitions,
+    held: Transitions,
+    job: TrainJob,
+    gen: torch.Generator,
+    resumed: bool,
+    on_epoch: Callable[[int, float], None] | None,
+) -> tuple[Transitions, Transitions, dict[str, Any]]:
+    """Pre-train and freeze the encoder (unless resumed: it is in the checkpoint), score it on
+    the held-out episodes, and embed every frame of both splits."""
+    assert agent.encoder is not None and train_data.image is not None and held.image is not None
+    record = job.workdir / "encoder.json"
+    if resumed and record.is_file():
+        info = json.loads(record.read_text())
+        for p in agent.encoder.parameters():
+            p.requires_grad_(False)
+    else:
+        t0 = time.monotonic()
+        c = agent.config
+        probe = pretrain_encoder(
+            agent.encoder, train_data.image, train_data.goal_offset, c.pretrain_epochs,
+            c.shift_pad, gen, on_epoch=on_epoch,
+        )  # fmt: skip
+        score = probe_score(agent.encoder, probe, held.image, held.goal_offset)
+        info = {
+            "training": "goal_offset",
+            "epochs": c.pretrain_epochs,
+            "frames": len(train_data),
+            "held_out_frames": len(held),
+            "held_out": score.as_dict(),
+            "wall_s": round(time.monotonic() - t0, 1),
+        }
+        record.write_text(json.dumps(info, indent=1))
+    return frozen_features(agent, train_data), frozen_features(agent, held), info
+
+
 def train(
     job: TrainJob,
     resume: bool = False,
     on_progress: Callable[[int, dict[str, float]], None] | None = None,
+    on_pretrain: Callable[[int, float], None] | None = None,
 ) -> dict[str, Any]:
-    """Run the job to `job.steps` steps; returns the sidecar written beside the policy."""
+    """Run the job to `job.steps` steps; returns the sidecar written beside the policy.
+    `on_pretrain(epoch, loss)` reports the encoder's pre-training, `on_progress` the steps."""
     torch.set_num_threads(job.threads)
     started = time.monotonic()
     c = job.config
@@ -178,10 +237,16 @@ def train(
     resume_file = job.workdir / "resume.safetensors"
     metrics_file = job.workdir / "metrics.csv"
     step = 0
-    if resume and resume_file.is_file():
+    resumed = resume and resume_file.is_file()
+    if resumed:
         step = _load_resume(agent, opt, gen, resume_file)
     elif metrics_file.exists():
         metrics_file.unlink()
+    encoder_info: dict[str, Any] = {"training": c.encoder_training if c.use_image else "none"}
+    if agent.frozen_encoder:
+        train_data, held, encoder_info = prepare_encoder(
+            agent, train_data, held, job, gen, resumed, on_pretrain
+        )
     fields = ["step", "critic_loss", "q_mean", "actor_loss", "entropy", "wall_s"]
     t0 = time.monotonic()
     with open(metrics_file, "a", newline="") as fh:
@@ -219,7 +284,9 @@ def train(
         "critic_updates": step * c.utd,
         "train_wall_s": round(time.monotonic() - started, 1),
         "final_metrics": rows[-1] if rows else {},
+        "encoder": encoder_info,
         "q_success_held_out": q_check_scores(agent, held),
+        "q_success_calibrated": calibrated_thresholds(agent, held),
     }
     save_policy(agent, job.out, sidecar)
     return sidecar

@@ -33,4 +33,4 @@ root:
                 force_threshold: "${task.critical_segment.force_threshold}"
                 insert_force: "${task.critical_segment.insert_force}"
                 max_steps: 150
-            - q_success: {name: q_check, held: "${params.held}"}
+            - q_success: {name: q_check, held: "${params.held}", policy: "${params.policy}"}
