@@ -31,7 +31,7 @@ demonstration:  # `crux demo record fan_cover` writes demo/ (waypoints.yaml amon
 critical_segment:
   safe_sphere: {centre: [0.0, 0.0, 0.03], radius: 0.02}  # base frame: 20 mm base, 8 mm studs
   success_epsilon: 0.0005
-  seat_travel: 0.005  # snaps: from the hook ramps (6 mm proud) down to the base
+  seat_travel: 0.002  # down since contact: stud tops to the hook ramps (2 mm) or the snap (6 mm)
   force_threshold: 3.0
   max_force: 60.0  # the hooks snap at ~21 N
   insert_force: 30.0
