@@ -1,15 +1,18 @@
-# The paper's MuJoCo ablation of the exploration rate (PAPER.md): trained-policy success vs
-# the probability p of a random action in pi_explore, 3 seeds, 1000 rollouts each. The paper
-# finds low success for p <= 0.3 and for p = 1, high for 0.6 <= p <= 0.85.
+# The paper's MuJoCo ablation of the exploration rate (PAPER.md, paper.tex "Data Collection
+# Ablations"): trained-policy success vs the probability p of a random action in pi_explore,
+# 3 seeds, results on 1000 policy rollouts. The paper finds low success for p <= 0.3 and for
+# p = 1, high for 0.6 <= p <= 0.85.
 # Run: MUJOCO_GL=egl crux sweep sweeps/exploration_rate.yaml --workers 2   (or --ray ADDRESS)
 sweep: exploration_rate
 description: >-
   Eval success of the learned insert vs the collection's random-action probability p
-  (Lego, 1000 collected episodes per cell, 3 seeds).
+  (Lego, 500 collected episodes per cell, 3 seeds, 1000 trials each).
 task: lego_stack
 collect:
   tree: trees/lego_stack_collect.yaml
-  episodes: 1000
+  # The paper does not give this ablation's dataset size: its real collections held
+  # 300-500 episodes and 400 rollouts reached 90 % at 6 mm in sim (pose_uncertainty.yaml).
+  episodes: 500
 train:
   # The shipped policy's recipe (policies/README.md): 2400 steps = 12 000 critic updates at
   # batch 512, state only (F/T, controller error, TCP twist, previous action). The paper's
@@ -19,7 +22,7 @@ train:
   sensing: ft
 eval:
   tree: trees/lego_stack.yaml
-  trials: 100
+  trials: 1000  # the paper: 3 seeds, results on 1000 policy rollouts
   # The paper quotes pose uncertainty in mm only. 6 deg of rotation noise on top makes a
   # third of our picks fail before the insert (bench/RESULTS.md, issue 6), which would
   # measure the pick, not the policy: 2 deg here.

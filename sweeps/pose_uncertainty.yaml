@@ -1,6 +1,6 @@
 # The paper's MuJoCo ablation of pose uncertainty (PAPER.md): how many collected rollouts the
 # learned insert needs to reach 90 % success at 6 mm and at 12 mm of pose-estimation error
-# (the paper: 400 and 700; our goal is fewer). 3 seeds.
+# (the paper: 400 and 700; our goal is fewer). 3 seeds, 1000 policy rollouts per cell.
 # Datasets along the episodes axis grow from the next smaller one (crux/sweep/grid.py), so
 # a seed collects 1000 episodes in all; the noise axis shares datasets and policies.
 # Run: MUJOCO_GL=egl crux sweep sweeps/pose_uncertainty.yaml --workers 2   (or --ray ADDRESS)
@@ -18,7 +18,7 @@ train:
   sensing: ft
 eval:
   tree: trees/lego_stack.yaml
-  trials: 100
+  trials: 1000  # the paper: 3 seeds, results on 1000 policy rollouts
   noise_deg: 2  # see exploration_rate.yaml
 grid:
   noise_mm: [6, 12]

@@ -1,5 +1,5 @@
 # The paper's MuJoCo sensing ablation (PAPER.md): wrist F/T only, wrist camera only, both
-# (the paper: both reach 100 % in simulation). 3 seeds, 1000 rollouts each.
+# (the paper: both reach 100 % in simulation). 3 seeds, results on 1000 policy rollouts.
 # ft: the state alone (F/T, controller error, TCP twist, previous action); camera: the wrist
 # crop through the CNN plus the state without F/T (the controller error and twist stay: they
 # are proprioception, not force sensing, though under impedance control the error carries
@@ -8,17 +8,19 @@
 sweep: sensing
 description: >-
   Eval success of the learned insert by what it senses: F/T, camera, both (Lego, p = 0.8,
-  1000 collected episodes, 3 seeds).
+  500 collected episodes, 3 seeds, 1000 trials each).
 task: lego_stack
 collect:
   tree: trees/lego_stack_collect.yaml
-  episodes: 1000
+  # The paper does not give this ablation's dataset size: its real collections held
+  # 300-500 episodes and 400 rollouts reached 90 % at 6 mm in sim (pose_uncertainty.yaml).
+  episodes: 500
   p: 0.8
 train:
   steps: 2400
 eval:
   tree: trees/lego_stack.yaml
-  trials: 100
+  trials: 1000  # the paper: 3 seeds, results on 1000 policy rollouts
   noise_mm: 6
   noise_deg: 2  # see exploration_rate.yaml
 grid:

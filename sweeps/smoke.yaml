@@ -4,11 +4,11 @@
 # stops at 600 ticks, before a slow learned insert could finish).
 # Run: MUJOCO_GL=egl crux sweep sweeps/smoke.yaml
 sweep: smoke
-description: Two cells at toy sizes (3 episodes, 20 training steps at batch 64, 1 trial).
+description: Two cells at toy sizes (2 episodes, 20 training steps at batch 64, 1 trial).
 task: lego_stack
 collect:
   tree: trees/lego_stack_collect.yaml
-  episodes: 3
+  episodes: 2
 train:
   steps: 20
   sensing: ft

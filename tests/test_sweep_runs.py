@@ -117,9 +117,9 @@ def test_a_killed_sweep_resumes_and_skips_the_finished_cell(interrupted: Interru
         assert (Path(plan.jobs[key].out) / DONE).read_bytes() == before
     collect = result.outcomes[second.jobs["collect"]].record
     assert collect is not None and collect["metrics"]["resumed"]
-    assert 1 <= interrupted.kept < 3  # killed mid-collection: the committed episodes stayed
-    assert collect["metrics"]["episodes_this_run"] == 3 - interrupted.kept
-    assert collect["metrics"]["episodes"] == 3
+    assert interrupted.kept == 1  # killed mid-collection: the committed episodes stayed
+    assert collect["metrics"]["episodes_this_run"] == 2 - interrupted.kept
+    assert collect["metrics"]["episodes"] == 2
     assert not list(interrupted.out.glob("*/*.tmp"))
     lines = (interrupted.out / "results.csv").read_text().splitlines()
     assert lines[0].startswith("cell,p,collect_episodes") and len(lines) == 3

@@ -124,7 +124,8 @@ def test_the_paper_ablations_are_specified_at_the_paper_sizes() -> None:
     assert sensing.grid.sensing == ["ft", "camera", "both"]
     for spec in (exploration, pose, sensing):
         assert spec.grid.seed == [0, 1, 2] and spec.task == "lego_stack"
-    assert exploration.collect.episodes == sensing.collect.episodes == 1000
+        assert spec.eval.trials == 1000  # "results on 1000 policy rollouts"
+    assert exploration.collect.episodes == sensing.collect.episodes == 500
 
 
 def test_dry_run_prints_the_plan_and_an_estimate(tmp_path: Path) -> None:
@@ -141,9 +142,9 @@ def test_dry_run_prints_the_plan_and_an_estimate(tmp_path: Path) -> None:
     assert result.exit_code == 0, result.output
     assert "smoke: 2 cells, 6 stage jobs (6 to run)" in result.output
     assert "p=0.6: to run: collect, train, eval" in result.output
-    assert "units: 6 episodes, 40 steps, 2 trials" in result.output
-    assert "total 52 s on one worker" in result.output  # 6 x 2 s + 40 x 0.5 s + 2 x 10 s
-    assert "collect: 6 episodes x 2.0 s" in result.output
+    assert "units: 4 episodes, 40 steps, 2 trials" in result.output
+    assert "total 48 s on one worker" in result.output  # 4 x 2 s + 40 x 0.5 s + 2 x 10 s
+    assert "collect: 4 episodes x 2.0 s" in result.output
     assert not (out / "collect").exists()  # nothing ran
 
 

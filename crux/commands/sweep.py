@@ -91,13 +91,16 @@ def sweep_command(
             for line in _estimate(plan, estimate_from, workers):
                 console.print(line, markup=False)
         return
-    if not os.environ.get("MUJOCO_GL") and not os.environ.get("DISPLAY"):
+    if not todo:
+        console.print(f"nothing to run: every stage is done in {plan.out}", markup=False)
+    elif not os.environ.get("MUJOCO_GL") and not os.environ.get("DISPLAY"):
         typer.echo("no display: set MUJOCO_GL=egl (headless rendering) before running", err=True)
         raise typer.Exit(EXIT_INVALID)
     try:
         with Progress(
             TextColumn("sweep"), BarColumn(), MofNCompleteColumn(),
             TextColumn("{task.fields[line]}"), TimeElapsedColumn(), console=console,
+            disable=not todo,
         ) as bar:  # fmt: skip
             task = bar.add_task("sweep", total=len(todo), line="")
 

@@ -25,6 +25,9 @@ from crux.sweep.grid import STAGES, Plan
 from crux.sweep.runners import Outcome
 
 TARGET = 0.9  # the pose-uncertainty ablation: rollouts needed for 90 % success
+# The paper's MuJoCo findings (PAPER.md), drawn on the plots for comparison.
+PAPER_HIGH_P = (0.6, 0.85)  # high trained-policy success for p in this range
+PAPER_ROLLOUTS_90 = {6.0: 400, 12.0: 700}  # pose uncertainty mm -> rollouts for 90 %
 UNIT = {"collect": "episodes", "train": "steps", "eval": "trials"}
 
 
@@ -129,6 +132,11 @@ def _line_plot(merged: list[dict[str, Any]], x: str, axes: list[str], path: Path
         ax.errorbar(xs, mean, yerr=err, marker="o", capsize=3, label=name)
     if target:
         ax.axhline(TARGET, color="k", ls="--", lw=0.8, label="90 %")
+        for mm, n in PAPER_ROLLOUTS_90.items():
+            ax.axvline(n, color="grey", ls=":", lw=1)
+            ax.annotate(f"paper {mm:g} mm", (n, 0.02), rotation=90, fontsize=7, color="grey")
+    if x == "p":
+        ax.axvspan(*PAPER_HIGH_P, color="tab:green", alpha=0.1, label="paper: high success")
     ax.set_xlabel(xlabel)
     ax.set_ylabel("eval success rate (mean over seeds, min-max)")
     ax.set_ylim(-0.05, 1.05)
@@ -230,7 +238,7 @@ def write(plan: Plan, outcomes: dict[str, Outcome], wall_s: float) -> dict[str, 
     if needed:
         doc += ["## Rollouts needed for 90 % success", "", _md(needed)]
     doc += ["## Plots", ""] + [f"![{p.stem}](plots/{p.name})" for p in made]
-    doc += ["", "## Timing (this run's stages; skipped ones not counted)", "", _md(
+    doc += ["", "## Timing (each stage as recorded when it ran)", "", _md(
         [{"stage": k, **v} for k, v in times["stages"].items()])]  # fmt: skip
     _write(out / "results.md", "\n".join(doc) + "\n")
     return {"csv": out / "results.csv", "md": out / "results.md", "timing": out / "timing.json"}
