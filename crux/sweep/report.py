@@ -16,6 +16,7 @@ import json
 import os
 from collections import defaultdict
 from collections.abc import Iterable
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -222,6 +223,20 @@ def _write(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
+def _invocations(out: Path, outcomes: dict[str, Outcome], wall_s: float) -> list[dict]:
+    """Every invocation that ran something, this one appended: a resumed sweep's wall-clock
+    is their sum."""
+    try:
+        earlier = json.loads((out / "timing.json").read_text()).get("invocations", [])
+    except (OSError, json.JSONDecodeError):
+        earlier = []
+    ran = sum(1 for o in outcomes.values() if o.record is None or not o.record.get("skipped"))
+    if ran:
+        stamp = datetime.now(UTC).isoformat(timespec="seconds")
+        earlier.append({"finished": stamp, "wall_s": round(wall_s, 2), "jobs_run": ran})
+    return earlier
+
+
 def write(plan: Plan, outcomes: dict[str, Outcome], wall_s: float) -> dict[str, Path]:
     """results.csv, results.md, timing.json and plots/ in the sweep folder."""
     out = plan.out
@@ -229,7 +244,8 @@ def write(plan: Plan, outcomes: dict[str, Outcome], wall_s: float) -> dict[str, 
     merged = groups(plan, table)
     needed = rollouts_needed(plan, merged)
     made = plots(plan, merged, out / "plots")
-    times = {"stages": timing(plan, outcomes), "sweep_wall_s": round(wall_s, 2)}
+    times = {"stages": timing(plan, outcomes), "invocations": _invocations(out, outcomes, wall_s)}
+    times["sweep_wall_s"] = round(sum(i["wall_s"] for i in times["invocations"]), 2)
     _write(out / "results.csv", _csv(table))
     _write(out / "timing.json", json.dumps(times, indent=1) + "\n")
     doc = [f"# Sweep {plan.spec.sweep}", "", plan.spec.description, "",
@@ -238,7 +254,10 @@ def write(plan: Plan, outcomes: dict[str, Outcome], wall_s: float) -> dict[str, 
     if needed:
         doc += ["## Rollouts needed for 90 % success", "", _md(needed)]
     doc += ["## Plots", ""] + [f"![{p.stem}](plots/{p.name})" for p in made]
-    doc += ["", "## Timing (each stage as recorded when it ran)", "", _md(
+    runs = times["invocations"]
+    doc += ["", "## Timing (each stage as recorded when it ran)", "",
+            f"Sweep wall-clock: {times['sweep_wall_s']} s over {len(runs)} invocation(s) "
+            "that ran stages.", "", _md(
         [{"stage": k, **v} for k, v in times["stages"].items()])]  # fmt: skip
     _write(out / "results.md", "\n".join(doc) + "\n")
     return {"csv": out / "results.csv", "md": out / "results.md", "timing": out / "timing.json"}
