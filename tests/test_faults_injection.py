@@ -130,9 +130,11 @@ def test_perception_dropouts_drop_the_mask_or_reject_the_estimate(
     mask = Mask.from_bool(np.ones((4, 4), dtype=bool), 1.0, "red lego brick")
     try:
         if mode == "no_mask":
+            assert faulty.estimate(frame, mask, None).accepted  # estimates are not its target
             assert faulty.segment(frame.rgb, "red lego brick") == []
             assert faulty.segment(frame.rgb, "red lego brick") != []  # count 1: once only
         else:
+            assert faulty.segment(frame.rgb, "red lego brick") != []  # masks are not its target
             first, second = (faulty.estimate(frame, mask, None) for _ in range(2))
             assert not first.accepted and first.score == 0.0
             assert second.accepted

@@ -41,14 +41,10 @@ class FaultyPerception:
         self._rng = np.random.default_rng(seed)
         self._hits = [0] * len(self.faults)
 
-    def _hit(self, kinds: tuple[type, ...]) -> PerceptionFault | None:
-        """The first fault of these kinds that hits this call (each is drawn once per call)."""
+    def _hit(self, applies: Callable[[PerceptionFault], bool]) -> PerceptionFault | None:
+        """The first fault that applies to this call and hits it (each drawn once per call)."""
         for i, f in enumerate(self.faults):
-            if (
-                isinstance(f, kinds)
-                and self._hits[i] < f.count
-                and self._rng.random() < f.probability
-            ):
+            if applies(f) and self._hits[i] < f.count and self._rng.random() < f.probability:
                 self._hits[i] += 1
                 return f
         return None
@@ -56,8 +52,8 @@ class FaultyPerception:
     def segment(self, rgb: NDArray[np.uint8], prompt: str) -> list[Mask]:
         if not rgb.any():
             return []  # an empty frame shows nothing
-        f = self._hit((PerceptionDropout,))
-        if isinstance(f, PerceptionDropout) and f.mode == "no_mask":
+        f = self._hit(lambda f: isinstance(f, PerceptionDropout) and f.mode == "no_mask")
+        if f is not None:
             self.log(f.type, f"no mask for '{prompt}'")
             return []
         return self.segmenter.segment(rgb, prompt)
@@ -70,8 +66,13 @@ class FaultyPerception:
         prior: Pose | None = None,
     ) -> PoseEstimate:
         est = self.estimator.estimate(frame, mask, mesh, prior)
-        f = self._hit((PerceptionDropout, PerceptionOutlier))
-        if isinstance(f, PerceptionDropout) and f.mode == "rejected":
+        f = self._hit(
+            lambda f: (
+                isinstance(f, PerceptionOutlier)
+                or (isinstance(f, PerceptionDropout) and f.mode == "rejected")
+            )
+        )
+        if isinstance(f, PerceptionDropout):
             self.log(f.type, f"estimate of '{mask.label}' rejected")
             return PoseEstimate(
                 est.pose, 0.0, est.iou, est.residual, est.elapsed, False, "injected dropout"
