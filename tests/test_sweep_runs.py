@@ -38,6 +38,8 @@ def _free_port() -> int:
 @pytest.fixture(scope="module")
 def ray_address() -> Iterator[str]:
     """A one-node Ray cluster of 2 CPUs in a private temp dir, for this module only."""
+    if not (BIN / "ray").is_file():
+        pytest.fail("ray is not installed in this environment: pip install -e '.[ray]'")
     temp = tempfile.mkdtemp(prefix="ray", dir="/tmp")  # short: Ray's socket paths have a limit
     port = _free_port()
     names = ("ray-client-server-port", "dashboard-agent-listen-port", "metrics-export-port")
