@@ -44,26 +44,26 @@ def ray_address() -> Iterator[str]:
     port = _free_port()
     names = ("ray-client-server-port", "dashboard-agent-listen-port", "metrics-export-port")
     ports = [f"--{name}={_free_port()}" for name in names]
-    proc = subprocess.Popen(
-        [str(BIN / "ray"), "start", "--head", "--block", "--node-ip-address=127.0.0.1",
-         f"--port={port}", "--num-cpus=2", "--include-dashboard=false",
-         "--disable-usage-stats", "--object-store-memory=100000000", f"--temp-dir={temp}",
-         *ports],
-        env=ENV, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-        text=True,
-    )  # fmt: skip
+    log = Path(temp) / "head.log"  # a file, not a pipe: nobody reads it after start-up
+    with open(log, "w") as fh:
+        proc = subprocess.Popen(
+            [str(BIN / "ray"), "start", "--head", "--block", "--node-ip-address=127.0.0.1",
+             f"--port={port}", "--num-cpus=2", "--include-dashboard=false",
+             "--disable-usage-stats", "--object-store-memory=100000000", f"--temp-dir={temp}",
+             *ports],
+            env=ENV, start_new_session=True, stdout=fh, stderr=subprocess.STDOUT,
+        )  # fmt: skip
     try:
-        assert proc.stdout is not None
-        for line in proc.stdout:  # blocks until the head reports it is up (or dies)
-            if "Ray runtime started" in line:
-                break
-        else:
-            pytest.fail(f"ray start --head exited with {proc.wait()}")
+        deadline = time.monotonic() + 120
+        while "Ray runtime started" not in log.read_text():
+            assert proc.poll() is None, f"ray start --head exited:\n{log.read_text()[-2000:]}"
+            assert time.monotonic() < deadline, "the Ray head did not start in 120 s"
+            time.sleep(0.2)
         yield f"127.0.0.1:{port}"
     finally:
         os.killpg(proc.pid, signal.SIGKILL)  # the head, raylet, GCS and workers: our session
         proc.wait()
-        subprocess.run(["rm", "-rf", temp], check=False)
+        shutil.rmtree(temp, ignore_errors=True)
 
 
 @dataclass
