@@ -56,7 +56,8 @@ def _estimate(plan: Plan, timings: Path, workers: int) -> list[str]:
 def sweep_command(
     spec: Annotated[Path, typer.Argument(help="sweep spec, e.g. sweeps/smoke.yaml")],
     out: Annotated[
-        Path | None, typer.Option(help="sweep folder [default: runs/sweep-<name>]")
+        Path | None,
+        typer.Option(help="sweep folder (default: runs/sweep-NAME, so a rerun resumes)"),
     ] = None,
     workers: Annotated[int, typer.Option(min=1, max=256, help="jobs in flight")] = 1,
     ray: Annotated[
