@@ -1,5 +1,6 @@
-"""Sweep specs and plans, without running a stage: located validation errors, the grid's
-cells and shared stage jobs, the shipped specs' sizes, and `crux sweep --dry-run`.
+"""Sweep specs, plans and reports, without running a stage: located validation errors, the
+grid's cells and shared stage jobs, the shipped specs' sizes, `crux sweep --dry-run`, and the
+report from done records as the stages write them (rollouts for 90 %, which plots exist).
 
 Expected positions come from the YAML text (`at`), never from the validator's output."""
 
@@ -7,14 +8,18 @@ from __future__ import annotations
 
 import json
 import textwrap
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import pytest
 from typer.testing import CliRunner
 
 from crux.cli import app
 from crux.problems import Problem, TreeInvalid
-from crux.sweep.grid import plan
+from crux.sweep.grid import Plan, plan
+from crux.sweep.report import groups, rollouts_needed, rows, write
+from crux.sweep.runners import Outcome
 from crux.sweep.spec import load_sweep
 
 GOOD = textwrap.dedent(
@@ -153,3 +158,60 @@ def test_an_invalid_spec_exits_2_with_its_problems(tmp_path: Path) -> None:
     result = CliRunner().invoke(app, ["sweep", str(tmp_path / "s.yaml"), "--dry-run"])
     assert result.exit_code == 2
     assert f"s.yaml:{at(GOOD, 'sweep')[0]}:" in result.output
+
+
+def _outcomes(p: Plan, success: Callable[[dict[str, Any]], float]) -> dict[str, Outcome]:
+    """Done records as the stages write them, with eval success given per cell."""
+    out: dict[str, Outcome] = {}
+    for cell in p.cells:
+        for kind, key in cell.jobs.items():
+            job = p.jobs[key]
+            metrics: dict[str, Any] = {"episodes": job.inputs.get("episodes"),
+                                       "episodes_this_run": job.units}  # fmt: skip
+            if kind == "eval":
+                metrics.update(success_rate=success(cell.values), trials=2, success_ci95=[0, 1])
+            out[key] = Outcome(job, {"metrics": metrics, "wall_s": 2.0, "skipped": False})
+    return out
+
+
+def test_the_report_finds_the_rollouts_for_90_percent_and_plots_its_axes(tmp_path: Path) -> None:
+    text = GOOD.replace("  noise_mm: [2, 6]", "  noise_mm: [6, 12]\n  episodes: [100, 200]")
+    (tmp_path / "s.yaml").write_text(text)
+    p = plan(load_sweep(tmp_path / "s.yaml"), tmp_path / "out")
+    table = {  # (noise, episodes) -> success of seeds 0 and 1
+        (6.0, 100): (0.5, 0.7), (6.0, 200): (0.9, 0.95), (12.0, 100): (0.1, 0.2),
+        (12.0, 200): (0.85, 0.97),
+    }  # fmt: skip
+    outcomes = _outcomes(p, lambda v: table[(v["noise_mm"], v["episodes"])][v["seed"]])
+    files = write(p, outcomes, 3.0)
+    needed = rollouts_needed(p, groups(p, rows(p, outcomes)))
+    # 6 mm: mean 0.925 at 200; 12 mm: mean 0.91 at 200 (0.85 alone would not count)
+    assert needed == [{"noise_mm": 6.0, "episodes_for_90": 200},
+                      {"noise_mm": 12.0, "episodes_for_90": 200}]  # fmt: skip
+    table[(12.0, 200)] = (0.85, 0.9)  # mean 0.875: 12 mm never reaches 90 %
+    lower = _outcomes(p, lambda v: table[(v["noise_mm"], v["episodes"])][v["seed"]])
+    needed = rollouts_needed(p, groups(p, rows(p, lower)))
+    assert needed[1] == {"noise_mm": 12.0, "episodes_for_90": None}
+    made = sorted(f.name for f in (tmp_path / "out" / "plots").iterdir())
+    assert made == ["success_by_cell.png", "success_vs_rollouts.png"]
+    csv_lines = files["csv"].read_text().splitlines()
+    assert len(csv_lines) == 1 + 8 and csv_lines[1].startswith("seed=0 episodes=100 noise_mm=6,")
+    assert "## Rollouts needed for 90 % success" in files["md"].read_text()
+    timing = json.loads(files["timing"].read_text())
+    assert timing["stages"]["collect"]["units"] == 100 + 100 + 100 + 100  # grown: 100 new each
+    assert timing["sweep_wall_s"] == 3.0
+
+
+def test_a_sensing_sweep_gets_its_bars(tmp_path: Path) -> None:
+    text = GOOD.replace("  noise_mm: [2, 6]", "  sensing: [ft, camera, both]")
+    (tmp_path / "s.yaml").write_text(text)
+    p = plan(load_sweep(tmp_path / "s.yaml"), tmp_path / "out")
+    kinds = [j.kind for j in p.jobs.values()]
+    assert kinds.count("collect") == 2 and kinds.count("train") == 6  # one dataset per seed
+    camera = next(
+        j for j in p.jobs.values() if j.kind == "train" and j.inputs["sensing"] == "camera"
+    )
+    assert camera.inputs["config"]["use_image"] is True
+    assert camera.inputs["config"]["observations"] == ["ctrl_error", "ee_velocity", "prev_action"]
+    write(p, _outcomes(p, lambda v: {"ft": 0.5, "camera": 0.4, "both": 1.0}[v["sensing"]]), 1.0)
+    assert (tmp_path / "out" / "plots" / "sensing.png").stat().st_size > 1000
