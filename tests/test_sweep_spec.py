@@ -19,6 +19,7 @@ from crux.cli import app
 from crux.problems import Problem, TreeInvalid
 from crux.sweep.grid import Plan, plan
 from crux.sweep.report import groups, rollouts_needed, rows, write
+from crux.sweep.run import locked
 from crux.sweep.runners import Outcome
 from crux.sweep.spec import load_sweep
 
@@ -215,3 +216,14 @@ def test_a_sensing_sweep_gets_its_bars(tmp_path: Path) -> None:
     assert camera.inputs["config"]["observations"] == ["ctrl_error", "ee_velocity", "prev_action"]
     write(p, _outcomes(p, lambda v: {"ft": 0.5, "camera": 0.4, "both": 1.0}[v["sensing"]]), 1.0)
     assert (tmp_path / "out" / "plots" / "sensing.png").stat().st_size > 1000
+
+
+def test_a_folder_another_sweep_holds_is_refused(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    with locked(out):  # as a running `crux sweep` holds it
+        result = CliRunner().invoke(
+            app, ["sweep", "sweeps/smoke.yaml", "--out", str(out)], env={"MUJOCO_GL": "egl"}
+        )
+    assert result.exit_code == 2
+    assert "another crux sweep is running on this folder" in result.output
+    assert not (out / "collect").exists()
