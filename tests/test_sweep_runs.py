@@ -84,27 +84,29 @@ def interrupted(tmp_path_factory: pytest.TempPathFactory) -> Interrupted:
     """`crux sweep` (one worker: in its process) SIGKILLed while collecting the second cell,
     then run again with two spawned local workers."""
     out = tmp_path_factory.mktemp("local") / "sweep"
-    plan = prepare(SMOKE, out)
-    first, second = plan.cells
-    first_eval = plan.jobs[first.jobs["eval"]]
-    second_collect = plan.jobs[second.jobs["collect"]]
     proc = subprocess.Popen(
         [str(BIN / "crux"), "sweep", str(SMOKE), "--out", str(out)],
         env=ENV, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )  # fmt: skip
     deadline = time.monotonic() + 100
-    tmp = Path(second_collect.out + ".tmp")
-    while not (done_record(first_eval.out, first_eval.key) and tmp.is_dir() and _shards(tmp)):
+    # Watched by what is on disk (not by keys computed here), then checked against the plan.
+    while not (list(out.glob("eval/*/done.json")) and
+               [t for t in out.glob("collect/*.tmp") if _shards(t)]):  # fmt: skip
         assert proc.poll() is None, "the sweep ended before it could be interrupted"
         assert time.monotonic() < deadline, "the first cell did not finish in time"
-        time.sleep(0.1)
+        time.sleep(0.05)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
+    plan = prepare(SMOKE, out)
+    first, second = plan.cells
+    second_collect = plan.jobs[second.jobs["collect"]]
+    tmp = Path(second_collect.out + ".tmp")
+    assert tmp.is_dir(), "the spec's trees or task changed while the sweep ran: rerun"
     kept = _shards(tmp)
     assert done_record(second_collect.out, second_collect.key) is None
     finished = {k: (Path(plan.jobs[k].out) / DONE).read_bytes() for k in first.jobs.values()}
     seen: list[Outcome] = []
-    result = run_sweep(prepare(SMOKE, out), workers=2, on_outcome=seen.append)
+    result = run_sweep(plan, workers=2, on_outcome=seen.append)
     return Interrupted(out, kept, finished, seen, result)
 
 
