@@ -10,6 +10,7 @@ description: >-
 task: lego_stack
 collect:
   tree: trees/lego_stack_collect.yaml
+  noise_param: estimate_error  # collect under the eval's xy error (a disc of that radius)
   # The paper does not give this ablation's dataset size: its real collections held
   # 300-500 episodes and 400 rollouts reached 90 % at 6 mm in sim (pose_uncertainty.yaml).
   episodes: 500
@@ -27,6 +28,7 @@ eval:
   # third of our picks fail before the insert (bench/RESULTS.md, issue 6), which would
   # measure the pick, not the policy: 2 deg here.
   noise_mm: 6
+  noise_dist: uniform  # per axis within +-noise: a bounded uncertainty, as the collection's disc
   noise_deg: 2
 grid:
   p: [0.0, 0.3, 0.6, 0.8, 1.0]

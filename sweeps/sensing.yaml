@@ -12,6 +12,7 @@ description: >-
 task: lego_stack
 collect:
   tree: trees/lego_stack_collect.yaml
+  noise_param: estimate_error  # collect under the eval's xy error (a disc of that radius)
   # The paper does not give this ablation's dataset size: its real collections held
   # 300-500 episodes and 400 rollouts reached 90 % at 6 mm in sim (pose_uncertainty.yaml).
   episodes: 500
@@ -22,6 +23,7 @@ eval:
   tree: trees/lego_stack.yaml
   trials: 1000  # the paper: 3 seeds, results on 1000 policy rollouts
   noise_mm: 6
+  noise_dist: uniform  # per axis within +-noise: a bounded uncertainty, as the collection's disc
   noise_deg: 2  # see exploration_rate.yaml
 grid:
   sensing: [ft, camera, both]

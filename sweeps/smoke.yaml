@@ -8,6 +8,7 @@ description: Two cells at toy sizes (2 episodes, 20 training steps at batch 64, 
 task: lego_stack
 collect:
   tree: trees/lego_stack_collect.yaml
+  noise_param: estimate_error  # collect under the eval's xy error (a disc of that radius)
   episodes: 2
 train:
   steps: 20

@@ -65,12 +65,14 @@ def test_structural_errors_are_located_with_suggestions(tmp_path: Path) -> None:
 def test_what_the_stages_would_refuse_is_found_before_any_job(tmp_path: Path) -> None:
     text = GOOD.replace("trees/lego_stack.yaml", "trees/no_such_tree.yaml")
     text = text.replace("train: {steps: 10}", "train: {steps: 10, config: {batchsize: 8}}")
-    text = text.replace("episodes: 5}", "episodes: 5, params: {q: 1}}")
+    text = text.replace("episodes: 5}", "episodes: 5, params: {q: 1}, noise_param: estimate_error}")
+    text = text.replace("noise_mm: [2, 6]", "noise_mm: [2, 20]")  # the tree allows 15 mm at most
     found = problems(tmp_path, text)
     messages = "\n".join(str(p) for p in found)
     assert f"s.yaml:{at(text, 'tree: trees/no')[0]}:" in messages and "no tree file" in messages
     assert f"s.yaml:{at(text, 'batchsize')[0]}:" in messages and "Extra inputs" in messages
     assert "lego_stack_collect.yaml" in messages and "'q'" in messages  # the tree's own check
+    assert "0.015" in messages  # 20 mm of estimate error, refused by the collection tree
 
 
 def test_tags_never_construct_anything(tmp_path: Path) -> None:
@@ -100,6 +102,13 @@ def test_cells_share_the_stages_their_inputs_share(tmp_path: Path) -> None:
     assert {p.jobs[c.jobs["eval"]].inputs["seed"] for c in p.cells} == {0}  # paired trials
     again = plan(load_sweep(tmp_path / "s.yaml"), tmp_path / "elsewhere")
     assert list(again.jobs) == list(p.jobs)  # keys do not depend on the folder
+    told = GOOD.replace("episodes: 5}", "episodes: 5, noise_param: estimate_error}")
+    (tmp_path / "s.yaml").write_text(told)
+    per_noise = plan(load_sweep(tmp_path / "s.yaml"), tmp_path / "out")
+    kinds = [j.kind for j in per_noise.jobs.values()]
+    assert (kinds.count("collect"), kinds.count("train"), kinds.count("eval")) == (4, 4, 4)
+    collect = per_noise.jobs[per_noise.cells[1].jobs["collect"]]
+    assert collect.inputs["params"] == {"p": 0.8, "estimate_error": 0.006}  # 6 mm, in m
     changed = GOOD.replace("episodes: 5", "episodes: 6")
     (tmp_path / "s.yaml").write_text(changed)
     moved = plan(load_sweep(tmp_path / "s.yaml"), tmp_path / "out")

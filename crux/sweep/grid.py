@@ -2,9 +2,10 @@
 
 Stage jobs are content-addressed: a job's key is the sha256 of everything it reads (its
 parameters, the bytes of its tree and task files, the key of the stage it consumes), and its
-output lives in `OUT/<stage>/<key>/`. Cells that need the same stage share one job: at two
-noise levels the same dataset and policy are evaluated twice, never collected twice. Code
-changes are not in the key: after changing the learner or the sim, sweep into a new `--out`.
+output lives in `OUT/<stage>/<key>/`. Cells that need the same stage share one job: the
+sensing axis trains three policies on one dataset; two noise levels evaluate one policy twice
+unless the collection is told the noise too (`collect.noise_param`). Code changes are not in
+the key: after changing the learner or the sim, sweep into a new `--out`.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-from crux.sweep.spec import SweepSpec, noise_overrides, train_config
+from crux.sweep.spec import SweepSpec, collect_params, noise_overrides, train_config
 from crux.task import task_path
 
 Stage = Literal["collect", "train", "eval"]
@@ -109,7 +110,7 @@ def plan(spec: SweepSpec, out: Path, cwd: Path | None = None) -> Plan:
             "task_sha256": task_sha,
             "tree": c.tree,
             "tree_sha256": file_sha(c.tree),
-            "params": {**c.params, "p": values.get("p", c.p)},
+            "params": collect_params(c, values, values.get("noise_mm", e.noise_mm)),
             "episodes": episodes,
             "first_seed": values.get("seed", spec.seed) * c.seed_stride,
             "workers": c.workers,  # in flight together: which seeds abort can differ

@@ -38,6 +38,10 @@ class CollectStage(_Strict):
     p: float = Field(0.8, ge=0.0, le=1.0, description="the tree's random-action probability")
     params: dict[str, Any] = Field(default_factory=dict, description="other tree params")
     workers: int = Field(1, ge=1, le=64, description="simulated cells inside the stage")
+    noise_param: str | None = Field(
+        None, description="tree param set to the cell's noise_mm / 1000 (m): collect under the "
+        "estimate error the evaluation sees; None: the tree's own value",
+    )  # fmt: skip
     seed_stride: int = Field(1_000_000, gt=0, description="first episode seed = seed * this")
 
 
@@ -187,6 +191,18 @@ def train_config(stage: TrainStage, sensing: Sensing) -> TrainConfig:
     return TrainConfig(**fields)
 
 
+def collect_params(stage: CollectStage, values: dict[str, Any], noise_mm: float | None) -> dict:
+    """The collection tree's params of a cell: the stage's, p, and the estimate error."""
+    params = {**stage.params, "p": values.get("p", stage.p)}
+    if stage.noise_param is not None and noise_mm is not None:
+        params[stage.noise_param] = noise_mm / 1000.0
+    return params
+
+
+def _noise_values(spec: SweepSpec) -> list[float | None]:
+    return list(spec.grid.noise_mm or [spec.eval.noise_mm])
+
+
 def noise_overrides(stage: EvalStage, noise_mm: float | None) -> dict[str, Any]:
     """Task overrides that make the trials perceive through the oracle with this noise."""
     if noise_mm is None:
@@ -201,10 +217,9 @@ def _check_stages(spec: SweepSpec, root: yaml.Node, shown: str, problems: Proble
     task, task_file = load_task(spec.task, problems)
     if task is None:
         return
-    for stage, params in (
-        ("collect", {**spec.collect.params, "p": spec.collect.p}),
-        ("eval", {**spec.eval.params, "policy": POLICY_TO_BE}),
-    ):
+    checks = [("collect", collect_params(spec.collect, {}, n)) for n in _noise_values(spec)]
+    checks.append(("eval", {**spec.eval.params, "policy": POLICY_TO_BE}))
+    for stage, params in checks:
         tree = getattr(spec, stage).tree
         if not Path(tree).is_file():
             problems.at(shown, _locate(root, (stage, "tree")), f"no tree file {tree}")
