@@ -102,6 +102,8 @@ class Grid(_Strict):
 
 
 class SweepSpec(_Strict):
+    """One sweep file: the task, the three stages' base settings and the grid over them."""
+
     sweep: str = Field(pattern=r"^[A-Za-z0-9_.-]+$")
     description: str = ""
     task: str
