@@ -15,12 +15,12 @@ collect:
   # 300-500 episodes and 400 rollouts reached 90 % at 6 mm in sim (pose_uncertainty.yaml).
   episodes: 500
 train:
-  # The shipped policy's recipe (policies/README.md): 2400 steps = 12 000 critic updates at
-  # batch 512, state only (F/T, controller error, TCP twist, previous action). The paper's
-  # policy also reads the wrist camera; the CNN costs ~6x per step on CPU (bench/RESULTS.md),
-  # and sensing.yaml measures what the camera adds.
+  # 2400 steps = 12 000 critic updates at batch 512 (the shipped policy's step count,
+  # policies/README.md). Wrist crop + full state, as the paper's policy: the project's
+  # default encoder is pre-trained on the goal offset and frozen, so a step costs about a
+  # state-only one (docs/learning.md); sensing.yaml measures what each modality adds.
   steps: 2400
-  sensing: ft
+  sensing: both
 eval:
   tree: trees/lego_stack.yaml
   trials: 1000  # the paper: 3 seeds, results on 1000 policy rollouts

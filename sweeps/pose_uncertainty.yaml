@@ -17,7 +17,7 @@ collect:
   p: 0.8
 train:
   steps: 2400  # as exploration_rate.yaml (same recipe at every dataset size)
-  sensing: ft
+  sensing: both
 eval:
   tree: trees/lego_stack.yaml
   trials: 1000  # the paper: 3 seeds, results on 1000 policy rollouts
