@@ -59,17 +59,17 @@ def test_cover_set_down_rests_on_the_hooks_then_snaps_under_a_deliberate_press()
     assert rest.partial and not rest.success, rest
     expected = c.plate + 2 * c.catch - c.hook_gap
     assert abs(rest.depth_residual - expected) < 5e-4, rest
-    # Spring at full deflection k (reach - gap + preload) = 7.2 N per hook; a 45 degree ramp
-    # with friction 0.3 needs (1 + mu) / (1 - mu) = 1.86 times that down: ~27 N for two hooks.
+    # Spring at full deflection k (reach - gap + preload) = 5.4 N per hook; a 45 degree ramp
+    # with friction 0.3 needs (1 + mu) / (1 - mu) = 1.86 times that down: ~20 N for two hooks.
     snap = _ramp(scene, model, data, -1.0)
-    assert 10.0 < snap < 40.0, snap
+    assert 10.0 < snap < 30.0, snap
     for _ in range(300):  # released
         mujoco.mj_step(model, data)
     latched = scene.outcome(model, data)
     assert latched.success and not latched.partial, latched
     assert np.all(scene.hook_deflection(model, data) < c.snap_tol)
     # The catches' lower faces hold it: it takes a pull of the same order to get it off.
-    assert 10.0 < _ramp(scene, model, data, 1.0) < 40.0
+    assert 10.0 < _ramp(scene, model, data, 1.0) < 30.0
 
 
 def test_stiffer_hooks_need_a_harder_press() -> None:
@@ -142,7 +142,7 @@ def test_gym_env_presses_the_cover_home() -> None:
     _, info = env.reset(seed=0)
     assert not info["gt_success"] and not info["gt_partial"]
     done, steps = False, 0
-    while not done and steps < 60:  # a_z = -1: press with the scene's 35 N once in contact
+    while not done and steps < 60:  # a_z = -1: press with the scene's 20 N once in contact
         _, _, term, trunc, info = env.step(np.array([0.0, 0.0, -1.0, 0.0], np.float32))
         done, steps = term or trunc, steps + 1
     env.close()

@@ -14,7 +14,8 @@ hook positions directly; an equality that engages past a depth would snap withou
 Armature on the joint keeps the hook's period (~14 ms) well above the 1 ms step.
 
 Measured (`tests/test_scene_fan_cover.py`): the cover rests on the ramps ~6 mm proud with its
-holes on the studs (partial); it snaps under a 25-35 N press.
+holes on the studs (partial); a force ramp snaps it at ~16 N. Through the fingers a 30 N press
+slid the cover ~1 mm up the hub (stiffer hooks would need that), 15-20 N does not.
 """
 
 from __future__ import annotations
@@ -55,7 +56,11 @@ class FanCoverConfig(SceneConfig):
         5e-4, ge=0.0, description="plate edge to hook post, m (more than the stud clearance)"
     )
     catch: float = Field(0.0018, gt=0.0, description="catch reach from the post face, m")
-    hook_stiffness: float = Field(4000.0, gt=0.0, description="N/m per hook")
+    hook_stiffness: float = Field(
+        3000.0,
+        gt=0.0,
+        description="N/m per hook: snaps at ~16 N (at 4000, ~21 N; 30 N slips the hub)",
+    )
     hook_preload: float = Field(5e-4, ge=0.0, description="spring compression at rest, m")
     hook_damping: float = Field(20.0, ge=0.0, description="N s/m")
     friction: float = Field(0.3, gt=0.0, description="PBT/PC on itself")
@@ -66,7 +71,7 @@ class FanCoverConfig(SceneConfig):
     )
     depth_tol: float = Field(5e-4, gt=0.0, description="plate above the base for 'seated'")
     snap_tol: float = Field(3e-4, gt=0.0, description="hook deflection that counts as closed")
-    press_force: float = Field(35.0, gt=0.0, description="press that snaps the hooks, N")
+    press_force: float = Field(20.0, gt=0.0, description="press that snaps the hooks, N")
     cover_rgba: tuple[float, float, float, float] = TEAL
     base_rgba: tuple[float, float, float, float] = PURPLE
     distractors: int = Field(0, ge=0, le=3, description="boxes placed near the cover at reset")

@@ -33,12 +33,12 @@ critical_segment:
   success_epsilon: 0.0005
   seat_travel: 0.002  # down since contact: stud tops to the hook ramps (2 mm) or the snap (6 mm)
   force_threshold: 3.0
-  max_force: 60.0  # the hooks snap at ~21 N
-  insert_force: 30.0
+  max_force: 60.0  # the hooks snap at ~16 N
+  insert_force: 20.0  # 30 N slid the cover up the hub in the fingers
   max_steps: 60
   action_bounds: {translation: 0.002, rotation: 0.02}
   velocity: 0.01
 spiral: {force: 5.0, pitch: 0.0004, max_radius: 0.003, speed: 0.003}  # 0.3 mm stud clearance
 push_down:
-  force: 30.0  # above the ~21 N the hooks need
+  force: 20.0  # above the ~16 N the hooks need
   duration: 1.0
