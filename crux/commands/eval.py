@@ -89,8 +89,18 @@ def eval_command(
         raise typer.BadParameter("gaussian or uniform", param_hint="--noise-dist")
     noise_model = parse_noise(noise, noise_dist)
     params = parse_params(param)
-    overrides = {"perception": {"adapter": "oracle", "noise": noise_model}} if noise_model else {}
+    overrides: dict[str, Any] = (
+        {"perception": {"adapter": "oracle", "noise": noise_model}} if noise_model else {}
+    )
     problems = Problems()
+    if faults is not None:
+        from crux.evaluation.faults import load_faults
+
+        fault_list = load_faults(faults, problems)
+        if fault_list is None:
+            report(problems)
+            raise typer.Exit(EXIT_INVALID)
+        overrides["faults"] = fault_list
     spec, task_file, chosen = load_spec(task, variant, problems)
     if spec is None:
         report(problems)
