@@ -11,7 +11,8 @@ and whose lower face holds the plate down once it has passed. A slide joint with
 is what MuJoCo does robustly here: the ramp contact is box-box, the spring force is linear in
 the deflection (press force follows from it and the ramp angle), and the outcome reads the
 hook positions directly; an equality that engages past a depth would snap without any force.
-Armature on the joint keeps the hook's period (~14 ms) well above the 1 ms step.
+Armature on the joint keeps the hook's period (~27 ms) well above the 1 ms step; damping makes
+it overdamped, so the snap does not slam the cover onto the base (see `hook_damping`).
 
 Measured (`tests/test_scene_fan_cover.py`): the cover rests on the ramps ~6 mm proud with its
 holes on the studs (partial); a force ramp snaps it at ~16 N. Through the fingers a 30 N press
@@ -62,7 +63,12 @@ class FanCoverConfig(SceneConfig):
         description="N/m per hook: snaps at ~16 N (at 4000, ~21 N; 30 N slips the hub)",
     )
     hook_preload: float = Field(5e-4, ge=0.0, description="spring compression at rest, m")
-    hook_damping: float = Field(20.0, ge=0.0, description="N s/m")
+    hook_damping: float = Field(
+        60.0,
+        ge=0.0,
+        description="N s/m, overdamped: at 20 the hooks sprang back and the F/T read 40-140 N "
+        "impact spikes at the snap (the safety envelope stops at 150 N); at 60, the press force",
+    )
     friction: float = Field(0.3, gt=0.0, description="PBT/PC on itself")
     grasp_height: float = Field(
         0.0185,
