@@ -173,7 +173,8 @@ def test_crux_eval_exit_codes(tree: str, tmp_path: Path) -> None:
     doc = json.loads((tmp_path / "below" / "results.json").read_text())
     assert doc["perception"]["adapter"] == "oracle"
     assert doc["noise"] | {"bias_mm": 0.0, "bias_deg": 0.0} == {
-        "distribution": "gaussian", "trans_mm": 2.0, "rot_deg": 2.0, "bias_mm": 0.0, "bias_deg": 0.0
+        "distribution": "gaussian", "trans_mm": 2.0, "rot_deg": 2.0, "axes": "all",
+        "bias_mm": 0.0, "bias_deg": 0.0,
     }  # fmt: skip
     report = (tmp_path / "below" / "report.md").read_text()
     assert "oracle adapter (ground truth + noise): gaussian 2.0 mm / 2.0 deg" in report

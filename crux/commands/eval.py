@@ -32,7 +32,7 @@ from crux.compiler import compile_tree
 from crux.problems import Problems, TreeInvalid
 
 
-def parse_noise(text: str | None, distribution: str) -> dict[str, Any] | None:
+def parse_noise(text: str | None, distribution: str, axes: str = "all") -> dict[str, Any] | None:
     """`MM,DEG` -> the oracle noise model the trials run under (None: as the task says)."""
     if text is None:
         return None
@@ -45,7 +45,7 @@ def parse_noise(text: str | None, distribution: str) -> dict[str, Any] | None:
         ) from None
     if mm < 0 or deg < 0:
         raise typer.BadParameter("noise must be >= 0", param_hint="--noise")
-    return {"distribution": distribution, "trans_mm": mm, "rot_deg": deg}
+    return {"distribution": distribution, "trans_mm": mm, "rot_deg": deg, "axes": axes}
 
 
 def eval_command(
@@ -61,6 +61,9 @@ def eval_command(
     noise_dist: Annotated[
         str, typer.Option(help="oracle noise distribution: gaussian or uniform")
     ] = "gaussian",
+    noise_axes: Annotated[
+        str, typer.Option(help="oracle noise axes: all, or planar (x, y and yaw only)")
+    ] = "all",
     workers: Annotated[int, typer.Option(min=1, max=64, help="worker processes")] = 1,
     max_ticks: Annotated[int, typer.Option(min=1, help="tick budget per trial")] = 1800,
     param: ParamOption = None,
@@ -87,7 +90,9 @@ def eval_command(
         raise typer.Exit(EXIT_INVALID)
     if noise_dist not in ("gaussian", "uniform"):
         raise typer.BadParameter("gaussian or uniform", param_hint="--noise-dist")
-    noise_model = parse_noise(noise, noise_dist)
+    if noise_axes not in ("all", "planar"):
+        raise typer.BadParameter("all or planar", param_hint="--noise-axes")
+    noise_model = parse_noise(noise, noise_dist, noise_axes)
     params = parse_params(param)
     overrides: dict[str, Any] = (
         {"perception": {"adapter": "oracle", "noise": noise_model}} if noise_model else {}

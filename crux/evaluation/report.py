@@ -131,7 +131,8 @@ def perception_line(perception: dict[str, Any] | None) -> str:
     bias = f", bias {n['bias_mm']} mm / {n['bias_deg']} deg" if "bias_mm" in n else ""
     return (
         f"oracle adapter (ground truth + noise): {n.get('distribution', 'gaussian')} "
-        f"{n.get('trans_mm', 0)} mm / {n.get('rot_deg', 0)} deg per axis{bias}"
+        f"{n.get('trans_mm', 0)} mm / {n.get('rot_deg', 0)} deg per axis"
+        f"{' (x, y, yaw only)' if n.get('axes') == 'planar' else ''}{bias}"
     )
 
 
