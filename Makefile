@@ -17,10 +17,11 @@ $(STAMP): pyproject.toml
 	@test -x /usr/bin/chromium || (apt-get update -qq && apt-get install -y -qq chromium >/dev/null)
 	touch $(STAMP)
 
-# The Lego MP & PE tree end to end in sim, perceiving with the classical adapter (no ground
-# truth); writes runs/<time>-lego_stack_mppe/ with report.md, video-000.mp4 and trace.sqlite.
+# The Lego task tree end to end in sim with the shipped policy (policies/lego_stack) doing the
+# insert, perceiving with the classical adapter (no ground truth); writes
+# runs/<time>-lego_stack/ with report.md, video-000.mp4 and trace.sqlite.
 demo: $(STAMP)
-	MUJOCO_GL=egl $(VENV)/bin/crux eval trees/lego_stack_mppe.yaml --task lego_stack \
+	MUJOCO_GL=egl $(VENV)/bin/crux eval trees/lego_stack.yaml --task lego_stack \
 		--trials 1 --seed 0 --video --trace
 
 test: $(STAMP)
