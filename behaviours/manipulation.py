@@ -179,9 +179,13 @@ class GuardedConfig(LeafConfig):
         return self
 
 
+CONTACT_KEY = "/contact/tcp"  # the TCP pose where the last guarded approach felt contact
+
+
 @leaf("approach_until_contact")
 class ApproachUntilContact(MoveLeaf):
-    """Guarded move: SUCCESS at |F| >= threshold, FAILURE when the travel is exhausted."""
+    """Guarded move: SUCCESS at |F| >= threshold (the TCP pose there goes to `/contact/tcp`,
+    for `seated`), FAILURE when the travel is exhausted."""
 
     Config = GuardedConfig
 
@@ -192,6 +196,39 @@ class ApproachUntilContact(MoveLeaf):
         c = self.config
         self.skill.start(np.array(c.direction), c.speed, c.force_threshold, c.max_travel)  # type: ignore[union-attr]
         return ""
+
+    def update(self) -> Status:
+        status = super().update()
+        if status == Status.SUCCESS:
+            self.write(CONTACT_KEY, self.robot.state().ee_pose)
+        return status
+
+
+class SeatedConfig(LeafConfig):
+    travel: float = Field(gt=0.0, le=0.05, description="m below the contact pose that is seated")
+
+
+@leaf("seated")
+class Seated(SkillLeaf[SeatedConfig]):
+    """Check: SUCCESS when the TCP is at least `travel` below where the last
+    `approach_until_contact` touched (a part that clicks has gone down onto its studs), else
+    FAILURE with how far it went. Robot sensing only: a part left on the stud tops after a
+    premature success reads ~0.7 mm of travel for 1.7 mm studs. FAILURE without a contact."""
+
+    Config = SeatedConfig
+
+    def update(self) -> Status:
+        try:
+            contact: Pose = self.read(CONTACT_KEY)
+        except KeyError:
+            return self.fail("no contact recorded (approach_until_contact first)")
+        travel = float(contact.p[2] - self.robot.state().ee_pose.p[2])
+        self.feedback_message = f"{travel * 1e3:.2f} mm below the contact"
+        if travel < self.config.travel:
+            return self.fail(
+                f"not seated: {self.feedback_message} (< {self.config.travel * 1e3:.2f})"
+            )
+        return Status.SUCCESS
 
 
 class InsertConfig(LeafConfig):

@@ -2,7 +2,8 @@
 # The paper's pipeline on lego_stack: detect -> approach -> grasp -> transport ->
 # approach_until_contact -> learned_insert until q_success -> push_down -> release.
 # Insert timeout (150 steps): spiral search where the part is; failing that, back off,
-# re-detect the target and try the learned insert once more.
+# re-detect the target and try the learned insert once more; not seated after the push-down
+# (travel since contact): the whole insert once more.
 tree: lego_stack
 description: Perception and planned motion in free space, the learned insert at the critical segment.
 params:
@@ -24,33 +25,44 @@ root:
                 object: brick
                 pregrasp: ${task.waypoints.pregrasp}
                 grasp: ${task.waypoints.grasp}
-      - fallback:
-          name: seat
-          children:
-            - subtree:
-                name: first
-                file: subtrees/learned_insert.yaml
-                params: &insert
-                  target: base_brick
-                  held: brick
-                  preinsert: ${task.waypoints.preinsert}
-                  insert: ${task.waypoints.insert}
-                  policy: ${params.policy}
-            - spiral_search:
-                target: base_brick
-                held: brick
-                waypoint: ${task.waypoints.insert}
-                force: ${task.spiral.force}
-                pitch: ${task.spiral.pitch}
-                max_radius: ${task.spiral.max_radius}
-                speed: ${task.spiral.speed}
-                seat_travel: ${task.critical_segment.seat_travel}
-            - sequence:
-                name: again
-                children:
-                  - retreat: {name: back_off, height: 0.03}
-                  - detect: {name: redetect, object: base_brick}
-                  - subtree: {name: second, file: subtrees/learned_insert.yaml, params: *insert}
-      - push_down: {force: "${task.push_down.force}", duration: "${task.push_down.duration}"}
+      # A premature Q success leaves the brick on the stud tops; push-down does not always
+      # seat it from there. `seated` checks the travel since contact and, failing, the whole
+      # insert runs once more from pre-insert.
+      - retry:
+          name: insert
+          attempts: 2
+          child:
+            sequence:
+              name: attempt
+              children:
+                - fallback:
+                    name: seat
+                    children:
+                      - subtree:
+                          name: first
+                          file: subtrees/learned_insert.yaml
+                          params: &insert
+                            target: base_brick
+                            held: brick
+                            preinsert: ${task.waypoints.preinsert}
+                            insert: ${task.waypoints.insert}
+                            policy: ${params.policy}
+                      - spiral_search:
+                          target: base_brick
+                          held: brick
+                          waypoint: ${task.waypoints.insert}
+                          force: ${task.spiral.force}
+                          pitch: ${task.spiral.pitch}
+                          max_radius: ${task.spiral.max_radius}
+                          speed: ${task.spiral.speed}
+                          seat_travel: ${task.critical_segment.seat_travel}
+                      - sequence:
+                          name: again
+                          children:
+                            - retreat: {name: back_off, height: 0.03}
+                            - detect: {name: redetect, object: base_brick}
+                            - subtree: {name: second, file: subtrees/learned_insert.yaml, params: *insert}
+                - push_down: {force: "${task.push_down.force}", duration: "${task.push_down.duration}"}
+                - seated: {name: check_seated, travel: "${task.critical_segment.seat_travel}"}
       - release: {name: let_go}
       - retreat: {name: away, height: 0.08}
