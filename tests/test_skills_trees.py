@@ -111,3 +111,39 @@ def test_both_mppe_trees_validate_against_their_tasks_and_not_across() -> None:
     crossed = validate("peg_insert_mppe.yaml", "lego_stack")
     assert crossed.returncode == 2
     assert "waypoint is relative to 'brick' but the object is 'peg'" in crossed.stderr
+
+
+def test_seated_compares_the_tcp_with_the_recorded_contact(tmp_path: Path) -> None:
+    import py_trees
+
+    from behaviours.manipulation import CONTACT_KEY
+    from skills.robot import Pose
+
+    tree = tmp_path / "seat.yaml"
+    tree.write_text(
+        textwrap.dedent(
+            """
+            root:
+              sequence:
+                name: s
+                children:
+                  - approach_until_contact: {name: touch, speed: 0.05, max_travel: 0.6}
+                  - seated: {name: check, travel: 0.001}
+            """
+        )
+    )
+    data, _ = task("lego_stack")
+    cell = robot("lego_stack")
+    result = _runner(tree, data, cell).run()
+    # pressing on the table goes nowhere below the contact: not seated, and it says so
+    assert result.outcome == Outcome.FAILURE and result.failure is not None
+    assert result.failure.path == "s/check" and "not seated" in result.failure.reason
+    contact: Pose = py_trees.blackboard.Blackboard.get(CONTACT_KEY)
+    assert abs(contact.p[2] - cell.state().ee_pose.p[2]) < 0.001  # recorded where it touched
+    # a contact recorded 1.7 mm above the TCP (a brick that went down its studs) is seated
+    lifted = Pose(cell.state().ee_pose.p + [0.0, 0.0, 0.0017], contact.q)
+    check = tmp_path / "check.yaml"
+    check.write_text("root:\n  seated: {name: check, travel: 0.001}\n")
+    runner = _runner(check, data, cell)  # a new run starts from an empty blackboard
+    py_trees.blackboard.Blackboard.set(CONTACT_KEY, lifted)
+    assert runner.run().outcome == Outcome.SUCCESS
