@@ -165,3 +165,12 @@ def test_a_damaged_policy_stops_the_tree_at_validation(tmp_path: Path) -> None:
     assert "p.safetensors: sha256 differs" in bad.output and "learned_insert.yaml:" in bad.output
     missing = CliRunner().invoke(app, [*args, f"policy={tmp_path / 'nothing'}"])
     assert missing.exit_code == 2 and "nothing.json: no sidecar" in missing.output
+
+
+def test_crux_train_set_refuses_unknown_keys_and_bad_values(dataset: Path, tmp_path: Path) -> None:
+    base = ["train", str(dataset), "--out", str(tmp_path / "p"), "--steps", "1"]
+    unknown = CliRunner().invoke(app, [*base, "--set", "polyac=0.99"])
+    assert unknown.exit_code == 2 and "KEY one of" in unknown.output and "polyak" in unknown.output
+    bad = CliRunner().invoke(app, [*base, "--set", "polyak=1.5"])
+    assert bad.exit_code == 2 and "polyak" in bad.output
+    assert not (tmp_path / "p.json").exists()  # nothing trained
