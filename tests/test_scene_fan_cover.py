@@ -3,6 +3,7 @@ variant, the Gymnasium env and the trees."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import gymnasium
@@ -10,6 +11,7 @@ import mujoco
 import numpy as np
 import pytest
 import trimesh
+import yaml
 from typer.testing import CliRunner
 
 import sim.envs  # noqa: F401  (registers the env ids)
@@ -167,3 +169,21 @@ def test_meshes_match_the_scene_and_the_trees_validate() -> None:
 def test_bad_config_is_rejected(bad: dict) -> None:
     with pytest.raises(ValueError):
         make_scene("fan_cover", **bad)
+
+
+def test_demo_record_derives_the_waypoints_from_the_snap(tmp_path: Path) -> None:
+    task = tmp_path / "tasks" / "fan_cover"
+    task.mkdir(parents=True)
+    (task / "task.yaml").write_text((ROOT / "tasks" / "fan_cover" / "task.yaml").read_text())
+    (tmp_path / "sim").symlink_to(ROOT / "sim")  # the spec's robot: ../../sim/assets/fr3.xml
+    done = CliRunner().invoke(app, ["demo", "record", str(task / "task.yaml")])
+    assert done.exit_code == 0, done.output
+    events = json.loads((task / "demo" / "events.json").read_text())
+    assert events["outcome"]["success"] and events["press_force"] == 20.0
+    way = yaml.safe_load((task / "demo" / "waypoints.yaml").read_text())
+    c = FanCover().config
+    # Inserted: the cover's frame on the base top; grasped at the hub where the pads reach.
+    assert abs(way["insert"]["p"][2] - 2 * c.base_half[2]) < 2e-4, way["insert"]
+    assert np.linalg.norm(way["insert"]["p"][:2]) < c.clearance + 1e-4, way["insert"]
+    assert abs(way["grasp"]["p"][2] - c.grasp_height) < 1.5e-3, way["grasp"]
+    assert (task / "meshes" / "cover.stl").is_file() and (task / "meshes" / "base.stl").is_file()

@@ -3,6 +3,7 @@ in the cell, the Gymnasium env and the trees."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import gymnasium
@@ -10,6 +11,7 @@ import mujoco
 import numpy as np
 import pytest
 import trimesh
+import yaml
 from typer.testing import CliRunner
 
 import sim.envs  # noqa: F401  (registers the env ids)
@@ -133,3 +135,20 @@ def test_meshes_match_the_scene_and_the_trees_validate() -> None:
 def test_bad_config_is_rejected() -> None:
     with pytest.raises(ValueError):
         make_scene("shelf_stock", clearance=-0.001)
+
+
+def test_demo_record_derives_the_waypoints_from_the_stocking(tmp_path: Path) -> None:
+    task = tmp_path / "tasks" / "shelf_stock"
+    task.mkdir(parents=True)
+    (task / "task.yaml").write_text((ROOT / "tasks" / "shelf_stock" / "task.yaml").read_text())
+    (tmp_path / "sim").symlink_to(ROOT / "sim")  # the spec's robot: ../../sim/assets/fr3.xml
+    done = CliRunner().invoke(app, ["demo", "record", str(task / "task.yaml")])
+    assert done.exit_code == 0, done.output
+    assert json.loads((task / "demo" / "events.json").read_text())["outcome"]["success"]
+    way = yaml.safe_load((task / "demo" / "waypoints.yaml").read_text())
+    c = ShelfStock().config
+    # Inserted: the box's bottom on the board, in the gap; carried in above the neighbours.
+    assert abs(way["insert"]["p"][2] - c.board) < 5e-4, way["insert"]
+    assert np.linalg.norm(way["insert"]["p"][:2]) < c.clearance, way["insert"]
+    assert way["preinsert"]["p"][2] > c.board + c.neighbour_height, way["preinsert"]
+    assert abs(way["grasp"]["p"][2] - c.grasp_height) < 1.5e-3, way["grasp"]
