@@ -16,7 +16,7 @@ it overdamped, so the snap does not slam the cover onto the base (see `hook_damp
 
 Measured (`tests/test_scene_fan_cover.py`): the cover rests on the ramps ~6 mm proud with its
 holes on the studs (partial); a force ramp snaps it at ~16 N. Through the fingers a 30 N press
-slid the cover ~1 mm up the hub (stiffer hooks would need that), 15-20 N does not.
+(what 4000 N/m hooks needed) slid the cover ~1 mm up the hub; 15-20 N does not.
 """
 
 from __future__ import annotations
@@ -35,8 +35,7 @@ from skills.robot import Pose
 TEAL = (0.15, 0.55, 0.6, 1.0)
 PURPLE = (0.4, 0.15, 0.6, 1.0)
 DISTRACTOR_RGBA = ((0.85, 0.1, 0.1, 1.0), (0.95, 0.8, 0.1, 1.0), (0.1, 0.6, 0.2, 1.0))
-SIN45 = math.sin(math.pi / 8)
-COS45 = math.cos(math.pi / 8)
+TURN45_X = (math.cos(math.pi / 8), math.sin(math.pi / 8), 0.0, 0.0)  # 45 degrees about x
 
 
 class FanCoverConfig(SceneConfig):
@@ -182,7 +181,7 @@ class FanCover(Scene):
                 (0.01, d, d),
                 (0.0, 0.0, c.plate + c.catch),
                 c.base_rgba,
-                quat=(COS45, SIN45, 0.0, 0.0),
+                quat=TURN45_X,
                 friction=f,
                 mass=0.001,
             )
