@@ -1,17 +1,26 @@
 # yaml-language-server: $schema=../build/tree.schema.json
 # Autonomous data collection for the salt box into the shelf gap (one episode; `crux collect` repeats it):
-# back to the fixture, replay the demonstration with a randomised grasp offset, then explore
+# back to the fixture, perturb the target estimate, replay the demonstration with a randomised grasp offset, then explore
 # the critical segment under `record`. Run: crux collect trees/shelf_stock_collect.yaml ...
 tree: shelf_stock_collect
 description: One collection episode - fixture reset, demonstration replay, pi_explore recorded.
 params:
   p: {default: 0.8, description: probability of a random action}
   max_steps: {default: 150, description: truncation (10 s at 15 Hz)}
+  estimate_error: {default: 0.008, description: "m: the target estimate's xy error, uniform in a disc"}
+  estimate_yaw: {default: 0.05, description: "rad: the target estimate's yaw error, uniform"}
 root:
   sequence:
     name: episode
     children:
       - reset_scene: {name: reset}
+      # Deployment places the approach, the safe sphere and the wrist crop from an estimate:
+      # collect under the same error (the goal and reward stay the fixture truth).
+      - perturb_estimate:
+          name: estimate
+          object: shelf
+          radius: "${params.estimate_error}"
+          yaw: "${params.estimate_yaw}"
       - draw_grasp_offset: {name: ds_grasp, object: salt_box, x: 0.002}  # along the pads: the closing fingers re-centre y and yaw
       - release: {name: open}
       # The replay's free-space moves at 0.2 m/s (MP & PE trees: 0.1): 3 s less per episode,
@@ -34,6 +43,7 @@ root:
           held: salt_box
           waypoint: "${task.waypoints.preinsert}"
           speed: 0.2
+      - approach_until_contact: {name: touch, force_threshold: "${task.critical_segment.force_threshold}"}
       - record:
           name: record
           child:
