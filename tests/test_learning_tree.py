@@ -27,7 +27,10 @@ def one_thread() -> Iterator[None]:
 
 def test_lego_tree_runs_the_learned_insert_with_q_every_tick() -> None:
     data, _ = task("lego_stack")
-    data["perception"] = {**data["perception"], "adapter": "oracle"}
+    # 6 mm of planar estimate error: the insert has to correct it, so it runs for a while
+    # (exact estimates let the shipped policy succeed within 3 ticks)
+    noise = {"distribution": "uniform", "trans_mm": 6.0, "axes": "planar"}
+    data["perception"] = {**data["perception"], "adapter": "oracle", "noise": noise}
     context = RunContext(robot=robot("lego_stack", seed=0))
     tree = ROOT / "trees" / "lego_stack.yaml"
     policy = str(ROOT / "policies" / "lego_stack")

@@ -164,7 +164,7 @@ def test_variant_schema_checks_variant_files(tmp_path: Path) -> None:
     jsonschema.Draft202012Validator.check_schema(schema)
     check = jsonschema.Draft202012Validator(schema)
     shipped = sorted(ROOT.glob("tasks/*/variants/*.yaml"))
-    assert len(shipped) == 5
+    assert len(shipped) == 6  # lego 2x2, 2x4; peg round, round + spiral, square; fan hard
     for file in shipped:
         assert not list(check.iter_errors(yaml.safe_load(file.read_text()))), file
         assert file.read_text().startswith(

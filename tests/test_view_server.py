@@ -101,7 +101,7 @@ def test_crux_view_prints_the_url_and_serves_until_interrupted(trace: Path) -> N
         status, body = get(url + "api/trace")
         assert status == 200 and json.loads(body)["failures"][0]["path"] == "job/stop"
         proc.send_signal(signal.SIGINT)
-        assert proc.wait(timeout=10) == 0
+        assert proc.wait(timeout=30) == 0  # a bound on hanging; a loaded 2-core CI box took > 10 s
     finally:
         if proc.poll() is None:
             proc.kill()

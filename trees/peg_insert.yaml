@@ -1,8 +1,8 @@
 # yaml-language-server: $schema=../build/tree.schema.json
 # The paper's pipeline on peg_in_hole: detect -> approach -> grasp -> transport ->
 # approach_until_contact -> learned_insert until q_success -> push_down -> release.
-# Insert timeout (150 steps): spiral search where the part is; failing that, back off,
-# re-detect the target and try the learned insert once more.
+# Insert timeout (150 steps): spiral search where the part is; failing that, back off
+# and try the learned insert once more.
 tree: peg_insert
 description: Perception and planned motion in free space, the learned insert at the critical segment.
 params:
@@ -48,8 +48,9 @@ root:
             - sequence:
                 name: again
                 children:
-                  - retreat: {name: back_off, height: 0.03}
-                  - detect: {name: redetect, object: hole}
+                  # no re-detect here: with the peg in hand the hole's view pose is blocked
+                  # (21 of 50 trials at 6 mm stopped there); the policy corrects the estimate
+                  - retreat: {name: back_off, height: 0.04}
                   - subtree: {name: second, file: subtrees/learned_insert.yaml, params: *insert}
       - push_down: {force: "${task.push_down.force}", duration: "${task.push_down.duration}"}
       - release: {name: let_go}

@@ -40,8 +40,9 @@ critical_segment:
   velocity: 0.01
 spiral: {force: 8.0, pitch: 0.0005, max_radius: 0.003, speed: 0.005}  # studs have lead-in domes
 push_down:
-  force: 25.0  # the demonstration pressed 15 N (demo/summary.json); 15 N left an aligned brick
-  # on the stud tops (1 mm up) after a learned insert in 1 of 6 trials, 25 N seated it
+  force: 15.0  # the demonstration's press force (demo/summary.json: press_force); 25 N made
+  # the brick slip in the fingers (the press never held 80 % for 1 s); a brick left on the
+  # stud tops is caught by the learned tree's `seated` check instead
   duration: 1.0
 safety:  # the envelope under every skill (skills/safety.py, docs/safety.md)
   # 100 seeds of lego_stack_mppe (oracle, 0 noise): |F| <= 27 N in 96, but the snap's
