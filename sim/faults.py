@@ -20,7 +20,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from typing import Any
 
 import mujoco
 import numpy as np
@@ -28,6 +27,7 @@ from numpy.typing import NDArray
 
 from sim.sim_robot import SimRobot
 from skills.robot import CartesianCommand, Pose, RGBDFrame, Robot, RobotState
+from skills.robot_wrapper import RobotWrapper
 from skills.safety import RobotEvent
 from skills.task_spec import (
     BadAction,
@@ -251,35 +251,16 @@ def _r(v: NDArray) -> list[float]:
     return np.round(np.asarray(v, dtype=float), 3).tolist()
 
 
-class FaultySensors:
+class FaultySensors(RobotWrapper):
     """The simulated robot with the injector's sensor faults and disturbances."""
 
     def __init__(self, injector: FaultInjector) -> None:
+        super().__init__(injector.sim)
         self.injector = injector
-        self.inner = injector.sim
-
-    def __getattr__(self, name: str) -> Any:
-        if name == "inner":
-            raise AttributeError(name)
-        return getattr(self.inner, name)
-
-    @property
-    def period(self) -> float:
-        return self.inner.period
-
-    @property
-    def cameras(self) -> tuple[str, ...]:
-        return self.inner.cameras
 
     def state(self) -> RobotState:
         state = self.inner.state()
         return replace(state, wrench=self.injector.wrench(state))
-
-    def command(self, cmd: CartesianCommand) -> None:
-        self.inner.command(cmd)
-
-    def gripper(self, width: float, force: float) -> None:
-        self.inner.gripper(width, force)
 
     def capture(self, camera: str) -> RGBDFrame:
         return self.injector.frame(self.inner.capture(camera), camera)
@@ -294,40 +275,12 @@ class FaultySensors:
         self.injector.after_step()
 
 
-class FaultyCommands:
+class FaultyCommands(RobotWrapper):
     """The robot (the envelope) with the injector's bad actions on its commands."""
 
     def __init__(self, injector: FaultInjector, inner: Robot) -> None:
+        super().__init__(inner)
         self.injector = injector
-        self.inner = inner
-
-    def __getattr__(self, name: str) -> Any:
-        if name == "inner":
-            raise AttributeError(name)
-        return getattr(self.inner, name)
-
-    @property
-    def period(self) -> float:
-        return self.inner.period
-
-    @property
-    def cameras(self) -> tuple[str, ...]:
-        return self.inner.cameras
-
-    def state(self) -> RobotState:
-        return self.inner.state()
 
     def command(self, cmd: CartesianCommand) -> None:
         self.inner.command(self.injector.corrupt(cmd))
-
-    def gripper(self, width: float, force: float) -> None:
-        self.inner.gripper(width, force)
-
-    def capture(self, camera: str) -> RGBDFrame:
-        return self.inner.capture(camera)
-
-    def tare(self) -> None:
-        self.inner.tare()
-
-    def step(self) -> None:
-        self.inner.step()

@@ -28,7 +28,8 @@ import numpy as np
 from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from skills.robot import CartesianCommand, RGBDFrame, Robot, RobotState
+from skills.robot import CartesianCommand, Robot, RobotState
+from skills.robot_wrapper import RobotWrapper
 
 Vec3 = tuple[float, float, float]
 
@@ -216,17 +217,13 @@ def _outside(box: Workspace, p: NDArray) -> tuple[float, float, str] | None:
     return float(p[a]), float(hi[a]), f"{axis} = {p[a]:.4g} m > workspace max {hi[a]:g} m"
 
 
-class SafeRobot:
-    """A `Robot` that enforces `limits` on the robot it wraps (see module docstring).
-
-    Attributes that are not part of the protocol (a simulator's `ground_truth`, `close`) are
-    the wrapped robot's.
-    """
+class SafeRobot(RobotWrapper):
+    """A `Robot` that enforces `limits` on the robot it wraps (see module docstring)."""
 
     def __init__(
         self, inner: Robot, limits: SafetyLimits, joint_range: NDArray | None = None
     ) -> None:
-        self.inner = inner
+        super().__init__(inner)
         self.limits = limits
         self.joint_range = None if joint_range is None else np.asarray(joint_range, dtype=float)
         self.stop: SafetyStop | None = None
@@ -234,22 +231,6 @@ class SafeRobot:
         self.holding = False  # the watchdog holds the pose
         self._idle = 0  # periods since the last Cartesian command
         self._previous: RobotState | None = None
-
-    def __getattr__(self, name: str) -> Any:
-        if name == "inner":  # not set yet (copy, unpickling): no recursion
-            raise AttributeError(name)
-        return getattr(self.inner, name)
-
-    @property
-    def period(self) -> float:
-        return self.inner.period
-
-    @property
-    def cameras(self) -> tuple[str, ...]:
-        return self.inner.cameras
-
-    def state(self) -> RobotState:
-        return self.inner.state()
 
     def command(self, cmd: CartesianCommand) -> None:
         """Pass `cmd` on if it is within the limits; otherwise stop (hold the pose)."""
@@ -268,12 +249,6 @@ class SafeRobot:
     def gripper(self, width: float, force: float) -> None:
         if self.stop is None:
             self.inner.gripper(width, force)
-
-    def capture(self, camera: str) -> RGBDFrame:
-        return self.inner.capture(camera)
-
-    def tare(self) -> None:
-        self.inner.tare()
 
     def step(self) -> None:
         """One period of the wrapped robot, then the state checks and the watchdog."""

@@ -10,7 +10,7 @@ the scene's object meshes are exported to `meshes/<object>.stl` for pose estimat
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -21,7 +21,8 @@ import yaml
 from crux.commands.loading import EXIT_INVALID, report
 from crux.problems import Problems
 from crux.task import WAYPOINTS_FILE, load_task, parse_task, task_path
-from skills.robot import CartesianCommand, Pose, RGBDFrame, Robot, RobotState
+from skills.robot import Pose, Robot
+from skills.robot_wrapper import RobotWrapper
 from skills.task_spec import TaskSpec
 
 app = typer.Typer(no_args_is_help=True, add_completion=False, help="Record demonstrations.")
@@ -35,40 +36,17 @@ class GripperEvent:
     force: float
 
 
-@dataclass
-class RecordingRobot:
+class RecordingRobot(RobotWrapper):
     """A Robot that passes everything through and remembers the gripper commands."""
 
-    inner: Robot
-    phase: str = ""
-    events: list[GripperEvent] = field(default_factory=list)
-
-    @property
-    def period(self) -> float:
-        return self.inner.period
-
-    @property
-    def cameras(self) -> tuple[str, ...]:
-        return self.inner.cameras
-
-    def state(self) -> RobotState:
-        return self.inner.state()
-
-    def command(self, cmd: CartesianCommand) -> None:
-        self.inner.command(cmd)
+    def __init__(self, inner: Robot) -> None:
+        super().__init__(inner)
+        self.phase = ""
+        self.events: list[GripperEvent] = []
 
     def gripper(self, width: float, force: float) -> None:
         self.events.append(GripperEvent(self.inner.state().time, self.phase, width, force))
         self.inner.gripper(width, force)
-
-    def capture(self, camera: str) -> RGBDFrame:
-        return self.inner.capture(camera)
-
-    def tare(self) -> None:
-        self.inner.tare()
-
-    def step(self) -> None:
-        self.inner.step()
 
 
 def _waypoint(frame: str, pose: Pose) -> dict[str, Any]:
