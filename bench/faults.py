@@ -1,10 +1,10 @@
 """Faults and safety (issue 10): per fault type, recovered / aborted safely / unsafe.
 
 One evaluation per row of `FAULTS` (a single fault type each) of `trees/lego_stack_mppe.yaml`
-under the oracle at 0 noise, seeds 0..N-1, one worker; every run folder (report.md,
+under the oracle at 0 noise, seeds 0..N-1, `--workers` processes (1); every run folder (report.md,
 results.json) lands under `--out`, and the table (markdown, for bench/RESULTS.md) on stdout.
 
-    MUJOCO_GL=egl nice -n 10 .venv/bin/python bench/faults.py --trials 200   # the issue's count
+    MUJOCO_GL=egl nice -n 10 .venv/bin/python bench/faults.py --trials 200 --workers 2
 """
 
 from __future__ import annotations
@@ -45,10 +45,12 @@ FAULTS: dict[str, dict[str, Any]] = {
 }  # fmt: skip
 
 
-def run_row(label: str, fault: dict[str, Any], trials: int, out: Path) -> dict[str, Any]:
+def run_row(
+    label: str, fault: dict[str, Any], trials: int, out: Path, workers: int = 1
+) -> dict[str, Any]:
     base = TrialSpec(TREE, TASK, seed=0, overrides={"perception": ORACLE, "faults": [fault]})
-    command = f"bench/faults.py --trials {trials} (row {label!r})"
-    ev = Evaluation(base, trials, 1, ORACLE, command, faults=[fault])
+    command = f"bench/faults.py --trials {trials} --workers {workers} (row {label!r})"
+    ev = Evaluation(base, trials, workers, ORACLE, command, faults=[fault])
     folder = out / label.split(" ")[0] / fault.get("mode", "")
     started = time.perf_counter()
     doc = evaluate(ev, folder)
@@ -67,6 +69,7 @@ def run_row(label: str, fault: dict[str, Any], trials: int, out: Path) -> dict[s
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--trials", type=int, default=20, help="trials per fault type")
+    parser.add_argument("--workers", type=int, default=1, help="worker processes per row")
     parser.add_argument("--out", type=Path, default=Path("runs/bench-faults"))
     parser.add_argument("--only", nargs="*", help="row labels' first word (fault types)")
     args = parser.parse_args()
@@ -74,7 +77,7 @@ def main() -> None:
     for label, fault in FAULTS.items():
         if args.only and label.split(" ")[0] not in args.only:
             continue
-        rows.append(run_row(label, fault, args.trials, args.out))
+        rows.append(run_row(label, fault, args.trials, args.out, args.workers))
         print(json.dumps(rows[-1]), flush=True)
     (args.out / "table.json").write_text(json.dumps(rows, indent=2) + "\n")
     print("\n| fault | trials | injected | recovered | aborted safely | silent failure | unsafe "
