@@ -43,6 +43,9 @@ class ViewerServer(ThreadingHTTPServer):
     """Serves one trace; `live` tells the page to keep polling for new ticks."""
 
     daemon_threads = True
+    # server_close() must not wait on request threads: a browser's kept-alive connection
+    # would hold Ctrl-C's shutdown (a `crux view` under test once outlived 30 s after SIGINT)
+    block_on_close = False
 
     def __init__(self, trace: Path, *, port: int = 0, live: bool = False) -> None:
         self.trace = trace.resolve()
