@@ -121,7 +121,7 @@ def test_a_killed_sweep_resumes_and_skips_the_finished_cell(interrupted: Interru
         assert (Path(plan.jobs[key].out) / DONE).read_bytes() == before
     collect = result.outcomes[second.jobs["collect"]].record
     assert collect is not None and collect["metrics"]["resumed"]
-    assert 1 <= interrupted.kept <= 2  # killed mid-collection: the committed episodes stayed
+    assert interrupted.kept in (1, 2)  # killed mid-collection: the committed episodes stayed
     assert collect["metrics"]["episodes_this_run"] == 2 - interrupted.kept
     assert collect["metrics"]["episodes"] == 2
     assert not list(interrupted.out.glob("*/*.tmp"))
