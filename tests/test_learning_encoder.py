@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import pytest
 import torch
+from torch_threads import one_thread  # noqa: F401 (autouse fixture)
 
 from skills.learning.agent import Agent
 from skills.learning.config import TrainConfig
@@ -14,14 +13,6 @@ from skills.learning.encoder_pretrain import embed, pretrain_encoder, probe_scor
 from skills.learning.sac import Batch, make_optimisers, train_step
 
 PX = 32
-
-
-@pytest.fixture(autouse=True)
-def one_thread() -> Iterator[None]:
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
 
 
 def scenes(n: int, gen: torch.Generator) -> tuple[torch.Tensor, torch.Tensor]:

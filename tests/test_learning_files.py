@@ -5,12 +5,12 @@ from __future__ import annotations
 
 import csv
 import json
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
+from torch_threads import one_thread  # noqa: F401 (autouse fixture)
 from typer.testing import CliRunner
 
 from crux.cli import app
@@ -21,14 +21,6 @@ from skills.learning.dataset import DatasetWriter, Episode
 from skills.learning.policy import Policy
 from skills.learning.q_success import QSuccessCheck, calibrate, precision_recall
 from skills.learning.train import TrainJob, train
-
-
-@pytest.fixture(autouse=True)
-def one_thread() -> Iterator[None]:
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
 
 
 def _episode(rng: np.random.Generator, steps: int, success: bool) -> Episode:

@@ -3,25 +3,14 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
-import pytest
 import torch
+from torch_threads import one_thread  # noqa: F401 (autouse fixture)
 
 from skills.learning.agent import Agent
 from skills.learning.config import TrainConfig
 from skills.learning.networks import LoopCritics, StackedCritics
 from skills.learning.replay import Transitions
 from skills.learning.sac import Batch, make_optimisers, subset, td_target, train_step
-
-
-@pytest.fixture(autouse=True)
-def one_thread() -> Iterator[None]:
-    """Two threads on two shared cores spin against each other: 50x slower, measured."""
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
 
 
 def test_stacked_critics_compute_the_loop_ensemble() -> None:

@@ -4,25 +4,15 @@ the hybrid controller and puts a fresh Q on the blackboard every tick for q_succ
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
 
 import py_trees
-import pytest
-import torch
 from skills_cell import ROOT, robot, task
+from torch_threads import one_thread  # noqa: F401 (autouse fixture)
 
 from behaviours.context import RunContext
 from behaviours.learned import LearnedInsert, q_key
 from crux.compiler import compile_tree
 from crux.runner import Runner, preorder
-
-
-@pytest.fixture(autouse=True)
-def one_thread() -> Iterator[None]:
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
 
 
 def test_lego_tree_runs_the_learned_insert_with_q_every_tick() -> None:
