@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import trimesh
 import yaml
+from scripted_check import scripted_insertion_succeeds
 from typer.testing import CliRunner
 
 import sim.envs  # noqa: F401  (registers the env ids)
@@ -99,26 +100,7 @@ def test_cover_off_the_studs_or_on_the_table_is_neither() -> None:
 
 
 def test_scripted_press_snaps_the_cover_and_the_grasp_holds() -> None:
-    robot = SimRobot(make_scene("fan_cover"), seed=0)
-    for seed in (0, 1):
-        robot.reset(seed)
-        truth = robot.ground_truth
-        rest = truth.object_pose("cover").p.copy()
-        script = ScriptedInsertion(robot, truth)
-        for _ in script.pick():
-            pass
-        cover = truth.object_pose("cover").p
-        # Carried up with the 80 mm retreat (the TCP still lags its target ~9 mm here), held
-        # where the fingers closed on the hub.
-        assert cover[2] - rest[2] > 0.06, cover - rest
-        in_hand = robot.state().ee_pose.p[2] - cover[2]
-        assert abs(in_hand - robot.ground_truth.scene.config.grasp_height) < 1.5e-3, in_hand
-        for phase in (script.to_segment_start, script.align, script.insert, script.release):
-            for _ in phase():
-                pass
-        outcome = script.outcome()
-        assert outcome.success, (seed, outcome)
-    robot.close()
+    scripted_insertion_succeeds("fan_cover", "cover", (0, 1))
 
 
 def test_hard_variant_places_distractors_near_the_cover_and_stays_doable() -> None:

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import trimesh
 import yaml
+from scripted_check import scripted_insertion_succeeds
 from typer.testing import CliRunner
 
 import sim.envs  # noqa: F401  (registers the env ids)
@@ -19,8 +20,6 @@ from crux.cli import app
 from sim.scenes import ShelfStock, make_scene
 from sim.scenes.base import Outcome
 from sim.scenes.standalone import standalone_model
-from sim.scripted import ScriptedInsertion
-from sim.sim_robot import SimRobot
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -84,24 +83,7 @@ def test_neighbours_slide_past_their_friction_and_stop_at_the_upright() -> None:
 
 
 def test_scripted_stocking_succeeds_and_the_grasp_holds() -> None:
-    robot = SimRobot(make_scene("shelf_stock"), seed=0)
-    for seed in (0, 1, 2):
-        robot.reset(seed)
-        truth = robot.ground_truth
-        rest = truth.object_pose("salt_box").p.copy()
-        script = ScriptedInsertion(robot, truth)
-        for _ in script.pick():
-            pass
-        box = truth.object_pose("salt_box").p
-        assert box[2] - rest[2] > 0.06, box - rest
-        in_hand = robot.state().ee_pose.p[2] - box[2]
-        assert abs(in_hand - robot.ground_truth.scene.config.grasp_height) < 1.5e-3, in_hand
-        for phase in (script.to_segment_start, script.align, script.insert, script.release):
-            for _ in phase():
-                pass
-        outcome = script.outcome()
-        assert outcome.success, (seed, outcome)
-    robot.close()
+    scripted_insertion_succeeds("shelf_stock", "salt_box", (0, 1, 2))
 
 
 def test_gym_env_lowers_the_box_into_the_gap() -> None:
