@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sim import controller
+from sim.scenes.clutter import add_clutter
 
 if TYPE_CHECKING:
     from sim.scenes.base import Scene
@@ -142,6 +143,7 @@ def build_spec(
     controller.add_to_spec(spec)
     if scene is not None:
         scene.build(spec)
+        add_clutter(scene, spec)
     return spec
 
 

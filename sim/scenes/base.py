@@ -1,7 +1,8 @@
 """The Scene contract: what a task scene adds to the cell and what it knows as ground truth.
 
 `sim/cell.py` builds the robot, table and cameras, then calls `Scene.build(spec)` to add the
-task objects. `SimRobot.reset` calls `Scene.reset` after `mj_resetData`. `outcome` and
+task objects and `add_clutter` (`sim/scenes/clutter.py`) to add the mat and distractors the
+config asks for. `SimRobot.reset` calls `Scene.reset` after `mj_resetData`. `outcome` and
 `object_pose` read simulator ground truth: for the evaluator, the oracle adapter and the
 scripted data-collection routine only, never for a skill.
 
@@ -18,7 +19,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Annotated, ClassVar
 
 import mujoco
 import numpy as np
@@ -30,6 +31,16 @@ from skills.robot import Pose
 # Contact parameters for tight-clearance parts (notes/sim.md): stiff, hard, no margin.
 PART_SOLREF = (0.002, 1.0)
 PART_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
+
+MAT_THICKNESS = 0.001  # m, the surface mat of the clutter variants (`sim/scenes/clutter.py`)
+Channel = Annotated[float, Field(ge=0.0, le=1.0)]
+RGBA = tuple[Channel, Channel, Channel, Channel]
+# Red, yellow, green: none in the fan cover's cyan band (the variant that came first).
+DISTRACTOR_RGBA: tuple[RGBA, ...] = (
+    (0.85, 0.1, 0.1, 1.0),
+    (0.95, 0.8, 0.1, 1.0),
+    (0.1, 0.6, 0.2, 1.0),
+)
 
 
 @dataclass(frozen=True)
@@ -49,7 +60,7 @@ class Outcome:
 
 
 class SceneConfig(BaseModel):
-    """Randomisation region and fixture pose shared by all scenes (metres, radians)."""
+    """Randomisation region, fixture pose and clutter shared by all scenes (metres, radians)."""
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
@@ -62,14 +73,40 @@ class SceneConfig(BaseModel):
     press_force: float = Field(
         10.0, gt=0.0, description="push along -z that seats the part (demonstration), N"
     )
+    distractors: int = Field(
+        0, ge=0, le=3, description="boxes (three sizes) placed near the pick part at each reset"
+    )
+    distractor_distance: tuple[float, float] = Field(
+        (0.07, 0.09),
+        description="from the pick part's centre, m: the open fingers reach 44 mm from it",
+    )
+    distractor_rgba: tuple[RGBA, ...] = Field(
+        DISTRACTOR_RGBA,
+        description="one colour per distractor: outside the task's part hues, so the colour "
+        "segmenter tells them apart",
+    )
+    mat_rgba: RGBA | None = Field(
+        None, description="a 1 mm mat under the pick region in this colour (surface change)"
+    )
 
     @model_validator(mode="after")
     def _ranges_ordered(self) -> SceneConfig:
-        for name in ("region_x", "region_y", "region_yaw"):
+        for name in ("region_x", "region_y", "region_yaw", "distractor_distance"):
             lo, hi = getattr(self, name)
             if lo > hi:
                 raise ValueError(f"{name} = ({lo}, {hi}): the lower bound exceeds the upper")
+        if self.distractor_distance[0] <= 0.0:
+            raise ValueError(f"distractor_distance {self.distractor_distance}: must be positive")
+        if len(self.distractor_rgba) < self.distractors:
+            raise ValueError(
+                f"{self.distractors} distractors but {len(self.distractor_rgba)} distractor_rgba"
+            )
         return self
+
+
+def distractor_names(count: int) -> tuple[str, ...]:
+    """Body names of the first `count` distractors (`sim/scenes/clutter.py`)."""
+    return tuple(f"distractor{k}" for k in range(count))
 
 
 def tilt_between(a: Pose, b: Pose) -> float:
@@ -90,6 +127,7 @@ class Scene(ABC):
     pick_object: ClassVar[str]  # the object the robot grasps (free joint)
     target_object: ClassVar[str]  # the object it is inserted into / stacked on
     yaw_symmetry: ClassVar[float]  # rad: the pick object looks the same rotated by this about z
+    MAT: ClassVar[float] = MAT_THICKNESS
 
     def __init__(self, config: SceneConfig | None = None, **overrides: object) -> None:
         base = config.model_dump() if config is not None else {}
@@ -121,9 +159,14 @@ class Scene(ABC):
         """Geometry of object `name` in its body frame (for pose estimation)."""
 
     @property
-    def objects(self) -> tuple[str, ...]:
-        """Names of the scene's object bodies."""
+    def task_objects(self) -> tuple[str, ...]:
+        """The scene's own object bodies: pick and target, and any others a scene adds."""
         return (self.pick_object, self.target_object)
+
+    @property
+    def objects(self) -> tuple[str, ...]:
+        """Names of the scene's object bodies: its own, then the distractors."""
+        return (*self.task_objects, *distractor_names(self.config.distractors))
 
     def goal_yaw_nearest(self, goal: Pose, yaw: float) -> float:
         """The goal yaw equivalent under the part's symmetry that is nearest to `yaw`."""
@@ -136,8 +179,8 @@ class Scene(ABC):
         return float(min(d, self.yaw_symmetry - d))
 
     def pick_rest_height(self) -> float:
-        """z of the pick object's frame when it rests on the table."""
-        return 0.0
+        """z of the pick object's frame when it rests on the table (or on the mat)."""
+        return self.MAT if self.config.mat_rgba is not None else 0.0
 
     def reset(
         self,
@@ -146,7 +189,8 @@ class Scene(ABC):
         rng: np.random.Generator,
         fixture: bool,
     ) -> None:
-        """Place the pick object on the table: fixed pose in fixture mode, else seeded random."""
+        """Place the pick object on the table: fixed pose in fixture mode, else seeded random;
+        then the distractors around it (if any)."""
         c = self.config
         if fixture:
             x, y, yaw = c.fixture_pose
@@ -155,6 +199,10 @@ class Scene(ABC):
             y = rng.uniform(*c.region_y)
             yaw = rng.uniform(*c.region_yaw)
         self.set_pick_pose(model, data, np.array([x, y, self.pick_rest_height()]), yaw)
+        if c.distractors:
+            from sim.scenes.clutter import place_distractors  # it builds on parts: imports us
+
+            place_distractors(self, model, data, rng)
 
     def set_pick_pose(
         self, model: mujoco.MjModel, data: mujoco.MjData, p: np.ndarray, yaw: float

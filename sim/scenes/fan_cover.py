@@ -34,7 +34,6 @@ from skills.robot import Pose
 
 TEAL = (0.15, 0.55, 0.6, 1.0)
 PURPLE = (0.4, 0.15, 0.6, 1.0)
-DISTRACTOR_RGBA = ((0.85, 0.1, 0.1, 1.0), (0.95, 0.8, 0.1, 1.0), (0.1, 0.6, 0.2, 1.0))
 TURN45_X = (math.cos(math.pi / 8), math.sin(math.pi / 8), 0.0, 0.0)  # 45 degrees about x
 
 
@@ -79,13 +78,6 @@ class FanCoverConfig(SceneConfig):
     press_force: float = Field(20.0, gt=0.0, description="press that snaps the hooks, N")
     cover_rgba: tuple[float, float, float, float] = TEAL
     base_rgba: tuple[float, float, float, float] = PURPLE
-    distractors: int = Field(0, ge=0, le=3, description="boxes placed near the cover at reset")
-    distractor_distance: tuple[float, float] = Field(
-        (0.07, 0.09), description="from the cover's centre, m: the open fingers reach 44 mm"
-    )
-    mat_rgba: tuple[float, float, float, float] | None = Field(
-        None, description="a 1 mm mat under the pick region in this colour (surface change)"
-    )
 
 
 class FanCover(Scene):
@@ -97,13 +89,6 @@ class FanCover(Scene):
     target_object = "base"
     yaw_symmetry = math.pi
     config: FanCoverConfig
-
-    MAT = 0.001  # mat thickness, m
-
-    @property
-    def objects(self) -> tuple[str, ...]:
-        extra = tuple(f"distractor{k}" for k in range(self.config.distractors))
-        return ("cover", "base", *extra)
 
     def _hole(self) -> float:
         c = self.config
@@ -202,55 +187,6 @@ class FanCover(Scene):
                 friction=f,
                 mass=c.cover_mass * 8 * float(np.prod(half)) / volume,
             )
-        if c.mat_rgba is not None:
-            cx, cy = (sum(r) / 2 for r in (c.region_x, c.region_y))
-            half = (
-                (c.region_x[1] - c.region_x[0]) / 2 + 0.06,
-                (c.region_y[1] - c.region_y[0]) / 2 + 0.06,
-            )
-            add_part_geom(
-                spec.worldbody,
-                "mat",
-                BOX,
-                (*half, self.MAT / 2),
-                (cx, cy, self.MAT / 2),
-                c.mat_rgba,
-                friction=0.8,
-            )
-        for k in range(c.distractors):
-            body = spec.worldbody.add_body(name=f"distractor{k}", pos=[fx, fy - 0.1 * (k + 1), z0])
-            body.add_freejoint(name=f"distractor{k}_free")
-            half = (0.012, 0.009, 0.012 + 0.004 * k)
-            add_part_geom(
-                body, f"distractor{k}", BOX, half, (0, 0, half[2]), DISTRACTOR_RGBA[k], mass=0.02
-            )
-
-    def pick_rest_height(self) -> float:
-        return self.MAT if self.config.mat_rgba is not None else 0.0
-
-    def reset(
-        self, model: mujoco.MjModel, data: mujoco.MjData, rng: np.random.Generator, fixture: bool
-    ) -> None:
-        """Place the cover (base class), then the distractors around it at seeded bearings."""
-        super().reset(model, data, rng, fixture)
-        c = self.config
-        if not c.distractors:
-            return
-        joint = model.joint("cover_free")
-        centre = data.qpos[joint.qposadr[0] : joint.qposadr[0] + 2].copy()
-        start = rng.uniform(0.0, 2 * math.pi)
-        for k in range(c.distractors):
-            bearing = start + 2 * math.pi * k / c.distractors + rng.uniform(-0.3, 0.3)
-            r = rng.uniform(*c.distractor_distance)
-            p = np.r_[
-                centre + r * np.array([math.cos(bearing), math.sin(bearing)]),
-                self.pick_rest_height(),
-            ]
-            j = model.joint(f"distractor{k}_free")
-            a, v = j.qposadr[0], j.dofadr[0]
-            data.qpos[a : a + 3] = p
-            data.qpos[a + 3 : a + 7] = yaw_quat(rng.uniform(-math.pi, math.pi))
-            data.qvel[v : v + 6] = 0.0
 
     def goal_pose(self, model: mujoco.MjModel, data: mujoco.MjData) -> Pose:
         base = self.object_pose(model, data, "base")

@@ -98,7 +98,7 @@ class LegoStack(Scene):
         return math.pi / 2 if self.config.brick_size == "2x2" else math.pi
 
     @property
-    def objects(self) -> tuple[str, ...]:
+    def task_objects(self) -> tuple[str, ...]:
         return ("brick", "base_brick", "base_plate")
 
     @property

@@ -66,7 +66,7 @@ class ShelfStock(Scene):
     config: ShelfStockConfig
 
     @property
-    def objects(self) -> tuple[str, ...]:
+    def task_objects(self) -> tuple[str, ...]:
         return ("salt_box", "shelf", "left_box", "right_box")
 
     def _neighbour_x(self) -> float:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import mujoco
 
 from sim.scenes.base import Scene
+from sim.scenes.clutter import add_clutter
 
 
 def standalone_model(scene: Scene) -> tuple[mujoco.MjModel, mujoco.MjData]:
@@ -25,5 +26,6 @@ def standalone_model(scene: Scene) -> tuple[mujoco.MjModel, mujoco.MjData]:
     )
     spec.worldbody.add_light(pos=[0.5, 0.0, 1.5], dir=[0, 0, -1])
     scene.build(spec)
+    add_clutter(scene, spec)
     model = spec.compile()
     return model, mujoco.MjData(model)
