@@ -28,7 +28,7 @@ import numpy as np
 import trimesh
 from pydantic import Field
 
-from sim.scenes.base import Outcome, Scene, SceneConfig, tilt_between, yaw_quat
+from sim.scenes.base import RGBA, Outcome, Scene, SceneConfig, tilt_between, yaw_quat
 from sim.scenes.parts import BOX, add_part_geom, box_mesh
 from skills.robot import Pose
 
@@ -76,8 +76,8 @@ class FanCoverConfig(SceneConfig):
     depth_tol: float = Field(5e-4, gt=0.0, description="plate above the base for 'seated'")
     snap_tol: float = Field(3e-4, gt=0.0, description="hook deflection that counts as closed")
     press_force: float = Field(20.0, gt=0.0, description="press that snaps the hooks, N")
-    cover_rgba: tuple[float, float, float, float] = TEAL
-    base_rgba: tuple[float, float, float, float] = PURPLE
+    cover_rgba: RGBA = Field(TEAL, description="cover colour")
+    base_rgba: RGBA = Field(PURPLE, description="colour of the base, its studs and hooks")
 
 
 class FanCover(Scene):

@@ -29,7 +29,7 @@ import numpy as np
 import trimesh
 from pydantic import Field
 
-from sim.scenes.base import Outcome, Scene, SceneConfig, tilt_between, yaw_quat
+from sim.scenes.base import RGBA, Outcome, Scene, SceneConfig, tilt_between, yaw_quat
 from sim.scenes.parts import BOX, CYLINDER, ELLIPSOID, add_part_geom, box_mesh, cylinder_mesh
 from skills.robot import Pose
 
@@ -75,7 +75,9 @@ class LegoStackConfig(SceneConfig):
     seat_tol: float = Field(0.0003, description="gap between the bricks for 'seated', m")
     press_force: float = Field(15.0, gt=0.0, description="seats 20-40 um bricks via the fingers")
     brick_size: Literal["2x4", "2x2"] = Field("2x4", description="the pick brick's studs")
-    brick_rgba: tuple[float, float, float, float] = Field(RED, description="pick brick colour")
+    brick_rgba: RGBA = Field(RED, description="pick brick colour")
+    base_rgba: RGBA = Field(BLUE, description="colour of the fixed brick it is stacked on")
+    plate_rgba: RGBA = Field(GREEN, description="colour of the plate under the fixed brick")
 
 
 def tube_radius(interference: float) -> float:
@@ -112,11 +114,13 @@ class LegoStack(Scene):
         c = self.config
         bx, by, byaw = c.base_pose
         plate = spec.worldbody.add_body(name="base_plate", pos=[bx, by, 0.0], quat=yaw_quat(byaw))
-        add_part_geom(plate, "base_plate", BOX, PLATE, (0, 0, PLATE[2]), GREEN, friction=c.friction)
+        add_part_geom(
+            plate, "base_plate", BOX, PLATE, (0, 0, PLATE[2]), c.plate_rgba, friction=c.friction
+        )
         base = spec.worldbody.add_body(
             name="base_brick", pos=[bx, by, 2 * PLATE[2]], quat=yaw_quat(byaw)
         )
-        self._add_brick(base, "base_brick", BLUE, (LENGTH, STUDS, TUBES))
+        self._add_brick(base, "base_brick", c.base_rgba, (LENGTH, STUDS, TUBES))
         for k, (x, y) in enumerate(STUDS):
             base.add_site(name=f"base_brick_stud{k}", pos=[x, y, HEIGHT + STUD_H], size=[5e-4])
         fx, fy, fyaw = c.fixture_pose

@@ -18,7 +18,7 @@ import numpy as np
 import trimesh
 from pydantic import Field, model_validator
 
-from sim.scenes.base import Outcome, Scene, SceneConfig, tilt_between, yaw_quat
+from sim.scenes.base import RGBA, Outcome, Scene, SceneConfig, tilt_between, yaw_quat
 from sim.scenes.parts import BOX, CYLINDER, add_part_geom, box_mesh, cylinder_mesh
 from skills.robot import Pose
 
@@ -43,6 +43,8 @@ class PegInHoleConfig(SceneConfig):
     depth_tol: float = Field(0.001, description="residual depth that still counts as inserted")
     peg_shape: Literal["square", "round"] = Field("square", description="round: peg_side across")
     hole_segments: int = Field(24, ge=24, le=96, description="boxes in a round hole's ring")
+    peg_rgba: RGBA = Field(ORANGE, description="peg colour (anodised aluminium)")
+    hole_rgba: RGBA = Field(GREY_BLUE, description="hole block colour")
 
     @model_validator(mode="after")
     def _hole_fits(self) -> PegInHoleConfig:
@@ -132,15 +134,29 @@ class PegInHole(Scene):
         hx, hy, hyaw = c.hole_pose
         hole = spec.worldbody.add_body(name="hole", pos=[hx, hy, 0.0], quat=yaw_quat(hyaw))
         for k, (half, pos) in enumerate(self._hole_boxes()):
-            add_part_geom(hole, f"hole_box{k}", BOX, half, pos, GREY_BLUE, friction=c.friction)
+            add_part_geom(hole, f"hole_box{k}", BOX, half, pos, c.hole_rgba, friction=c.friction)
         for k, (half, pos, quat) in enumerate(self._chamfer_boxes()):
             add_part_geom(
-                hole, f"hole_chamfer{k}", BOX, half, pos, GREY_BLUE, quat=quat, friction=c.friction
+                hole,
+                f"hole_chamfer{k}",
+                BOX,
+                half,
+                pos,
+                c.hole_rgba,
+                quat=quat,
+                friction=c.friction,
             )
         if c.peg_shape == "round":
             for k, (half, pos, quat) in enumerate(self._ring_boxes()):
                 add_part_geom(
-                    hole, f"hole_ring{k}", BOX, half, pos, GREY_BLUE, quat=quat, friction=c.friction
+                    hole,
+                    f"hole_ring{k}",
+                    BOX,
+                    half,
+                    pos,
+                    c.hole_rgba,
+                    quat=quat,
+                    friction=c.friction,
                 )
         hole.add_site(name="hole_bottom", pos=[0.0, 0.0, c.floor], size=[5e-4])
         fx, fy, fyaw = c.fixture_pose
@@ -154,7 +170,7 @@ class PegInHole(Scene):
             CYLINDER if round_peg else BOX,
             (s, L) if round_peg else (s, s, L),
             (0, 0, L),
-            ORANGE,
+            c.peg_rgba,
             friction=c.friction,
             density=c.peg_density,
         )

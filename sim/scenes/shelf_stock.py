@@ -22,7 +22,7 @@ import numpy as np
 import trimesh
 from pydantic import Field
 
-from sim.scenes.base import Outcome, Scene, SceneConfig, tilt_between, yaw_quat
+from sim.scenes.base import RGBA, Outcome, Scene, SceneConfig, tilt_between, yaw_quat
 from sim.scenes.parts import BOX, add_part_geom, box_mesh
 from skills.robot import Pose
 
@@ -53,6 +53,11 @@ class ShelfStockConfig(SceneConfig):
     )
     depth_tol: float = Field(0.002, gt=0.0, description="bottom above the board for 'inserted'")
     press_force: float = Field(10.0, gt=0.0, description="push that seats the box, N")
+    box_rgba: RGBA = Field(YELLOW, description="salt box colour")
+    shelf_rgba: RGBA = Field(GREEN, description="colour of the board, lip and uprights")
+    neighbour_rgba: tuple[RGBA, RGBA] = Field(
+        NEIGHBOUR_RGBA, description="left and right neighbour boxes' colours"
+    )
 
 
 class ShelfStock(Scene):
@@ -94,13 +99,13 @@ class ShelfStock(Scene):
         sx, sy, syaw = c.shelf_pose
         shelf = spec.worldbody.add_body(name="shelf", pos=[sx, sy, 0.0], quat=yaw_quat(syaw))
         for k, (half, pos) in enumerate(self._shelf_boxes()):
-            add_part_geom(shelf, f"shelf_box{k}", BOX, half, pos, GREEN, friction=c.friction)
+            add_part_geom(shelf, f"shelf_box{k}", BOX, half, pos, c.shelf_rgba, friction=c.friction)
         frame = Pose((sx, sy, 0.0), yaw_quat(syaw))
         nx, nh = self._neighbour_x(), c.neighbour_height
         half = (c.neighbour_width / 2, c.box_size[1] / 2, nh / 2)
         for name, sign, rgba in (
-            ("left_box", 1.0, NEIGHBOUR_RGBA[0]),
-            ("right_box", -1.0, NEIGHBOUR_RGBA[1]),
+            ("left_box", 1.0, c.neighbour_rgba[0]),
+            ("right_box", -1.0, c.neighbour_rgba[1]),
         ):
             p = frame.apply(np.array([sign * nx, 0.0, c.board]))
             body = spec.worldbody.add_body(name=name, pos=list(p), quat=yaw_quat(syaw))
@@ -125,7 +130,7 @@ class ShelfStock(Scene):
             BOX,
             (bx, by, bz),
             (0, 0, bz),
-            YELLOW,
+            c.box_rgba,
             friction=c.friction,
             mass=c.box_mass,
         )
