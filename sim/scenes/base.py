@@ -78,7 +78,9 @@ class SceneConfig(BaseModel):
     )
     distractor_distance: tuple[float, float] = Field(
         (0.07, 0.09),
-        description="from the pick part's centre, m: the open fingers reach 44 mm from it",
+        description="from the pick part's centre, m: the open fingers' outer faces are 61 mm out "
+        "along the finger axis, so a tall box whose corner lies nearer on that axis blocks the "
+        "descent (the tree's pick fails); at 70-90 mm that happens for some bearings only",
     )
     distractor_rgba: tuple[RGBA, ...] = Field(
         DISTRACTOR_RGBA,

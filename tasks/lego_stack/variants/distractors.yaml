@@ -1,8 +1,9 @@
 # yaml-language-server: $schema=../../../build/variant.schema.json
 # Out of distribution: clutter near the part. Three boxes (yellow, green, magenta: none in the
 # red brick's band, H 172-7, nor the blue base brick's, H 100-128) land 70-90 mm from the brick
-# at seeded bearings each reset (closer, the open fingers, which reach 44 mm, would land on
-# them). Same parts and colours, so the same meshes, waypoints, trees and policy.
+# at seeded bearings each reset, as in fan cover's hard variant (where the tallest lands on the
+# finger axis, the open fingers, 61 mm out, come down on it). Same parts and colours, so the
+# same meshes, waypoints, trees and policy.
 variant: distractors
 description: Lego stacking with three yellow, green and magenta boxes near the red brick.
 task:
