@@ -129,7 +129,7 @@ class Scene(ABC):
     pick_object: ClassVar[str]  # the object the robot grasps (free joint)
     target_object: ClassVar[str]  # the object it is inserted into / stacked on
     yaw_symmetry: ClassVar[float]  # rad: the pick object looks the same rotated by this about z
-    MAT: ClassVar[float] = MAT_THICKNESS
+    MAT: ClassVar[float] = MAT_THICKNESS  # m, the mat under the pick region (`mat_rgba`)
 
     def __init__(self, config: SceneConfig | None = None, **overrides: object) -> None:
         base = config.model_dump() if config is not None else {}
@@ -202,7 +202,8 @@ class Scene(ABC):
             yaw = rng.uniform(*c.region_yaw)
         self.set_pick_pose(model, data, np.array([x, y, self.pick_rest_height()]), yaw)
         if c.distractors:
-            from sim.scenes.clutter import place_distractors  # it builds on parts: imports us
+            # At call time: clutter imports this module (itself and through parts).
+            from sim.scenes.clutter import place_distractors
 
             place_distractors(self, model, data, rng)
 
