@@ -7,12 +7,13 @@ params:
   preinsert: {description: held object's pose above the target (target frame)}
   insert: {description: held object's pose when inserted (target frame)}
   policy: {description: "policies/NAME: the trained insert policy"}
+  touch_travel: {default: 0.03, description: "m the touch descends before giving up (more than preinsert to insert where the part can drop in untouched)"}
 root:
   sequence:
     name: learned
     children:
       - transport: {name: to_preinsert, target: "${params.target}", held: "${params.held}", waypoint: "${params.preinsert}"}
-      - approach_until_contact: {name: touch, force_threshold: "${task.critical_segment.force_threshold}"}
+      - approach_until_contact: {name: touch, force_threshold: "${task.critical_segment.force_threshold}", max_travel: "${params.touch_travel}"}
       - parallel:
           name: insert_until_q
           success: one

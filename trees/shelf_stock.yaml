@@ -1,0 +1,60 @@
+# yaml-language-server: $schema=../build/tree.schema.json
+# The paper's pipeline on shelf_stock: detect -> approach -> grasp -> transport ->
+# approach_until_contact -> learned_insert until q_success -> push_down -> release.
+# Insert timeout (150 steps): spiral search where the part is; failing that, back off
+# and try the learned insert once more.
+tree: shelf_stock
+description: Perception and planned motion in free space, the learned insert at the critical segment.
+params:
+  policy: {default: policies/shelf_stock, description: the trained insert policy (crux train)}
+root:
+  sequence:
+    name: ours
+    children:
+      - release: {name: open}
+      - detect: {name: find_target, object: shelf}
+      - retry:
+          name: pick
+          attempts: 3
+          child:
+            subtree:
+              name: try
+              file: subtrees/mppe_pick.yaml
+              params:
+                object: salt_box
+                pregrasp: ${task.waypoints.pregrasp}
+                grasp: ${task.waypoints.grasp}
+      - fallback:
+          name: seat
+          children:
+            - subtree:
+                name: first
+                file: subtrees/learned_insert.yaml
+                params: &insert
+                  target: shelf
+                  held: salt_box
+                  preinsert: ${task.waypoints.preinsert}
+                  insert: ${task.waypoints.insert}
+                  policy: ${params.policy}
+                  # preinsert is 34 mm above the seat and the gap is open across the row: a box
+                  # already over the gap drops in untouched, so touch down to the shelf floor
+                  touch_travel: 0.045
+            - spiral_search:
+                target: shelf
+                held: salt_box
+                waypoint: ${task.waypoints.insert}
+                force: ${task.spiral.force}
+                pitch: ${task.spiral.pitch}
+                max_radius: ${task.spiral.max_radius}
+                speed: ${task.spiral.speed}
+                seat_travel: ${task.critical_segment.seat_travel}
+            - sequence:
+                name: again
+                children:
+                  # no re-detect here, as on the peg: the box in hand hides the gap from the
+                  # view pose; the policy corrects the estimate from the wrist crop and F/T
+                  - retreat: {name: back_off, height: 0.04}
+                  - subtree: {name: second, file: subtrees/learned_insert.yaml, params: *insert}
+      - push_down: {force: "${task.push_down.force}", duration: "${task.push_down.duration}"}
+      - release: {name: let_go}
+      - retreat: {name: away, height: 0.08}
