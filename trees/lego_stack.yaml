@@ -3,7 +3,8 @@
 # approach_until_contact -> learned_insert until q_success -> push_down -> release.
 # Insert timeout (150 steps): spiral search where the part is; failing that, back off,
 # re-detect the target and try the learned insert once more; not seated after the push-down
-# (travel since contact): the whole insert once more.
+# (travel since contact): the whole insert once more. Released, the brick is pressed once more
+# from above with the fingers shut (subtrees/press_from_above.yaml).
 tree: lego_stack
 description: Perception and planned motion in free space, the learned insert at the critical segment.
 params:
@@ -65,4 +66,5 @@ root:
                 - push_down: {force: "${task.push_down.force}", duration: "${task.push_down.duration}"}
                 - seated: {name: check_seated, travel: "${task.critical_segment.seat_travel}"}
       - release: {name: let_go}
-      - retreat: {name: away, height: 0.08}
+      - retreat: {name: clear, height: 0.012}  # the pads' ends above the studs
+      - subtree: {name: from_above, file: subtrees/press_from_above.yaml, params: {force: 25.0, travel: 0.02}}

@@ -26,3 +26,5 @@ root:
             held: brick
             preinsert: ${task.waypoints.preinsert}
             insert: ${task.waypoints.insert}
+      # as in trees/lego_stack.yaml: the place ends released, 80 mm above the brick
+      - subtree: {name: from_above, file: subtrees/press_from_above.yaml, params: {force: 25.0, travel: 0.1}}
