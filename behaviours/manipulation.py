@@ -6,6 +6,8 @@ object poses from the blackboard and, for place moves, the grasp offset measured
 
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
 from py_trees.common import Status
 from pydantic import Field, model_validator
@@ -282,6 +284,11 @@ class SpiralConfig(LeafConfig):
     seat_travel: float | None = Field(
         None, gt=0.0, le=0.05, description="m dropped since the start: found (clicks)"
     )
+    centre: Literal["goal", "here"] = Field(
+        "goal",
+        description="spiral around the planned goal, or around the TCP's xy and orientation "
+        "now (after a learned insert, which may have moved and turned the part away from it)",
+    )
 
     @model_validator(mode="after")
     def _frame(self) -> SpiralConfig:
@@ -303,6 +310,9 @@ class SpiralSearchLeaf(MoveLeaf):
         goal = self.held_goal(c.target, c.held, c.waypoint.pose)
         if isinstance(goal, str):
             return goal
+        if c.centre == "here":  # jumping back to the goal's yaw turned a jammed peg > 3 rad/s
+            now = self.robot.state().ee_pose
+            goal = Pose(np.r_[now.p[:2], goal.p[2]], now.q)
         self.skill.start(goal, c.force, c.pitch, c.max_radius, c.speed, c.epsilon, c.seat_travel)  # type: ignore[union-attr]
         return ""
 

@@ -147,3 +147,63 @@ def test_seated_compares_the_tcp_with_the_recorded_contact(tmp_path: Path) -> No
     runner = _runner(check, data, cell)  # a new run starts from an empty blackboard
     py_trees.blackboard.Blackboard.set(CONTACT_KEY, lifted)
     assert runner.run().outcome == Outcome.SUCCESS
+
+
+def test_spiral_centred_here_starts_where_the_part_is_not_at_the_goal(tmp_path: Path) -> None:
+    # The part is brought 4 mm (x) off the planned goal and turned 0.1 rad, as a learned insert
+    # may leave it. `centre: here` spirals from there; `goal` would first jump back (a jammed
+    # peg turned > 3 rad/s that way and the safety envelope stopped the tree).
+    tree = tmp_path / "spiral.yaml"
+    tree.write_text(
+        textwrap.dedent(
+            """
+            root:
+              sequence:
+                name: s
+                children:
+                  - detect: {name: find_target, object: base_brick}
+                  - subtree:
+                      name: try
+                      file: PICK
+                      params:
+                        object: brick
+                        pregrasp: ${task.waypoints.pregrasp}
+                        grasp: ${task.waypoints.grasp}
+                  - transport:
+                      name: aside
+                      target: base_brick
+                      held: brick
+                      waypoint:
+                        frame: base_brick
+                        p: [0.004, 0.0, 0.016]
+                        q: [0.99875, 0.0, 0.0, 0.04998]
+                  - spiral_search:
+                      name: spiral
+                      target: base_brick
+                      held: brick
+                      waypoint: ${task.waypoints.insert}
+                      force: 5.0
+                      max_radius: 0.002
+                      centre: here
+            """
+        ).replace("PICK", str(ROOT / "trees" / "subtrees" / "mppe_pick.yaml"))
+    )
+    data, _ = task("lego_stack")
+    data["perception"] = {**data["perception"], "adapter": "oracle"}
+    cell = robot("lego_stack", seed=1)
+    start: list[Any] = []
+    poses: list[Any] = []
+
+    def watch(runner: Runner) -> None:
+        if runner.tip() == "s/spiral":
+            poses.append(cell.state().ee_pose)
+        elif not poses:
+            start[:] = [cell.state().ee_pose]
+
+    result = _runner(tree, data, cell, on_tick=watch).run()
+    assert len(poses) > 10, result.failure
+    drift = max(float(np.linalg.norm(p.p[:2] - start[0].p[:2])) for p in poses)
+    turn = max(abs(p.yaw - start[0].yaw) for p in poses)
+    # measured: here 0.7 mm / 0.000 rad; goal 3.3 mm (the brick on the studs stops the jump) / 0.100
+    assert drift < 0.0025, f"the spiral left its start by {drift * 1e3:.1f} mm"
+    assert turn < 0.03, f"the spiral turned the part by {turn:.3f} rad"

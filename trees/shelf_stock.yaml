@@ -48,6 +48,7 @@ root:
                 max_radius: ${task.spiral.max_radius}
                 speed: ${task.spiral.speed}
                 seat_travel: ${task.critical_segment.seat_travel}
+                centre: here  # where the learned insert left the part
             - sequence:
                 name: again
                 children:
