@@ -6,6 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from sim.scenes.base import SceneConfig
 from sim.sim_robot import SimRobot
 from skills.robot import CartesianCommand, Pose
 
@@ -18,6 +19,7 @@ class BoxScene:
     """A test-local scene: one 0.2 kg box standing on the table (Scene's duck type)."""
 
     name = "test_box"
+    config = SceneConfig()  # no distractors, no mat: the cell adds no clutter
 
     def build(self, spec: mujoco.MjSpec) -> None:
         body = spec.worldbody.add_body(name="box", pos=[*BOX_XY, BOX_HALF[2]])

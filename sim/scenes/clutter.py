@@ -41,6 +41,8 @@ def add_clutter(scene: Scene, spec: mujoco.MjSpec) -> None:
             c.mat_rgba,
             friction=MAT_FRICTION,
         )
+    if not c.distractors:
+        return
     fx, fy, _ = c.fixture_pose
     z0 = scene.pick_rest_height()
     for k, name in enumerate(distractor_names(c.distractors)):
