@@ -135,22 +135,14 @@ class PegInHole(Scene):
         hole = spec.worldbody.add_body(name="hole", pos=[hx, hy, 0.0], quat=yaw_quat(hyaw))
         for k, (half, pos) in enumerate(self._hole_boxes()):
             add_part_geom(hole, f"hole_box{k}", BOX, half, pos, c.hole_rgba, friction=c.friction)
-        for k, (half, pos, quat) in enumerate(self._chamfer_boxes()):
-            add_part_geom(
-                hole,
-                f"hole_chamfer{k}",
-                BOX,
-                half,
-                pos,
-                c.hole_rgba,
-                quat=quat,
-                friction=c.friction,
-            )
+        tilted = {"hole_chamfer": self._chamfer_boxes()}
         if c.peg_shape == "round":
-            for k, (half, pos, quat) in enumerate(self._ring_boxes()):
+            tilted["hole_ring"] = self._ring_boxes()
+        for prefix, boxes in tilted.items():
+            for k, (half, pos, quat) in enumerate(boxes):
                 add_part_geom(
                     hole,
-                    f"hole_ring{k}",
+                    f"{prefix}{k}",
                     BOX,
                     half,
                     pos,
