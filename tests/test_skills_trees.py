@@ -25,6 +25,13 @@ def _runner(tree: Path, data: dict[str, Any], cell: SimRobot, **kw: Any) -> Runn
     return Runner(compiled, max_ticks=1500, **kw)
 
 
+def _inline_tree(tmp_path: Path, name: str, text: str) -> Path:
+    """Write a test's tree, given as an indented YAML string, to `tmp_path/name.yaml`."""
+    tree = tmp_path / f"{name}.yaml"
+    tree.write_text(textwrap.dedent(text))
+    return tree
+
+
 def test_crux_run_stacks_the_brick_with_classical_perception() -> None:
     done = subprocess.run(
         [CRUX, "run", str(LEGO_TREE), "--task", "lego_stack", "--fast", "--seed", "3"],
@@ -67,10 +74,10 @@ def test_a_failed_grasp_is_retried_with_a_fresh_detection() -> None:
 
 
 def test_contact_guard_halts_its_child_and_the_robot_holds(tmp_path: Path) -> None:
-    tree = tmp_path / "guarded.yaml"
-    tree.write_text(
-        textwrap.dedent(
-            """
+    tree = _inline_tree(
+        tmp_path,
+        "guarded",
+        """
             root:
               guard:
                 name: guarded
@@ -78,8 +85,7 @@ def test_contact_guard_halts_its_child_and_the_robot_holds(tmp_path: Path) -> No
                 child:
                   approach_until_contact:
                     {name: press, speed: 0.05, force_threshold: 30.0, max_travel: 0.6}
-            """
-        )
+            """,
     )
     data, _ = task("lego_stack")
     cell = robot("lego_stack")
@@ -119,18 +125,17 @@ def test_seated_compares_the_tcp_with_the_recorded_contact(tmp_path: Path) -> No
     from behaviours.manipulation import CONTACT_KEY
     from skills.robot import Pose
 
-    tree = tmp_path / "seat.yaml"
-    tree.write_text(
-        textwrap.dedent(
-            """
+    tree = _inline_tree(
+        tmp_path,
+        "seat",
+        """
             root:
               sequence:
                 name: s
                 children:
                   - approach_until_contact: {name: touch, speed: 0.05, max_travel: 0.6}
                   - seated: {name: check, travel: 0.001}
-            """
-        )
+            """,
     )
     data, _ = task("lego_stack")
     cell = robot("lego_stack")
@@ -153,10 +158,11 @@ def test_spiral_centred_here_starts_where_the_part_is_not_at_the_goal(tmp_path: 
     # The part is brought 4 mm (x) off the planned goal and turned 0.1 rad, as a learned insert
     # may leave it. `centre: here` spirals from there; `goal` would first jump back (a jammed
     # peg turned > 3 rad/s that way and the safety envelope stopped the tree).
-    tree = tmp_path / "spiral.yaml"
-    tree.write_text(
-        textwrap.dedent(
-            """
+    pick = str(ROOT / "trees" / "subtrees" / "mppe_pick.yaml")
+    tree = _inline_tree(
+        tmp_path,
+        "spiral",
+        """
             root:
               sequence:
                 name: s
@@ -185,8 +191,7 @@ def test_spiral_centred_here_starts_where_the_part_is_not_at_the_goal(tmp_path: 
                       force: 5.0
                       max_radius: 0.002
                       centre: here
-            """
-        ).replace("PICK", str(ROOT / "trees" / "subtrees" / "mppe_pick.yaml"))
+            """.replace("PICK", pick),
     )
     data, _ = task("lego_stack")
     data["perception"] = {**data["perception"], "adapter": "oracle"}
