@@ -18,6 +18,7 @@ from typer.testing import CliRunner
 import sim.envs  # noqa: F401  (registers the env ids)
 from crux.cli import app
 from sim.scenes import FanCover, make_scene
+from sim.scenes.base import MAT_THICKNESS
 from sim.scenes.standalone import standalone_model
 from sim.scripted import ScriptedInsertion
 from sim.sim_robot import SimRobot
@@ -108,7 +109,7 @@ def test_hard_variant_places_distractors_near_the_cover_and_stays_doable() -> No
     robot = SimRobot(scene, seed=4)
     truth = robot.ground_truth
     cover = truth.object_pose("cover").p
-    assert abs(cover[2] - FanCover.MAT) < 2e-4  # on the 1 mm mat
+    assert abs(cover[2] - MAT_THICKNESS) < 2e-4  # on the 1 mm mat
     ring = [np.linalg.norm(truth.object_pose(f"distractor{k}").p[:2] - cover[:2]) for k in range(3)]
     assert all(0.069 < r < 0.091 for r in ring), ring
     first = [truth.object_pose(f"distractor{k}").p.copy() for k in range(3)]

@@ -129,7 +129,6 @@ class Scene(ABC):
     pick_object: ClassVar[str]  # the object the robot grasps (free joint)
     target_object: ClassVar[str]  # the object it is inserted into / stacked on
     yaw_symmetry: ClassVar[float]  # rad: the pick object looks the same rotated by this about z
-    MAT: ClassVar[float] = MAT_THICKNESS  # m, the mat under the pick region (`mat_rgba`)
 
     def __init__(self, config: SceneConfig | None = None, **overrides: object) -> None:
         base = config.model_dump() if config is not None else {}
@@ -182,7 +181,7 @@ class Scene(ABC):
 
     def pick_rest_height(self) -> float:
         """z of the pick object's frame when it rests on the table (or on the mat)."""
-        return self.MAT if self.config.mat_rgba is not None else 0.0
+        return MAT_THICKNESS if self.config.mat_rgba is not None else 0.0
 
     def reset(
         self,
