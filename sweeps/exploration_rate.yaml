@@ -29,6 +29,7 @@ eval:
   # measure the pick, not the policy: 2 deg here.
   noise_mm: 6
   noise_dist: uniform  # per axis within +-noise: a bounded uncertainty, as the collection's disc
+  noise_axes: planar  # x, y, yaw: the bench protocol (bench/RESULTS.md)
   noise_deg: 2
 grid:
   p: [0.0, 0.3, 0.6, 0.8, 1.0]

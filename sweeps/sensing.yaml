@@ -24,6 +24,7 @@ eval:
   trials: 1000  # the paper: 3 seeds, results on 1000 policy rollouts
   noise_mm: 6
   noise_dist: uniform  # per axis within +-noise: a bounded uncertainty, as the collection's disc
+  noise_axes: planar  # x, y, yaw: the bench protocol (bench/RESULTS.md)
   noise_deg: 2  # see exploration_rate.yaml
 grid:
   sensing: [ft, camera, both]

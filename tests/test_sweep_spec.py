@@ -97,6 +97,11 @@ def test_cells_share_the_stages_their_inputs_share(tmp_path: Path) -> None:
         "adapter": "oracle",
         "noise": {"distribution": "gaussian", "trans_mm": 6, "rot_deg": 6},
     }
+    (tmp_path / "planar.yaml").write_text(GOOD.replace("eval: {", "eval: {noise_axes: planar, "))
+    planar = plan(load_sweep(tmp_path / "planar.yaml"), tmp_path / "out")
+    assert planar.jobs[planar.cells[1].jobs["eval"]].inputs["overrides"]["perception"]["noise"][
+        "axes"] == "planar"  # fmt: skip
+    assert planar.cells[1].jobs["train"] == b.jobs["train"]  # only the evaluation differs
     seeds = {p.jobs[c.jobs["collect"]].inputs["first_seed"] for c in p.cells}
     assert seeds == {0, 1_000_000}  # disjoint episode seeds per seed
     assert {p.jobs[c.jobs["eval"]].inputs["seed"] for c in p.cells} == {0}  # paired trials

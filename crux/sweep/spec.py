@@ -62,6 +62,9 @@ class EvalStage(_Strict):
     noise_mm: float | None = Field(None, ge=0.0, description="oracle pose noise; None: task's")
     noise_deg: float | None = Field(None, ge=0.0, description="default: equal to noise_mm")
     noise_dist: Literal["gaussian", "uniform"] = "gaussian"
+    noise_axes: Literal["all", "planar"] = Field(
+        "all", description="planar: x, y and yaw only, as `crux eval --noise-axes planar`"
+    )
     max_ticks: int = Field(1800, gt=0)
     params: dict[str, Any] = Field(default_factory=dict, description="tree params but policy")
     workers: int = Field(1, ge=1, le=64)
@@ -211,6 +214,8 @@ def noise_overrides(stage: EvalStage, noise_mm: float | None) -> dict[str, Any]:
         return {}
     deg = stage.noise_deg if stage.noise_deg is not None else noise_mm
     noise = {"distribution": stage.noise_dist, "trans_mm": noise_mm, "rot_deg": deg}
+    if stage.noise_axes != "all":  # absent when "all", so the keys of older sweeps still hold
+        noise["axes"] = stage.noise_axes
     return {"perception": {"adapter": "oracle", "noise": noise}}
 
 
