@@ -289,6 +289,19 @@ class SpiralConfig(LeafConfig):
         description="spiral around the planned goal, or around the TCP's xy and orientation "
         "now (after a learned insert, which may have moved and turned the part away from it)",
     )
+    yaw_offsets: list[float] | None = Field(
+        None,
+        min_length=1,
+        description="deg about the goal's yaw: one spiral at each in turn, the part turned "
+        "there at yaw_rate first (a tight square peg enters within ~0.6 deg of the hole's yaw); "
+        "absent: one spiral at the centre's orientation",
+    )
+    yaw_rate: float = Field(6.0, gt=0.0, le=60.0, description="deg/s between yaw offsets")
+    xy_stiffness: float | None = Field(
+        None, gt=0.0, le=5000.0,
+        description="N/m in x, y while searching; default the controller's (600): a spiral "
+        "offset must beat the press's friction to move the part at all",
+    )  # fmt: skip
 
     @model_validator(mode="after")
     def _frame(self) -> SpiralConfig:
@@ -310,10 +323,15 @@ class SpiralSearchLeaf(MoveLeaf):
         goal = self.held_goal(c.target, c.held, c.waypoint.pose)
         if isinstance(goal, str):
             return goal
+        now = self.robot.state().ee_pose
         if c.centre == "here":  # jumping back to the goal's yaw turned a jammed peg > 3 rad/s
-            now = self.robot.state().ee_pose
-            goal = Pose(np.r_[now.p[:2], goal.p[2]], now.q)
-        self.skill.start(goal, c.force, c.pitch, c.max_radius, c.speed, c.epsilon, c.seat_travel)  # type: ignore[union-attr]
+            goal = Pose(np.r_[now.p[:2], goal.p[2]], goal.q if c.yaw_offsets else now.q)
+        self.skill.start(  # type: ignore[union-attr]
+            goal, c.force, c.pitch, c.max_radius, c.speed, c.epsilon, c.seat_travel,
+            start_q=now.q if c.yaw_offsets else None,
+            yaw_offsets=np.radians(c.yaw_offsets or [0.0]).tolist(),
+            yaw_rate=float(np.radians(c.yaw_rate)), xy_stiffness=c.xy_stiffness,
+        )  # fmt: skip
         return ""
 
 

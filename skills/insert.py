@@ -66,11 +66,17 @@ class SeatCheck:
         return ""
 
 
-def press_command(target: Pose, force: float) -> CartesianCommand:
-    """Impedance on x, y and rotations towards `target`; force mode pressing `force` along -z."""
-    return CartesianCommand(
-        target=target, force_axes=(2,), wrench=np.array([0.0, 0.0, -force, 0.0, 0.0, 0.0])
-    )
+def press_command(
+    target: Pose, force: float, xy_stiffness: float | None = None
+) -> CartesianCommand:
+    """Impedance on x, y and rotations towards `target`; force mode pressing `force` along -z.
+    `xy_stiffness` (N/m; default the controller's) for moves that must overcome friction."""
+    wrench = np.array([0.0, 0.0, -force, 0.0, 0.0, 0.0])
+    if xy_stiffness is None:
+        return CartesianCommand(target=target, force_axes=(2,), wrench=wrench)
+    stiffness = CartesianCommand(target=target).stiffness.copy()
+    stiffness[:2] = xy_stiffness
+    return CartesianCommand(target=target, force_axes=(2,), wrench=wrench, stiffness=stiffness)
 
 
 class PlannedInsert(Skill):

@@ -2,19 +2,36 @@
 
 Pressing along -z in force mode, the x-y target follows an Archimedean spiral r = pitch *
 theta / 2 pi around the start at a constant path speed; when the part finds the opening it
-drops, and the search succeeds when `SeatCheck` says seated: stalled under the press force,
+drops (`xy_stiffness` must let the spiral's offsets beat the friction of the press: at the
+controller's 600 N/m a 3 N press on aluminium holds the part within ~1.5 mm still), and the
+search succeeds when `SeatCheck` says seated: stalled under the press force,
 part still held, and `seat_travel` below where the search started (parts that click) or,
 without `seat_travel`, within `epsilon` of the goal height. FAILURE when the spiral passes
 `max_radius` first.
+
+With `yaw_offsets` the search is a sequence of spirals, each with the part turned by one
+offset about the goal's yaw (the part turns to the next at `yaw_rate`, pressing at the
+centre): a square peg with 0.1 mm clearance enters only within ~0.6 deg of the hole's yaw,
+finer than the camera resolves it, and a pressed peg feels no torque that says which way to
+turn. Once the part has dropped `SINK` into an opening the search stops moving and turning it
+(it would jam the part against the walls) and presses it home at the controller's stiffness;
+FAILURE when it stops short (`SINK_TIMEOUT`) or the last spiral passes `max_radius`.
 """
 
 from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import replace
 
 import numpy as np
 
 from skills.insert import SeatCheck, press_command
 from skills.robot import Pose, Robot
 from skills.skill import RUNNING, Result, Skill, failure, success
+
+SINK = 0.001  # m below the search's start: the part found an opening (yaw_offsets searches)
+SINK_TIMEOUT = 5.0  # s to slide home from there
+SINK_TILT_STIFFNESS = 3.0  # Nm/rad about x, y while sliding home (the controller's: 30)
 
 
 class SpiralSearch(Skill):
@@ -31,16 +48,29 @@ class SpiralSearch(Skill):
         speed: float = 0.005,
         epsilon: float = 0.0005,
         seat_travel: float | None = None,
+        start_q: np.ndarray | None = None,
+        yaw_offsets: Sequence[float] = (0.0,),
+        yaw_rate: float = 0.1,
+        xy_stiffness: float | None = None,
     ) -> None:
+        """Spiral about `goal`'s xy; `start_q` (default `goal.q`) is where the part turns from,
+        `yaw_offsets` (rad about `goal`'s yaw) the orientations searched in turn."""
         state = self.robot.state()
         self._centre = np.r_[goal.p[:2], goal.p[2]]
-        self._q = goal.q
+        turned = (Pose.from_xyz_rpy(np.zeros(3), (0.0, 0.0, a)) @ goal for a in yaw_offsets)
+        self._goals_q = [t.q for t in turned]  # world-z turns of the goal's orientation
+        self._q = goal.q if start_q is None else np.asarray(start_q)
+        self._dyaw = yaw_rate * self.robot.period
         self._goal_z = goal.p[2]
-        self._force = force
+        self._force, self._xy_stiffness = force, xy_stiffness
         self._pitch, self._max_radius = pitch, max_radius
         self._ds = speed * self.robot.period
         self._theta = 0.0
         self.radius = 0.0
+        self._searched = 1
+        self._start_z = float(state.ee_pose.p[2])
+        self._sinking: Pose | None = None  # where the part found the opening
+        self._sink_ticks = 0
         # Already pressing on the part below: travel counts from here.
         self._seat = SeatCheck(
             goal.p[2], epsilon, force, 0.0, seat_travel, contact_z=float(state.ee_pose.p[2])
@@ -51,14 +81,52 @@ class SpiralSearch(Skill):
         above = float(state.ee_pose.p[2] - self._goal_z)
         if self._seat.update(state):
             return success(f"found the opening {self.radius * 1e3:.1f} mm from the start")
+        if len(self._goals_q) > 1 or self._searched > 1:
+            if self._sinking is None and self._start_z - state.ee_pose.p[2] > SINK:
+                self._sinking = Pose(np.r_[state.ee_pose.p[:2], self._goal_z], self._q)
+            if self._sinking is not None:
+                return self._sink(above)
         if self.radius > self._max_radius:
-            return failure(
-                f"no opening within {self._max_radius * 1e3:.1f} mm "
-                f"(still {above * 1e3:.1f} mm above the goal)"
+            if len(self._goals_q) <= 1:
+                turns = f" at {self._searched} orientations" if self._searched > 1 else ""
+                return failure(
+                    f"no opening within {self._max_radius * 1e3:.1f} mm{turns} "
+                    f"(still {above * 1e3:.1f} mm above the goal)"
+                )
+            self._goals_q.pop(0)  # next orientation: back to the centre, then turn
+            self._searched += 1
+            self._theta, self.radius = 0.0, 0.0
+        if not np.allclose(self._q, self._goals_q[0]):
+            self._q = _turn_towards(self._q, self._goals_q[0], self._dyaw)
+            self.robot.command(
+                press_command(Pose(self._centre, self._q), self._force, self._xy_stiffness)
             )
+            return RUNNING
         k = self._pitch / (2 * np.pi)
         self._theta += self._ds / max(k * self._theta, k * np.pi)
         self.radius = k * self._theta
         offset = self.radius * np.array([np.cos(self._theta), np.sin(self._theta), 0.0])
-        self.robot.command(press_command(Pose(self._centre + offset, self._q), self._force))
+        self.robot.command(
+            press_command(Pose(self._centre + offset, self._q), self._force, self._xy_stiffness)
+        )
         return RUNNING
+
+    def _sink(self, above: float) -> Result:
+        """Press the part home where it found the opening, compliant in x, y."""
+        self._sink_ticks += 1
+        if self._sink_ticks * self.robot.period > SINK_TIMEOUT:
+            return failure(
+                f"the part found an opening but stopped {above * 1e3:.1f} mm above the goal"
+            )
+        command = press_command(self._sinking, self._force)  # type: ignore[arg-type]
+        stiffness = command.stiffness.copy()
+        stiffness[3:5] = SINK_TILT_STIFFNESS  # let the walls straighten a tilted part
+        self.robot.command(replace(command, stiffness=stiffness))
+        return RUNNING
+
+
+def _turn_towards(q: np.ndarray, goal: np.ndarray, max_angle: float) -> np.ndarray:
+    """`q` turned towards `goal` by at most `max_angle` (rad); `goal` once within it."""
+    here, there = Pose(np.zeros(3), q), Pose(np.zeros(3), goal)
+    angle = float(np.linalg.norm(here.rotation_error(there)))
+    return goal if angle <= max_angle else here.interpolate(there, max_angle / angle).q

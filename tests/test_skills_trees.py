@@ -212,3 +212,71 @@ def test_spiral_centred_here_starts_where_the_part_is_not_at_the_goal(tmp_path: 
     # measured: here 0.7 mm / 0.000 rad; goal 3.3 mm (the brick on the studs stops the jump) / 0.100
     assert drift < 0.0025, f"the spiral left its start by {drift * 1e3:.1f} mm"
     assert turn < 0.03, f"the spiral turned the part by {turn:.3f} rad"
+
+
+def _spiral_into_square_hole(
+    tmp_path: Path, search: str, bias_deg: float = 1.2
+) -> tuple[Any, float, float]:
+    """Peg picked, carried over the hole and touched down with the hole's yaw estimated 1.2 deg
+    off (an oracle bias), then spiral_search with `search` (extra YAML lines); returns
+    (result, depth left in m, the TCP's yaw turn during the search in deg)."""
+    pick = str(ROOT / "trees" / "subtrees" / "mppe_pick.yaml")
+    text = """
+        root:
+          sequence:
+            name: s
+            children:
+              - detect: {name: find_target, object: hole}
+              - subtree:
+                  name: try
+                  file: PICK
+                  params:
+                    object: peg
+                    pregrasp: ${task.waypoints.pregrasp}
+                    grasp: ${task.waypoints.grasp}
+              - transport:
+                  name: over
+                  target: hole
+                  held: peg
+                  waypoint: ${task.waypoints.preinsert}
+              - approach_until_contact: {name: touch, force_threshold: 3.0}
+              - spiral_search:
+                  name: spiral
+                  target: hole
+                  held: peg
+                  waypoint: ${task.waypoints.insert}
+                  force: 2.0
+                  pitch: 0.00015
+                  max_radius: 0.0016  # the MP & PE carry leaves the peg 1.2 mm off in y
+                  speed: 0.004
+                  centre: here
+                  xy_stiffness: 5000.0
+    """.replace("PICK", pick)
+    tree = _inline_tree(tmp_path, "spiral_yaw", f"{text.rstrip()}\n{' ' * 18}{search}\n")
+    data, _ = task("peg_in_hole")
+    noise = {"distribution": "uniform", "axes": "planar", "bias_deg": bias_deg}  # planar: yaw only
+    data["perception"] = {"adapter": "oracle", "noise": noise}
+    cell = robot("peg_in_hole", seed=0)
+    yaws: list[float] = []
+
+    def watch(runner: Runner) -> None:
+        if runner.tip() == "s/spiral":
+            yaws.append(cell.state().ee_pose.yaw)
+
+    result = _runner(tree, data, cell, on_tick=watch).run()
+    hole = cell.ground_truth.object_pose("hole")
+    peg = cell.ground_truth.object_pose("peg")
+    depth = float(peg.p[2] - hole.p[2])
+    return result, depth, float(np.degrees(max(yaws) - min(yaws))) if yaws else 0.0
+
+
+def test_spiral_turns_through_yaw_offsets_into_a_square_hole(tmp_path: Path) -> None:
+    # 0.1 mm clearance per side on a 20 mm square: the peg enters within ~0.6 deg of the
+    # hole's yaw. Estimated 1.2 deg off, one spiral at the estimate never finds the opening;
+    # turning by -1 deg (the second offset) brings it within 0.2 deg.
+    one, one_depth, _ = _spiral_into_square_hole(tmp_path, "")
+    assert one.outcome == Outcome.FAILURE and "no opening" in one.failure.reason, one.failure
+    turned, depth, turn = _spiral_into_square_hole(tmp_path, "yaw_offsets: [0, -1, 1]")
+    assert turned.outcome == Outcome.SUCCESS, turned.failure
+    assert depth < one_depth - 0.02, (depth, one_depth)  # the peg went 20+ mm further in
+    assert 0.8 < turn < 1.5, f"turned {turn:.2f} deg"  # to the -1 deg offset only

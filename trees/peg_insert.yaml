@@ -2,7 +2,7 @@
 # The paper's pipeline on peg_in_hole: detect -> approach -> grasp -> transport ->
 # approach_until_contact -> learned_insert until q_success -> push_down -> release.
 # Insert timeout (150 steps): spiral search where the part is; failing that, back off
-# and try the learned insert once more.
+# and try the learned insert once more; failing that, the yaw search (spirals at five yaws).
 tree: peg_insert
 description: Perception and planned motion in free space, the learned insert at the critical segment.
 params:
@@ -53,6 +53,22 @@ root:
                   # (21 of 50 trials at 6 mm stopped there); the policy corrects the estimate
                   - retreat: {name: back_off, height: 0.04}
                   - subtree: {name: second, file: subtrees/learned_insert.yaml, params: *insert}
+            # Last: the yaw search. A 20 mm square peg with 0.1 mm clearance enters only within
+            # ~0.6 deg of the hole's yaw (the estimate is off by up to 2 deg); it spirals at
+            # five yaws about the estimate, stiff enough in x, y to beat the press's friction.
+            - spiral_search:
+                name: yaw_search
+                target: hole
+                held: peg
+                waypoint: ${task.waypoints.insert}
+                force: 2.0
+                pitch: ${task.spiral.pitch}
+                max_radius: 0.001
+                speed: 0.003
+                seat_travel: ${task.critical_segment.seat_travel}
+                centre: here
+                yaw_offsets: [0, 1, -1, 2, -2]
+                xy_stiffness: 5000.0
       - push_down: {force: "${task.push_down.force}", duration: "${task.push_down.duration}"}
       - release: {name: let_go}
       - retreat: {name: away, height: 0.08}

@@ -50,8 +50,8 @@ class OracleNoise(BaseModel):
     distribution: Literal["uniform", "gaussian"] = "gaussian"
     trans_mm: float = 0.0  # Gaussian sigma or uniform half-width, per axis
     rot_deg: float = 0.0
-    # "planar": the spread moves x, y and turns about z only (a part resting on a table is
-    # mislocated in the plane, not lifted or tilted: the paper's pose uncertainty)
+    # "planar": the spread and the bias move x, y and turn about z only (a part resting on a
+    # table is mislocated in the plane, not lifted or tilted: the paper's pose uncertainty)
     axes: Literal["all", "planar"] = "all"
     bias_mm: tuple[float, float, float] = (0.0, 0.0, 0.0)  # base frame
     bias_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)  # rotation vector, base frame
@@ -158,10 +158,10 @@ class OracleAdapter:
     def _draw(
         self, spread: float, bias: tuple[float, float, float], axes: NDArray[np.float64]
     ) -> NDArray[np.float64]:
-        """bias + one draw of the spread on the `axes` (1.0 = drawn, 0.0 = bias only)."""
+        """bias + one draw of the spread, both on the `axes` only (1.0: on, 0.0: exact)."""
         if self.noise.distribution == "gaussian":
-            return np.asarray(bias) + axes * self._rng.normal(0.0, spread, 3)
-        return np.asarray(bias) + axes * self._rng.uniform(-spread, spread, 3)
+            return axes * (np.asarray(bias) + self._rng.normal(0.0, spread, 3))
+        return axes * (np.asarray(bias) + self._rng.uniform(-spread, spread, 3))
 
     # ---- internals -------------------------------------------------------------------------
     def _body(self, prompt: str) -> str:
