@@ -81,6 +81,10 @@ def test_bias_shifts_the_mean(robot: SimRobot) -> None:
     dp, dr = _errors(robot, noise)
     np.testing.assert_allclose(dp.mean(axis=0), [3.0, -2.0, 0.5], atol=0.1)
     np.testing.assert_allclose(dr.mean(axis=0), [4.0, 4.0, 4.0], atol=0.1)
+    planar = {**noise, "axes": "planar"}  # a bias in the plane too: a yaw bias, no tilt or lift
+    dp, dr = _errors(robot, planar)
+    np.testing.assert_allclose(dp.mean(axis=0), [3.0, -2.0, 0.0], atol=0.1)
+    np.testing.assert_allclose(dr.mean(axis=0), [0.0, 0.0, 4.0], atol=0.1)
 
 
 def test_same_seed_same_draws_and_the_report_states_the_noise(robot: SimRobot) -> None:
