@@ -232,6 +232,22 @@ def test_a_sensing_sweep_gets_its_bars(tmp_path: Path) -> None:
     assert (tmp_path / "out" / "plots" / "sensing.png").stat().st_size > 1000
 
 
+def test_one_seed_cells_pool_their_trials_into_a_95_percent_interval(tmp_path: Path) -> None:
+    # With one seed min = max; the trials' Wilson interval is the spread worth plotting.
+    text = GOOD.replace("  noise_mm: [2, 6]\n  seed: [0, 1]", "  p: [0.3, 0.8]")
+    (tmp_path / "s.yaml").write_text(text)
+    p = plan(load_sweep(tmp_path / "s.yaml"), tmp_path / "out")
+    merged = groups(p, rows(p, _outcomes(p, lambda v: 0.5 if v["p"] == 0.3 else 1.0)))
+    low, high = merged[0]["ci95_low"], merged[0]["ci95_high"]
+    assert merged[0]["trials"] == 2 and low < 0.5 < high  # 1 of 2 trials: wide
+    assert merged[1]["ci95_high"] == 1.0 and merged[1]["ci95_low"] < 0.5  # 2 of 2: still wide
+    two = GOOD.replace("  noise_mm: [2, 6]", "  p: [0.3, 0.8]")  # two seeds: pooled, 4 trials
+    (tmp_path / "s.yaml").write_text(two)
+    p = plan(load_sweep(tmp_path / "s.yaml"), tmp_path / "out")
+    pooled = groups(p, rows(p, _outcomes(p, lambda v: 0.5)))
+    assert pooled[0]["trials"] == 4 and pooled[0]["ci95_high"] < high  # more trials: narrower
+
+
 def test_a_folder_another_sweep_holds_is_refused(tmp_path: Path) -> None:
     out = tmp_path / "out"
     with locked(out):  # as a running `crux sweep` holds it

@@ -22,6 +22,7 @@ from typing import Any
 
 from matplotlib.figure import Figure
 
+from crux.evaluation.report import wilson
 from crux.sweep.grid import STAGES, Plan
 from crux.sweep.runners import Outcome
 
@@ -79,20 +80,40 @@ def _md(table: list[dict[str, Any]]) -> str:
 
 
 def groups(plan: Plan, table: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Rows merged over the seed axis: mean, min and max eval success, number of seeds."""
+    """Rows merged over the seed axis: mean, min and max eval success, number of seeds, and
+    the 95 % interval of all their trials pooled (the spread one seed can show)."""
     axes = [a for a in plan.spec.grid.axes() if a != "seed"]
-    merged: dict[tuple[Any, ...], list[float]] = defaultdict(list)
+    merged: dict[tuple[Any, ...], list[tuple[float, int]]] = defaultdict(list)
     for row in table:
         merged.setdefault(tuple(row[a] for a in axes), [])
         if row["eval_success_rate"] is not None:
-            merged[tuple(row[a] for a in axes)].append(float(row["eval_success_rate"]))
+            rate, trials = float(row["eval_success_rate"]), int(row["eval_trials"])
+            merged[tuple(row[a] for a in axes)].append((rate, trials))
     out = []
-    for values, rates in merged.items():
+    for values, runs in merged.items():
+        rates = [r for r, _ in runs]
         mean = round(sum(rates) / len(rates), 4) if rates else None
+        n = sum(t for _, t in runs)
+        lo, hi = wilson(round(sum(r * t for r, t in runs)), n) if n else (None, None)
         out.append({**dict(zip(axes, values, strict=True)), "seeds": len(rates),
                     "success_mean": mean, "success_min": min(rates, default=None),
-                    "success_max": max(rates, default=None)})  # fmt: skip
+                    "success_max": max(rates, default=None), "trials": n,
+                    "ci95_low": lo if lo is None else round(lo, 4),
+                    "ci95_high": hi if hi is None else round(hi, 4)})  # fmt: skip
     return out
+
+
+def _spread(merged: list[dict[str, Any]]) -> tuple[str, str]:
+    """Which error bars the plots draw: min-max over seeds, or with one seed per point the
+    trials' 95 % interval; (low key, high key) and the axis label's words."""
+    if all(g["seeds"] <= 1 for g in merged):
+        return "ci95_low", "ci95_high"
+    return "success_min", "success_max"
+
+
+def _bar_label(merged: list[dict[str, Any]]) -> str:
+    several = _spread(merged)[0] == "success_min"
+    return "mean over seeds, bars min-max" if several else "one seed, bars: 95 % CI of the trials"
 
 
 def rollouts_needed(plan: Plan, merged: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -111,14 +132,15 @@ def rollouts_needed(plan: Plan, merged: list[dict[str, Any]]) -> list[dict[str, 
 
 
 def _series(merged: list[dict[str, Any]], x: str, axes: Iterable[str]) -> dict[str, list]:
-    """Lines of (x, mean, min, max), one per combination of the other axes."""
+    """Lines of (x, mean, low, high), one per combination of the other axes (`_spread`)."""
     others = [a for a in axes if a not in ("seed", x)]
     lines: dict[str, list] = defaultdict(list)
     for g in sorted(merged, key=lambda g: g[x]):
         if g["success_mean"] is None:
             continue
         name = " ".join(f"{a}={g[a]}" for a in others) or "all"
-        lines[name].append((g[x], g["success_mean"], g["success_min"], g["success_max"]))
+        low, high = _spread(merged)
+        lines[name].append((g[x], g["success_mean"], g[low], g[high]))
     return lines
 
 
@@ -139,7 +161,7 @@ def _line_plot(merged: list[dict[str, Any]], x: str, axes: list[str], path: Path
     if x == "p":
         ax.axvspan(*PAPER_HIGH_P, color="tab:green", alpha=0.1, label="paper: high success")
     ax.set_xlabel(xlabel)
-    ax.set_ylabel("eval success rate (mean over seeds, min-max)")
+    ax.set_ylabel(f"eval success rate ({_bar_label(merged)})", fontsize=8)
     ax.set_ylim(-0.05, 1.05)
     ax.legend(fontsize=8)
     fig.tight_layout()
@@ -150,14 +172,13 @@ def _bars(merged: list[dict[str, Any]], labels: list[str], path: Path, title: st
     fig = Figure(figsize=(max(4.0, 0.9 * len(labels) + 2), 4))
     ax = fig.subplots()
     means = [g["success_mean"] or 0.0 for g in merged]
-    lo = [m - (g["success_min"] if g["success_min"] is not None else m)
-          for m, g in zip(means, merged, strict=True)]  # fmt: skip
-    hi = [(g["success_max"] if g["success_max"] is not None else m) - m
-          for m, g in zip(means, merged, strict=True)]  # fmt: skip
+    low, high = _spread(merged)
+    lo = [m - (g[low] if g[low] is not None else m) for m, g in zip(means, merged, strict=True)]
+    hi = [(g[high] if g[high] is not None else m) - m for m, g in zip(means, merged, strict=True)]
     ax.bar(range(len(labels)), means, yerr=[lo, hi], capsize=4, color="tab:blue")
     ax.set_xticks(range(len(labels)), labels, rotation=30 if len(labels) > 4 else 0,
                   fontsize=8)  # fmt: skip
-    ax.set_ylabel("eval success rate")
+    ax.set_ylabel(f"eval success rate ({_bar_label(merged)})", fontsize=8)
     ax.set_ylim(0, 1.05)
     ax.set_title(title)
     fig.tight_layout()
