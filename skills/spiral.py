@@ -59,6 +59,7 @@ class SpiralSearch(Skill):
         self._centre = np.r_[goal.p[:2], goal.p[2]]
         turned = (Pose.from_xyz_rpy(np.zeros(3), (0.0, 0.0, a)) @ goal for a in yaw_offsets)
         self._goals_q = [t.q for t in turned]  # world-z turns of the goal's orientation
+        self._yaw_search = len(self._goals_q) > 1
         self._q = goal.q if start_q is None else np.asarray(start_q)
         self._dyaw = yaw_rate * self.robot.period
         self._goal_z = goal.p[2]
@@ -81,11 +82,11 @@ class SpiralSearch(Skill):
         above = float(state.ee_pose.p[2] - self._goal_z)
         if self._seat.update(state):
             return success(f"found the opening {self.radius * 1e3:.1f} mm from the start")
-        if len(self._goals_q) > 1 or self._searched > 1:
+        if self._yaw_search:
             if self._sinking is None and self._start_z - state.ee_pose.p[2] > SINK:
                 self._sinking = Pose(np.r_[state.ee_pose.p[:2], self._goal_z], self._q)
             if self._sinking is not None:
-                return self._sink(above)
+                return self._sink(self._sinking, above)
         if self.radius > self._max_radius:
             if len(self._goals_q) <= 1:
                 turns = f" at {self._searched} orientations" if self._searched > 1 else ""
@@ -111,14 +112,14 @@ class SpiralSearch(Skill):
         )
         return RUNNING
 
-    def _sink(self, above: float) -> Result:
-        """Press the part home where it found the opening, compliant in x, y."""
+    def _sink(self, where: Pose, above: float) -> Result:
+        """Press the part home where it found the opening, compliant in x, y and tilt."""
         self._sink_ticks += 1
         if self._sink_ticks * self.robot.period > SINK_TIMEOUT:
             return failure(
                 f"the part found an opening but stopped {above * 1e3:.1f} mm above the goal"
             )
-        command = press_command(self._sinking, self._force)  # type: ignore[arg-type]
+        command = press_command(where, self._force)
         stiffness = command.stiffness.copy()
         stiffness[3:5] = SINK_TILT_STIFFNESS  # let the walls straighten a tilted part
         self.robot.command(replace(command, stiffness=stiffness))
