@@ -32,6 +32,27 @@ def _inline_tree(tmp_path: Path, name: str, text: str) -> Path:
     return tree
 
 
+def _pick_then(target: str, part: str, steps: str) -> str:
+    """A test tree's text: detect `target`, pick `part` (the MP & PE pick subtree), then
+    `steps` (YAML list items, indented as a block of their own)."""
+    pick = ROOT / "trees" / "subtrees" / "mppe_pick.yaml"
+    head = f"""\
+root:
+  sequence:
+    name: s
+    children:
+      - detect: {{name: find_target, object: {target}}}
+      - subtree:
+          name: try
+          file: {pick}
+          params:
+            object: {part}
+            pregrasp: ${{task.waypoints.pregrasp}}
+            grasp: ${{task.waypoints.grasp}}
+"""
+    return head + textwrap.indent(textwrap.dedent(steps).strip("\n") + "\n", " " * 6)
+
+
 def test_crux_run_stacks_the_brick_with_classical_perception() -> None:
     done = subprocess.run(
         [CRUX, "run", str(LEGO_TREE), "--task", "lego_stack", "--fast", "--seed", "3"],
@@ -158,23 +179,7 @@ def test_spiral_centred_here_starts_where_the_part_is_not_at_the_goal(tmp_path: 
     # The part is brought 4 mm (x) off the planned goal and turned 0.1 rad, as a learned insert
     # may leave it. `centre: here` spirals from there; `goal` would first jump back (a jammed
     # peg turned > 3 rad/s that way and the safety envelope stopped the tree).
-    pick = str(ROOT / "trees" / "subtrees" / "mppe_pick.yaml")
-    tree = _inline_tree(
-        tmp_path,
-        "spiral",
-        """
-            root:
-              sequence:
-                name: s
-                children:
-                  - detect: {name: find_target, object: base_brick}
-                  - subtree:
-                      name: try
-                      file: PICK
-                      params:
-                        object: brick
-                        pregrasp: ${task.waypoints.pregrasp}
-                        grasp: ${task.waypoints.grasp}
+    steps = """
                   - transport:
                       name: aside
                       target: base_brick
@@ -191,8 +196,8 @@ def test_spiral_centred_here_starts_where_the_part_is_not_at_the_goal(tmp_path: 
                       force: 5.0
                       max_radius: 0.002
                       centre: here
-            """.replace("PICK", pick),
-    )
+            """
+    tree = _inline_tree(tmp_path, "spiral", _pick_then("base_brick", "brick", steps))
     data, _ = task("lego_stack")
     data["perception"] = {**data["perception"], "adapter": "oracle"}
     cell = robot("lego_stack", seed=1)
@@ -214,26 +219,11 @@ def test_spiral_centred_here_starts_where_the_part_is_not_at_the_goal(tmp_path: 
     assert turn < 0.03, f"the spiral turned the part by {turn:.3f} rad"
 
 
-def _spiral_into_square_hole(
-    tmp_path: Path, search: str, bias_deg: float = 1.2
-) -> tuple[Any, float, float]:
+def _spiral_into_square_hole(tmp_path: Path, search: str) -> tuple[Any, float, float]:
     """Peg picked, carried over the hole and touched down with the hole's yaw estimated 1.2 deg
     off (an oracle bias), then spiral_search with `search` (extra YAML lines); returns
     (result, depth left in m, the TCP's yaw turn during the search in deg)."""
-    pick = str(ROOT / "trees" / "subtrees" / "mppe_pick.yaml")
-    text = """
-        root:
-          sequence:
-            name: s
-            children:
-              - detect: {name: find_target, object: hole}
-              - subtree:
-                  name: try
-                  file: PICK
-                  params:
-                    object: peg
-                    pregrasp: ${task.waypoints.pregrasp}
-                    grasp: ${task.waypoints.grasp}
+    steps = """
               - transport:
                   name: over
                   target: hole
@@ -251,10 +241,11 @@ def _spiral_into_square_hole(
                   speed: 0.004
                   centre: here
                   xy_stiffness: 5000.0
-    """.replace("PICK", pick)
-    tree = _inline_tree(tmp_path, "spiral_yaw", f"{text.rstrip()}\n{' ' * 18}{search}\n")
+    """
+    text = _pick_then("hole", "peg", f"{textwrap.dedent(steps).rstrip()}\n    {search}")
+    tree = _inline_tree(tmp_path, "spiral_yaw", text)
     data, _ = task("peg_in_hole")
-    noise = {"distribution": "uniform", "axes": "planar", "bias_deg": bias_deg}  # planar: yaw only
+    noise = {"distribution": "uniform", "axes": "planar", "bias_deg": 1.2}  # planar: yaw only
     data["perception"] = {"adapter": "oracle", "noise": noise}
     cell = robot("peg_in_hole", seed=0)
     yaws: list[float] = []
