@@ -12,7 +12,7 @@ robot's own kinematics and F/T, never ground truth); FAILURE when not seated aft
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -67,16 +67,25 @@ class SeatCheck:
 
 
 def press_command(
-    target: Pose, force: float, xy_stiffness: float | None = None
+    target: Pose,
+    force: float,
+    xy_stiffness: float | None = None,
+    tilt_stiffness: float | None = None,
 ) -> CartesianCommand:
     """Impedance on x, y and rotations towards `target`; force mode pressing `force` along -z.
-    `xy_stiffness` (N/m; default the controller's) for moves that must overcome friction."""
-    wrench = np.array([0.0, 0.0, -force, 0.0, 0.0, 0.0])
-    if xy_stiffness is None:
-        return CartesianCommand(target=target, force_axes=(2,), wrench=wrench)
-    stiffness = CartesianCommand(target=target).stiffness.copy()
-    stiffness[:2] = xy_stiffness
-    return CartesianCommand(target=target, force_axes=(2,), wrench=wrench, stiffness=stiffness)
+    `xy_stiffness` (N/m) for moves that must overcome friction, `tilt_stiffness` (Nm/rad about
+    x, y) to let walls straighten a part; either None: the controller's default."""
+    command = CartesianCommand(
+        target=target, force_axes=(2,), wrench=np.array([0.0, 0.0, -force, 0.0, 0.0, 0.0])
+    )
+    if xy_stiffness is None and tilt_stiffness is None:
+        return command
+    stiffness = command.stiffness.copy()
+    if xy_stiffness is not None:
+        stiffness[:2] = xy_stiffness
+    if tilt_stiffness is not None:
+        stiffness[3:5] = tilt_stiffness
+    return replace(command, stiffness=stiffness)
 
 
 class PlannedInsert(Skill):

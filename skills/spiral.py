@@ -3,7 +3,8 @@
 Pressing along -z in force mode, the x-y target follows an Archimedean spiral r = pitch *
 theta / 2 pi around the start at a constant path speed; when the part finds the opening it
 drops (`xy_stiffness` must let the spiral's offsets beat the friction of the press: at the
-controller's 600 N/m a 3 N press on aluminium holds the part within ~1.5 mm still), and the
+controller's 600 N/m, a 3 N press on aluminium (~1.5 N of friction) holds the part still
+against offsets up to ~2.5 mm), and the
 search succeeds when `SeatCheck` says seated: stalled under the press force,
 part still held, and `seat_travel` below where the search started (parts that click) or,
 without `seat_travel`, within `epsilon` of the goal height. FAILURE when the spiral passes
@@ -21,7 +22,6 @@ FAILURE when it stops short (`SINK_TIMEOUT`) or the last spiral passes `max_radi
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import replace
 
 import numpy as np
 
@@ -119,10 +119,8 @@ class SpiralSearch(Skill):
             return failure(
                 f"the part found an opening but stopped {above * 1e3:.1f} mm above the goal"
             )
-        command = press_command(where, self._force)
-        stiffness = command.stiffness.copy()
-        stiffness[3:5] = SINK_TILT_STIFFNESS  # let the walls straighten a tilted part
-        self.robot.command(replace(command, stiffness=stiffness))
+        # compliant in tilt: the walls straighten a tilted part
+        self.robot.command(press_command(where, self._force, tilt_stiffness=SINK_TILT_STIFFNESS))
         return RUNNING
 
 

@@ -104,8 +104,8 @@ def groups(plan: Plan, table: list[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 def _spread(merged: list[dict[str, Any]]) -> tuple[str, str]:
-    """Which error bars the plots draw: min-max over seeds, or with one seed per point the
-    trials' 95 % interval; (low key, high key) and the axis label's words."""
+    """Which error bars the plots draw, as (low key, high key): min-max over seeds, or with
+    one seed per point the trials' 95 % interval."""
     if all(g["seeds"] <= 1 for g in merged):
         return "ci95_low", "ci95_high"
     return "success_min", "success_max"
@@ -135,11 +135,11 @@ def _series(merged: list[dict[str, Any]], x: str, axes: Iterable[str]) -> dict[s
     """Lines of (x, mean, low, high), one per combination of the other axes (`_spread`)."""
     others = [a for a in axes if a not in ("seed", x)]
     lines: dict[str, list] = defaultdict(list)
+    low, high = _spread(merged)
     for g in sorted(merged, key=lambda g: g[x]):
         if g["success_mean"] is None:
             continue
         name = " ".join(f"{a}={g[a]}" for a in others) or "all"
-        low, high = _spread(merged)
         lines[name].append((g[x], g["success_mean"], g[low], g[high]))
     return lines
 
