@@ -9,7 +9,7 @@ import subprocess
 import sys
 import urllib.error
 import urllib.request
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
@@ -92,19 +92,37 @@ def test_only_the_page_and_run_images_are_served(server: ViewerServer) -> None:
     assert get(server.url + "run/trace.sqlite")[0] == 404
 
 
-def test_crux_view_prints_the_url_and_serves_until_interrupted(trace: Path) -> None:
-    proc = subprocess.Popen([CRUX, "view", str(trace.parent)], stdout=subprocess.PIPE, text=True)
+def _ignore_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # as a non-interactive shell's `crux view &`
+
+
+@pytest.mark.parametrize(
+    ("signum", "inherit"),
+    [(signal.SIGINT, _ignore_sigint), (signal.SIGTERM, None)],
+    ids=["sigint-ignored-at-start", "sigterm"],
+)
+def test_crux_view_prints_the_url_and_serves_until_stopped(
+    trace: Path, signum: int, inherit: Callable[[], None] | None
+) -> None:
+    # Started with SIGINT ignored, Python raises no KeyboardInterrupt: the old `crux view`
+    # served on after Ctrl-C whenever the suite itself ran as a background job.
+    proc = subprocess.Popen(
+        [CRUX, "view", str(trace.parent)], stdout=subprocess.PIPE, text=True, preexec_fn=inherit
+    )
     try:
         assert proc.stdout is not None
         url = proc.stdout.readline().strip()
         assert url.startswith("http://127.0.0.1:")
         status, body = get(url + "api/trace")
         assert status == 200 and json.loads(body)["failures"][0]["path"] == "job/stop"
-        proc.send_signal(signal.SIGINT)
-        assert proc.wait(timeout=30) == 0  # a bound on hanging; a loaded 2-core CI box took > 10 s
+        proc.send_signal(signum)
+        assert proc.wait(timeout=30) == 0  # a bound on hanging; it takes ~1 s
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+
+
+def test_crux_view_of_a_missing_run_exits_2(trace: Path) -> None:
     missing = subprocess.run([CRUX, "view", str(trace.parent / "nope")], capture_output=True)
     assert missing.returncode == 2

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import signal
+import threading
 from pathlib import Path
 from typing import Annotated
 
@@ -20,10 +22,22 @@ def view(
         typer.echo(f"{run}: no trace.sqlite there", err=True)
         raise typer.Exit(2)
     server = ViewerServer(trace, port=port)
+    _stop_on_signals(server)
     typer.echo(server.url)
     try:
         server.serve_forever()
-    except KeyboardInterrupt:
-        pass
     finally:
         server.server_close()
+
+
+def _stop_on_signals(server: ViewerServer) -> None:
+    """SIGINT and SIGTERM end `serve_forever`. Set here rather than left to Python's
+    KeyboardInterrupt: a background job of a non-interactive shell (`crux view RUN &`, a test
+    suite run with `&`) inherits SIGINT ignored, and Python then installs no handler at all."""
+
+    def stop(_signum: int, _frame: object) -> None:
+        # shutdown() waits for the serve loop, which runs on this (the main) thread
+        threading.Thread(target=server.shutdown, name="crux-view-stop", daemon=True).start()
+
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, stop)

@@ -44,7 +44,7 @@ class ViewerServer(ThreadingHTTPServer):
 
     daemon_threads = True
     # server_close() must not wait on request threads: a browser's kept-alive connection
-    # would hold Ctrl-C's shutdown (a `crux view` under test once outlived 30 s after SIGINT)
+    # would hold the shutdown until the browser lets go
     block_on_close = False
 
     def __init__(self, trace: Path, *, port: int = 0, live: bool = False) -> None:
