@@ -3,8 +3,9 @@
 # approach_until_contact -> learned_insert until q_success -> push_down -> release.
 # Insert timeout (150 steps): spiral search where the part is; failing that, back off,
 # re-detect the target and try the learned insert once more; not seated after the push-down
-# (travel since contact): the whole insert once more. Released, the brick is pressed once more
-# from above with the fingers shut (subtrees/press_from_above.yaml).
+# (travel since contact): a spiral where the brick is, then the whole insert once more.
+# Released, the brick is pressed once more from above with the fingers shut
+# (subtrees/press_from_above.yaml).
 tree: lego_stack
 description: Perception and planned motion in free space, the learned insert at the critical segment.
 params:
@@ -27,8 +28,8 @@ root:
                 pregrasp: ${task.waypoints.pregrasp}
                 grasp: ${task.waypoints.grasp}
       # A premature Q success leaves the brick on the stud tops; push-down does not always
-      # seat it from there. `seated` checks the travel since contact and, failing, the whole
-      # insert runs once more from pre-insert.
+      # seat it from there. `seated` checks the travel since contact; failing, a spiral where the
+      # brick is, and failing that the whole insert once more from pre-insert.
       - retry:
           name: insert
           attempts: 2
@@ -48,7 +49,7 @@ root:
                             preinsert: ${task.waypoints.preinsert}
                             insert: ${task.waypoints.insert}
                             policy: ${params.policy}
-                      - spiral_search:
+                      - spiral_search: &spiral
                           target: base_brick
                           held: brick
                           waypoint: ${task.waypoints.insert}
@@ -65,7 +66,12 @@ root:
                             - detect: {name: redetect, object: base_brick}
                             - subtree: {name: second, file: subtrees/learned_insert.yaml, params: *insert}
                 - push_down: {force: "${task.push_down.force}", duration: "${task.push_down.duration}"}
-                - seated: {name: check_seated, travel: "${task.critical_segment.seat_travel}"}
+                # left on the stud tops a millimetre or two off: the same spiral, still held
+                - fallback:
+                    name: settle
+                    children:
+                      - seated: {name: check_seated, travel: "${task.critical_segment.seat_travel}"}
+                      - spiral_search: *spiral
       - release: {name: let_go}
       - retreat: {name: clear, height: 0.012}  # the pads' ends above the studs
       - subtree: {name: from_above, file: subtrees/press_from_above.yaml, params: {force: 25.0, travel: 0.02}}
