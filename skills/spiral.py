@@ -15,8 +15,9 @@ offset about the goal's yaw (the part turns to the next at `yaw_rate`, pressing 
 centre): a square peg with 0.1 mm clearance enters only within ~0.6 deg of the hole's yaw,
 finer than the camera resolves it, and a pressed peg feels no torque that says which way to
 turn. Once the part has dropped `SINK` into an opening the search stops moving and turning it
-(it would jam the part against the walls) and presses it home at the controller's stiffness;
-FAILURE when it stops short (`SINK_TIMEOUT`) or the last spiral passes `max_radius`.
+(it would jam the part against the walls) and presses it home, with `SINK_FORCE` while it is
+slow, following it in x, y; FAILURE when it stops going deeper (`SINK_STALL`) or the last
+spiral passes `max_radius`.
 """
 
 from __future__ import annotations
@@ -26,11 +27,15 @@ from collections.abc import Sequence
 import numpy as np
 
 from skills.insert import SeatCheck, press_command
-from skills.robot import Pose, Robot
+from skills.robot import Pose, Robot, RobotState
 from skills.skill import RUNNING, Result, Skill, failure, success
 
 SINK = 0.001  # m below the search's start: the part found an opening (yaw_offsets searches)
-SINK_TIMEOUT = 5.0  # s to slide home from there
+SINK_FORCE = 8.0  # N pressed while the part slides home slower than SINK_SLOW: at the search's
+# 2 N the walls' friction held pegs to ~0.1 mm/s; 8 N throughout let them hit bottom at > 100 N
+SINK_SLOW = 0.002  # m/s
+SINK_STALL = 2.0  # s without going SINK_PROGRESS deeper: the part stopped short
+SINK_PROGRESS = 0.0005  # m
 SINK_TILT_STIFFNESS = 3.0  # Nm/rad about x, y while sliding home (the controller's: 30)
 
 
@@ -70,8 +75,9 @@ class SpiralSearch(Skill):
         self.radius = 0.0
         self._searched = 1
         self._start_z = float(state.ee_pose.p[2])
-        self._sinking: Pose | None = None  # where the part found the opening
-        self._sink_ticks = 0
+        self._sinking = False  # the part found an opening
+        self._deepest = self._start_z  # TCP z the sinking part last made progress at
+        self._stalled_ticks = 0
         # Already pressing on the part below: travel counts from here.
         self._seat = SeatCheck(
             goal.p[2], epsilon, force, 0.0, seat_travel, contact_z=float(state.ee_pose.p[2])
@@ -83,10 +89,9 @@ class SpiralSearch(Skill):
         if self._seat.update(state):
             return success(f"found the opening {self.radius * 1e3:.1f} mm from the start")
         if self._yaw_search:
-            if self._sinking is None and self._start_z - state.ee_pose.p[2] > SINK:
-                self._sinking = Pose(np.r_[state.ee_pose.p[:2], self._goal_z], self._q)
-            if self._sinking is not None:
-                return self._sink(self._sinking, above)
+            self._sinking = self._sinking or self._start_z - state.ee_pose.p[2] > SINK
+            if self._sinking:
+                return self._sink(state, above)
         if self.radius > self._max_radius:
             if len(self._goals_q) <= 1:
                 turns = f" at {self._searched} orientations" if self._searched > 1 else ""
@@ -112,15 +117,20 @@ class SpiralSearch(Skill):
         )
         return RUNNING
 
-    def _sink(self, where: Pose, above: float) -> Result:
-        """Press the part home where it found the opening, compliant in x, y and tilt."""
-        self._sink_ticks += 1
-        if self._sink_ticks * self.robot.period > SINK_TIMEOUT:
+    def _sink(self, state: RobotState, above: float) -> Result:
+        """Press the part home, harder while it is slow, following it in x, y (the walls guide
+        it; holding the xy where it dropped in pushed it against one wall), compliant in tilt."""
+        tcp = state.ee_pose
+        if tcp.p[2] < self._deepest - SINK_PROGRESS:
+            self._deepest, self._stalled_ticks = float(tcp.p[2]), 0
+        self._stalled_ticks += 1
+        if self._stalled_ticks * self.robot.period > SINK_STALL:
             return failure(
                 f"the part found an opening but stopped {above * 1e3:.1f} mm above the goal"
             )
-        # compliant in tilt: the walls straighten a tilted part
-        self.robot.command(press_command(where, self._force, tilt_stiffness=SINK_TILT_STIFFNESS))
+        force = SINK_FORCE if abs(state.ee_twist[2]) < SINK_SLOW else self._force
+        follow = Pose(np.r_[tcp.p[:2], self._goal_z], self._q)
+        self.robot.command(press_command(follow, force, tilt_stiffness=SINK_TILT_STIFFNESS))
         return RUNNING
 
 

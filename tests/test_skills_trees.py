@@ -13,6 +13,7 @@ from skills_cell import ROOT, robot, task
 from behaviours.context import RunContext
 from crux.compiler import compile_tree
 from crux.runner import Outcome, Runner
+from sim.scenes.base import Outcome as SceneOutcome
 from sim.sim_robot import SimRobot
 
 CRUX = str(ROOT / ".venv" / "bin" / "crux")
@@ -219,10 +220,10 @@ def test_spiral_centred_here_starts_where_the_part_is_not_at_the_goal(tmp_path: 
     assert turn < 0.03, f"the spiral turned the part by {turn:.3f} rad"
 
 
-def _spiral_into_square_hole(tmp_path: Path, search: str) -> tuple[Any, float, float]:
+def _spiral_into_square_hole(tmp_path: Path, search: str) -> tuple[Any, SceneOutcome, float]:
     """Peg picked, carried over the hole and touched down with the hole's yaw estimated 1.2 deg
-    off (an oracle bias), then spiral_search with `search` (extra YAML lines); returns
-    (result, depth left in m, the TCP's yaw turn during the search in deg)."""
+    off (an oracle bias), then spiral_search with `search` (extra YAML lines); returns (result,
+    the ground truth's outcome, the TCP's yaw turn during the search in deg)."""
     steps = """
               - transport:
                   name: over
@@ -255,19 +256,18 @@ def _spiral_into_square_hole(tmp_path: Path, search: str) -> tuple[Any, float, f
             yaws.append(cell.state().ee_pose.yaw)
 
     result = _runner(tree, data, cell, on_tick=watch).run()
-    hole = cell.ground_truth.object_pose("hole")
-    peg = cell.ground_truth.object_pose("peg")
-    depth = float(peg.p[2] - hole.p[2])
-    return result, depth, float(np.degrees(max(yaws) - min(yaws))) if yaws else 0.0
+    turn = float(np.degrees(max(yaws) - min(yaws))) if yaws else 0.0
+    return result, cell.ground_truth.outcome(), turn
 
 
 def test_spiral_turns_through_yaw_offsets_into_a_square_hole(tmp_path: Path) -> None:
     # 0.1 mm clearance per side on a 20 mm square: the peg enters within ~0.6 deg of the
     # hole's yaw. Estimated 1.2 deg off, one spiral at the estimate never finds the opening;
     # turning by -1 deg (the second offset) brings it within 0.2 deg.
-    one, one_depth, _ = _spiral_into_square_hole(tmp_path, "")
+    one, on_top, _ = _spiral_into_square_hole(tmp_path, "")
     assert one.outcome == Outcome.FAILURE and "no opening" in one.failure.reason, one.failure
-    turned, depth, turn = _spiral_into_square_hole(tmp_path, "yaw_offsets: [0, -1, 1]")
+    assert on_top.depth_residual > 0.02  # the hole is 25 mm deep
+    turned, home, turn = _spiral_into_square_hole(tmp_path, "yaw_offsets: [0, -1, 1]")
     assert turned.outcome == Outcome.SUCCESS, turned.failure
-    assert depth < one_depth - 0.02, (depth, one_depth)  # the peg went 20+ mm further in
+    assert home.success, home
     assert 0.8 < turn < 1.5, f"turned {turn:.2f} deg"  # to the -1 deg offset only

@@ -3,6 +3,7 @@
 # approach_until_contact -> learned_insert until q_success -> push_down -> release.
 # Insert timeout (150 steps): spiral search where the part is; failing that, back off
 # and try the learned insert once more; failing that, the yaw search (spirals at five yaws).
+# A learned insert counts only with the peg in the hole (`seated`: 5 mm below the touch).
 tree: peg_insert
 description: Perception and planned motion in free space, the learned insert at the critical segment.
 params:
@@ -27,15 +28,22 @@ root:
       - fallback:
           name: seat
           children:
-            - subtree:
+            # a Q success with the peg still on the block's top (4 of 200 trials at 6 mm) is not
+            # an insert: in the hole, the peg is at least 5 mm below where it touched the top
+            # (the push-down at the end takes it home from there)
+            - sequence:
                 name: first
-                file: subtrees/learned_insert.yaml
-                params: &insert
-                  target: hole
-                  held: peg
-                  preinsert: ${task.waypoints.preinsert}
-                  insert: ${task.waypoints.insert}
-                  policy: ${params.policy}
+                children:
+                  - subtree:
+                      name: insert
+                      file: subtrees/learned_insert.yaml
+                      params: &insert
+                        target: hole
+                        held: peg
+                        preinsert: ${task.waypoints.preinsert}
+                        insert: ${task.waypoints.insert}
+                        policy: ${params.policy}
+                  - seated: {name: in_hole, travel: 0.005}
             - spiral_search:
                 target: hole
                 held: peg
@@ -53,6 +61,7 @@ root:
                   # (21 of 50 trials at 6 mm stopped there); the policy corrects the estimate
                   - retreat: {name: back_off, height: 0.04}
                   - subtree: {name: second, file: subtrees/learned_insert.yaml, params: *insert}
+                  - seated: {name: in_hole, travel: 0.005}
             # Last: the yaw search. A 20 mm square peg with 0.1 mm clearance enters only within
             # ~0.6 deg of the hole's yaw (the estimate is off by up to 2 deg); it spirals at
             # five yaws about the estimate, stiff enough in x, y to beat the press's friction.
