@@ -26,3 +26,4 @@ root:
             held: peg
             preinsert: ${task.waypoints.preinsert}
             insert: ${task.waypoints.insert}
+            spiral_xy_stiffness: 5000.0  # at the controller's 600 N/m the press's friction holds the peg still

@@ -6,6 +6,7 @@ params:
   held: {description: the grasped object}
   preinsert: {description: held object's pose above the target (target frame)}
   insert: {description: held object's pose when inserted (target frame)}
+  spiral_xy_stiffness: {default: null, description: "N/m in x, y while spiralling (null: the controller's); a pressed part's friction can hold it still at the default"}
 root:
   sequence:
     name: insert
@@ -36,6 +37,7 @@ root:
                 max_radius: "${task.spiral.max_radius}"
                 speed: "${task.spiral.speed}"
                 seat_travel: "${task.critical_segment.seat_travel}"
+                xy_stiffness: "${params.spiral_xy_stiffness}"
       - push_down: {force: "${task.push_down.force}", duration: "${task.push_down.duration}"}
       - release: {name: let_go}
       - retreat: {name: back_off, height: 0.08}
