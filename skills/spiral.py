@@ -26,14 +26,13 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from skills.insert import SeatCheck, press_command
+from skills.insert import STALL_SPEED, SeatCheck, press_command
 from skills.robot import Pose, Robot, RobotState
 from skills.skill import RUNNING, Result, Skill, failure, success
 
 SINK = 0.001  # m below the search's start: the part found an opening (yaw_offsets searches)
-SINK_FORCE = 8.0  # N pressed while the part slides home slower than SINK_SLOW: at the search's
+SINK_FORCE = 8.0  # N pressed while the part slides home slower than STALL_SPEED: at the search's
 # 2 N the walls' friction held pegs to ~0.1 mm/s; 8 N throughout let them hit bottom at > 100 N
-SINK_SLOW = 0.002  # m/s
 SINK_STALL = 2.0  # s without going SINK_PROGRESS deeper: the part stopped short
 SINK_PROGRESS = 0.0005  # m
 SINK_TILT_STIFFNESS = 3.0  # Nm/rad about x, y while sliding home (the controller's: 30)
@@ -119,7 +118,7 @@ class SpiralSearch(Skill):
 
     def _sink(self, state: RobotState, above: float) -> Result:
         """Press the part home, harder while it is slow, following it in x, y (the walls guide
-        it; holding the xy where it dropped in pushed it against one wall), compliant in tilt."""
+        it, not the xy where it dropped in), compliant in tilt."""
         tcp = state.ee_pose
         if tcp.p[2] < self._deepest - SINK_PROGRESS:
             self._deepest, self._stalled_ticks = float(tcp.p[2]), 0
@@ -128,7 +127,7 @@ class SpiralSearch(Skill):
             return failure(
                 f"the part found an opening but stopped {above * 1e3:.1f} mm above the goal"
             )
-        force = SINK_FORCE if abs(state.ee_twist[2]) < SINK_SLOW else self._force
+        force = SINK_FORCE if abs(state.ee_twist[2]) < STALL_SPEED else self._force
         follow = Pose(np.r_[tcp.p[:2], self._goal_z], self._q)
         self.robot.command(press_command(follow, force, tilt_stiffness=SINK_TILT_STIFFNESS))
         return RUNNING
