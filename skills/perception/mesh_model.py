@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import itertools
+import logging
 import threading
 from collections import OrderedDict
 from dataclasses import dataclass
@@ -67,6 +68,11 @@ class MeshModel:
     rest_rotations: list[Mat]  # 3x3: object frame -> upright on a horizontal table
     symmetries: list[Mat]  # 4x4 T with mesh(T x) == mesh(x); identity first
     diameter: float  # largest bounding-box diagonal, m
+
+
+# sample_surface_even drops points closer than its spacing and warns when that leaves fewer
+# than asked (every trial, on every box mesh); fewer, evenly spread, is what we want.
+logging.getLogger("trimesh.sample").setLevel(logging.ERROR)
 
 
 def _sample(mesh: trimesh.Trimesh, count: int, seed: int) -> tuple[Mat, Mat]:
