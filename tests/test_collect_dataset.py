@@ -126,3 +126,52 @@ def test_data_info_and_plot(tmp_path: Path) -> None:
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and os.path.getsize(png) > 10_000
     with h5py.File(root / "data" / "main_data.hdf5") as f:  # links, not copies
         assert isinstance(f.get("episode_0", getlink=True), h5py.ExternalLink)
+
+
+def test_merge_keeps_every_episode_in_order_and_the_sources_unchanged(tmp_path: Path) -> None:
+    a = DatasetWriter.create(tmp_path / "a", CROP, "crux/a-v0", {"task": "t", "params": {"p": 0.6}})
+    b = DatasetWriter.create(tmp_path / "b", CROP, "crux/b-v0", {"task": "t", "params": {"p": 0.8}})
+    first = [episode(5, 1, True), episode(9, 2, False)]
+    second = [episode(4, 3, False)]
+    for ep in first:
+        a.append(ep)
+    for ep in second:
+        b.append(ep)
+    result = CliRunner().invoke(
+        app,
+        ["data", "merge", str(tmp_path / "a"), str(tmp_path / "b"), "--out", str(tmp_path / "ab")],
+    )
+    assert result.exit_code == 0, result.output
+    assert "3 episodes, 18 datapoints" in result.output
+    merged = load(tmp_path / "ab")
+    assert merged.total_episodes == 3
+    for read, ep in zip(merged.iterate_episodes(), first + second, strict=True):
+        assert_same(read, ep)
+    metadata, attrs = episode_attrs(tmp_path / "ab")
+    assert [x["id"] for x in attrs] == [0, 1, 2] and [x["seed"] for x in attrs] == [1, 2, 3]
+    assert metadata["params"] == {}  # they differ: each source's are kept in merged_from
+    assert [m["params"] for m in metadata["merged_from"]] == [{"p": 0.6}, {"p": 0.8}]
+    assert [x["id"] for x in episode_attrs(tmp_path / "b")[1]] == [0]  # not renumbered in place
+    assert not (tmp_path / "ab.tmp").exists()
+
+
+def test_merge_refuses_other_tasks_and_an_existing_output(tmp_path: Path) -> None:
+    DatasetWriter.create(tmp_path / "a", CROP, "crux/a-v0", {"task": "lego"}).append(
+        episode(3, 1, True)
+    )
+    DatasetWriter.create(tmp_path / "b", CROP, "crux/b-v0", {"task": "peg"}).append(
+        episode(3, 2, True)
+    )
+    runner = CliRunner()
+    result = runner.invoke(
+        app,
+        ["data", "merge", str(tmp_path / "a"), str(tmp_path / "b"), "--out", str(tmp_path / "ab")],
+    )
+    assert result.exit_code == 2
+    assert "metadata.json: its task differs" in result.output and not (tmp_path / "ab").exists()
+    result = runner.invoke(
+        app,
+        ["data", "merge", str(tmp_path / "a"), str(tmp_path / "a"), "--out", str(tmp_path / "b")],
+    )
+    assert result.exit_code == 2 and "already exists" in result.output
+    assert episode_attrs(tmp_path / "b")[0]["task"] == "peg"  # untouched

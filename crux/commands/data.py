@@ -1,4 +1,5 @@
-"""`crux data info|plot DATASET`: the paper's data table and the collection's plots."""
+"""`crux data info|plot DATASET`, `crux data merge A B --out C`: the paper's data table, the
+collection's plots, and one dataset from several collections."""
 
 from __future__ import annotations
 
@@ -11,7 +12,12 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from skills.learning.dataset import MAIN_FILE, DatasetFileError, episode_attrs
+from skills.learning.dataset import (
+    MAIN_FILE,
+    DatasetFileError,
+    episode_attrs,
+)
+from skills.learning.dataset import merge as merge_datasets
 
 app = typer.Typer(no_args_is_help=True, add_completion=False, help=__doc__)
 
@@ -121,3 +127,20 @@ def plot(
     fig.savefig(target, dpi=90)
     plt.close(fig)
     typer.echo(str(target))
+
+
+@app.command()
+def merge(
+    datasets: Annotated[list[Path], typer.Argument(help="two or more dataset directories")],
+    out: Annotated[Path, typer.Option(help="the new dataset directory (must not exist)")],
+) -> None:
+    """One dataset from several collections of one task, episodes in the order given."""
+    if len(datasets) < 2:
+        typer.echo("error: give two or more datasets to merge", err=True)
+        raise typer.Exit(2)
+    try:
+        writer = merge_datasets(datasets, out)
+    except (DatasetFileError, FileExistsError, ValueError) as err:
+        typer.echo(f"error: {err}", err=True)
+        raise typer.Exit(2) from None
+    typer.echo(f"{out}: {writer.total_episodes} episodes, {writer.total_steps} datapoints")

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -256,6 +257,61 @@ def _plain(attrs: dict[str, Any]) -> dict[str, Any]:
     for key, value in attrs.items():
         out[key] = value.tolist() if isinstance(value, np.ndarray | np.generic) else value
     return out
+
+
+def merge(sources: list[Path], out: Path) -> DatasetWriter:
+    """One dataset at `out` holding the episodes of `sources` in order, renumbered.
+
+    For data collected in several runs (more episodes, or a wider estimate error added to a
+    first set). The sources must share the task and the observation and action spaces. The
+    shards are copied (their `id` attributes rewritten; hard links would change the sources
+    too) into `out`.tmp, which becomes `out` only when complete.
+    """
+    out = Path(out)
+    if out.exists():
+        raise FileExistsError(f"{out}: already exists; merge into a new folder")
+    metas = [read_metadata(Path(src) / "data") for src in sources]
+    first = metas[0]
+    for src, meta in zip(sources[1:], metas[1:], strict=True):
+        for key in ("task", "observation_space", "action_space"):
+            if meta.get(key) != first.get(key):
+                raise ValueError(
+                    f"{Path(src) / 'data' / METADATA_FILE}: its {key} differs from "
+                    f"{sources[0]}'s; only datasets of one task and one observation layout merge"
+                )
+    tmp = out.with_name(out.name + ".tmp")
+    if tmp.exists():
+        shutil.rmtree(tmp)  # left by a merge that crashed: never a finished dataset
+    (tmp / "data" / SHARDS).mkdir(parents=True)
+    k = 0
+    for src, meta in zip(sources, metas, strict=True):
+        for j in range(meta["total_episodes"]):
+            shard = Path(src) / "data" / SHARDS / _shard_name(j)
+            copy = tmp / "data" / SHARDS / _shard_name(k)
+            try:
+                shutil.copyfile(shard, copy)
+                with h5py.File(copy, "r+") as f:
+                    f.attrs["id"] = k
+            except OSError as err:
+                raise DatasetFileError(f"{shard}: unreadable episode file ({err})") from None
+            k += 1
+    metadata = {
+        **first,
+        "dataset_id": f"crux/{out.name}-v0",
+        "collection_time_s": float(sum(m.get("collection_time_s", 0.0) for m in metas)),
+        "params": first.get("params", {})
+        if all(m.get("params") == first.get("params") for m in metas)
+        else {},
+        "merged_from": [
+            {"path": str(src), "episodes": m["total_episodes"], "params": m.get("params", {})}
+            for src, m in zip(sources, metas, strict=True)
+        ],
+    }
+    _write_json(tmp / "data" / METADATA_FILE, metadata)
+    DatasetWriter.open(tmp, started=time.monotonic())
+    os.replace(tmp, out)
+    _fsync_dir(out.parent)
+    return DatasetWriter.open(out, started=time.monotonic())
 
 
 def load(root: Path | str) -> minari.MinariDataset:
