@@ -10,6 +10,7 @@ import h5py
 import numpy as np
 import typer
 from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from skills.learning.dataset import (
@@ -138,9 +139,20 @@ def merge(
     if len(datasets) < 2:
         typer.echo("error: give two or more datasets to merge", err=True)
         raise typer.Exit(2)
-    try:
-        writer = merge_datasets(datasets, out)
-    except (DatasetFileError, FileExistsError, ValueError) as err:
-        typer.echo(f"error: {err}", err=True)
-        raise typer.Exit(2) from None
+    with Progress(
+        TextColumn("[bold]merge"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=Console(stderr=True),
+    ) as bar:
+        task = bar.add_task("merge", total=None)
+        try:
+            writer = merge_datasets(
+                datasets, out, lambda k, n: bar.update(task, completed=k, total=n)
+            )
+        except (DatasetFileError, FileExistsError, ValueError) as err:
+            bar.stop()
+            typer.echo(f"error: {err}", err=True)
+            raise typer.Exit(2) from None
     typer.echo(f"{out}: {writer.total_episodes} episodes, {writer.total_steps} datapoints")

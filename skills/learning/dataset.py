@@ -22,6 +22,7 @@ import json
 import os
 import shutil
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -259,13 +260,16 @@ def _plain(attrs: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def merge(sources: list[Path], out: Path) -> DatasetWriter:
+def merge(
+    sources: list[Path], out: Path, progress: Callable[[int, int], None] | None = None
+) -> DatasetWriter:
     """One dataset at `out` holding the episodes of `sources` in order, renumbered.
 
     For data collected in several runs (more episodes, or a wider estimate error added to a
     first set). The sources must share the task and the observation and action spaces. The
     shards are copied (their `id` attributes rewritten; hard links would change the sources
-    too) into `out`.tmp, which becomes `out` only when complete.
+    too) into `out`.tmp, which becomes `out` only when complete. `progress(done, total)`
+    is called after each episode.
     """
     out = Path(out)
     if out.exists():
@@ -283,6 +287,7 @@ def merge(sources: list[Path], out: Path) -> DatasetWriter:
     if tmp.exists():
         shutil.rmtree(tmp)  # left by a merge that crashed: never a finished dataset
     (tmp / "data" / SHARDS).mkdir(parents=True)
+    total = sum(m["total_episodes"] for m in metas)
     k = 0
     for src, meta in zip(sources, metas, strict=True):
         for j in range(meta["total_episodes"]):
@@ -295,6 +300,8 @@ def merge(sources: list[Path], out: Path) -> DatasetWriter:
             except OSError as err:
                 raise DatasetFileError(f"{shard}: unreadable episode file ({err})") from None
             k += 1
+            if progress is not None:
+                progress(k, total)
     metadata = {
         **first,
         "dataset_id": f"crux/{out.name}-v0",
