@@ -74,6 +74,7 @@ CREATE TABLE IF NOT EXISTS blackboard (trial INTEGER, tick INTEGER, tree_time RE
 CREATE TABLE IF NOT EXISTS frames (trial INTEGER, tick INTEGER, camera TEXT, file TEXT,
     PRIMARY KEY (trial, tick, camera));
 """
+_TRIAL_TABLES = ("nodes", "ticks", "status_changes", "blackboard", "frames")  # keyed by trial
 
 
 def summarise_value(value: Any) -> str:
@@ -108,6 +109,8 @@ class TraceWriter:
         self._db.execute("PRAGMA journal_mode=WAL")  # short per-tick commits, no fsync each
         self._db.execute("PRAGMA synchronous=NORMAL")
         self._db.executescript(_SCHEMA)
+        for table in _TRIAL_TABLES:  # recorded again (a resumed evaluation): the new replaces it
+            self._db.execute(f"DELETE FROM {table} WHERE trial = ?", (trial,))
         rows = {"schema_version": SCHEMA_VERSION, **(meta or {})}
         self._db.executemany(
             "INSERT OR REPLACE INTO meta VALUES (?, ?)", [(k, str(v)) for k, v in rows.items()]

@@ -7,6 +7,7 @@ import json
 import os
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -14,7 +15,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import imageio.v3 as iio
 import pytest
 
-from crux.evaluation.campaign import Evaluation, evaluate
+from crux.evaluation.campaign import TRIALS_FILE, Evaluation, ResumeError, evaluate
 from crux.evaluation.trial import TrialSpec, close_resources, run_trial, trial_task
 from crux.trace import read_table
 
@@ -155,6 +156,33 @@ def test_trace_and_video_of_a_small_run(tree: str, tmp_path: Path) -> None:
     assert frames[:, :, :320].mean() > 30  # a rendered cell, not a black frame
 
 
+def test_a_resumed_evaluation_keeps_the_finished_trials_and_runs_the_rest(
+    tree: str, tmp_path: Path
+) -> None:
+    base = TrialSpec(tree=tree, task=TASK, seed=5, trace=True)
+    fresh = evaluate(Evaluation(base, trials=3), tmp_path / "fresh")
+    run = tmp_path / "run"
+    evaluate(Evaluation(base, trials=2), run)
+    # a crash while trial 1's line was being written: trial 0 kept (its wall time marked, so a
+    # rerun would show), trial 1 cut short; results.json never written
+    first, second = (run / TRIALS_FILE).read_text().splitlines()
+    entry = json.loads(first)
+    (run / TRIALS_FILE).write_text(json.dumps(entry | {"wall_s": 123.0}) + "\n" + second[:40])
+    (run / "results.json").unlink()
+    seen: list[dict] = []
+    doc = evaluate(Evaluation(base, trials=3), run, seen.append, resume=True)  # and extend to 3
+    assert doc["rows"] == fresh["rows"]
+    assert doc["timing"]["resumed"] == 1 and doc["timing"]["trial_wall_s"][0] == 123.0
+    assert [r["index"] for r in seen][0] == 0 and sorted(r["index"] for r in seen) == [0, 1, 2]
+    assert json.loads((run / "results.json").read_text())["rows"] == fresh["rows"]
+    # trial 1 was recorded twice: its trace holds the second recording only
+    ticks = [r for r in read_table(run / "trace.sqlite", "ticks") if r["trial"] == 1]
+    assert [r["tick"] for r in ticks] == list(range(fresh["rows"][1]["ticks"]))
+    with pytest.raises(ResumeError, match="seed"):
+        evaluate(Evaluation(replace(base, seed=6), trials=3), run, resume=True)
+    assert json.loads((run / "results.json").read_text())["rows"] == fresh["rows"]  # untouched
+
+
 def _crux(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
     env = {**os.environ, "MUJOCO_GL": "egl"}
     cli = [sys.executable, "-c", "from crux.cli import app; app()"]
@@ -191,3 +219,5 @@ def test_crux_eval_exit_codes(tree: str, tmp_path: Path) -> None:
     assert no_gl.returncode == 2 and "MUJOCO_GL=egl" in no_gl.stderr
     bad_noise = _crux("eval", tree, "--task", TASK, "--noise", "2mm")
     assert bad_noise.returncode == 2 and "MM,DEG" in bad_noise.stderr
+    no_out = _crux("eval", tree, "--task", TASK, "--resume")
+    assert no_out.returncode == 2 and "--out" in no_out.stderr

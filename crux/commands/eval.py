@@ -5,7 +5,8 @@ task's `faults:` section says, or as `--faults SPEC.yaml` says instead (docs/saf
 
 Exit codes: 0 all trials ran (whatever their outcome) and the success rate is at least
 `--fail-under`; 1 a trial raised an error or the rate is below `--fail-under`; 2 the tree,
-task or an option is invalid, or no display and no MUJOCO_GL (nothing ran).
+task or an option is invalid, `--resume` finds trials of other settings, or no display and no
+MUJOCO_GL (nothing ran).
 """
 
 from __future__ import annotations
@@ -76,18 +77,24 @@ def eval_command(
         Path | None,
         typer.Option(help="fault spec (YAML, `faults:` list): replaces the task's faults"),
     ] = None,
+    resume: Annotated[
+        bool,
+        typer.Option(help="keep the trials already in --out, run the rest (or more: --trials)"),
+    ] = False,
     fail_under: Annotated[
         float, typer.Option(min=0.0, max=100.0, help="exit 1 below this success %")
     ] = 0.0,
 ) -> None:
     """Evaluate TREE on TASK: per trial success, partial success, peak force, cycle time and
     the node that failed; writes report.md, results.json and plots to the run folder."""
-    from crux.evaluation.campaign import Evaluation, evaluate, new_run_dir
+    from crux.evaluation.campaign import Evaluation, ResumeError, evaluate, new_run_dir
     from crux.evaluation.trial import TrialSpec, merge
 
     if not os.environ.get("MUJOCO_GL") and not os.environ.get("DISPLAY"):
         typer.echo("no display: set MUJOCO_GL=egl (headless rendering) before running", err=True)
         raise typer.Exit(EXIT_INVALID)
+    if resume and out is None:
+        raise typer.BadParameter("name the run folder to resume with --out", param_hint="--resume")
     if noise_dist not in ("gaussian", "uniform"):
         raise typer.BadParameter("gaussian or uniform", param_hint="--noise-dist")
     if noise_axes not in ("all", "planar"):
@@ -152,12 +159,17 @@ def eval_command(
         bar = progress.add_task(f"{tree.stem}", total=trials, ok=0, partial=0)
         counts = {"ok": 0, "partial": 0}
 
-        def done(result: Any) -> None:
-            counts["ok"] += result.success
-            counts["partial"] += result.partial
+        def done(row: dict[str, Any]) -> None:
+            counts["ok"] += row["success"]
+            counts["partial"] += row["partial"]
             progress.update(bar, advance=1, **counts)
 
-        doc = evaluate(ev, run_dir, done)
+        try:
+            doc = evaluate(ev, run_dir, done, resume=resume)
+        except ResumeError as err:
+            progress.stop()
+            typer.echo(f"error: {err}", err=True)
+            raise typer.Exit(EXIT_INVALID) from None
     s = doc["summary"]
     typer.echo(
         f"{s['success']}/{s['trials']} success, {s['partial']} partial, "

@@ -4,17 +4,23 @@ run folder `runs/<timestamp>-<tree>/` with `results.json`, `report.md` and plots
 Trial i runs with seed `seed + i`, so any trial can be rerun alone (`--seed S+i --trials 1`)
 and the rows do not depend on K or on which worker ran what. Workers are spawned, not
 forked: each builds its own MuJoCo model and rendering context.
+
+Nothing is lost on a crash: each finished trial's row is appended to `trials.jsonl` (flushed
+and fsync'd) as it arrives, beside `evaluation.json` (what the rows depend on). `resume=True`
+keeps the rows already there and runs only the missing trials, also to extend a run to more
+trials; a resume with other settings is refused.
 """
 
 from __future__ import annotations
 
 import json
 import multiprocessing
+import os
 import platform
 import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass, field, replace
+from dataclasses import asdict, dataclass, field, replace
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -23,6 +29,12 @@ from crux.evaluation.report import summarise, write_plots, write_report
 from crux.evaluation.trial import TrialResult, TrialSpec, run_trial
 
 RUNS_DIR = Path("runs")
+TRIALS_FILE = "trials.jsonl"  # one finished trial per line: {"row": ..., "wall_s": ...}
+SETTINGS_FILE = "evaluation.json"
+
+
+class ResumeError(ValueError):
+    """The run folder holds trials of other settings: resuming would mix two evaluations."""
 
 
 @dataclass(frozen=True)
@@ -37,6 +49,11 @@ class Evaluation:
     extra: dict[str, Any] = field(default_factory=dict)
     faults: list[dict[str, Any]] = field(default_factory=list)  # the faults section as run
     safety: dict[str, Any] | None = None  # the task's safety section as run
+
+    def settings(self) -> dict[str, Any]:
+        """What every row depends on (not the trial count: a resume may extend it)."""
+        base = asdict(replace(self.base, run_dir=None))
+        return {"base": base, "perception": self.perception, "faults": self.faults}
 
     def specs(self, run_dir: Path) -> list[TrialSpec]:
         return [
@@ -64,34 +81,77 @@ def new_run_dir(tree: str, root: Path = RUNS_DIR) -> Path:
     return path
 
 
+def _finished(run_dir: Path, settings: dict[str, Any]) -> dict[int, tuple[dict, float]]:
+    """The trials already in `run_dir` (index -> row, wall s), after checking its settings."""
+    saved = run_dir / SETTINGS_FILE
+    if not saved.exists():
+        return {}
+    before = json.loads(saved.read_text())
+    now = json.loads(json.dumps(settings))  # as it would be saved: tuples become lists
+    if before != now:
+        changed = [k for k in now["base"] if before.get("base", {}).get(k) != now["base"][k]]
+        changed += [k for k in ("perception", "faults") if before.get(k) != now[k]]
+        raise ResumeError(
+            f"{saved}: these trials ran with other settings ({', '.join(changed) or 'format'}); "
+            "resume with the same command, or evaluate into a new --out folder"
+        )
+    done: dict[int, tuple[dict, float]] = {}
+    path = run_dir / TRIALS_FILE
+    if path.exists():
+        for line in path.read_text().splitlines():
+            try:
+                entry = json.loads(line)
+            except json.JSONDecodeError:
+                continue  # the line a crash cut short: that trial runs again
+            done[entry["row"]["index"]] = (entry["row"], entry["wall_s"])
+    return done
+
+
 def evaluate(
     ev: Evaluation,
     run_dir: Path,
-    on_result: Callable[[TrialResult], None] | None = None,
+    on_result: Callable[[dict[str, Any]], None] | None = None,
+    resume: bool = False,
 ) -> dict[str, Any]:
-    """Run every trial, write the run folder, return the results document."""
+    """Run every trial (with `resume`, only those not yet in `run_dir`), write the run folder,
+    return the results document. `on_result` gets each row, the resumed ones first."""
     run_dir.mkdir(parents=True, exist_ok=True)
-    specs = ev.specs(run_dir)
+    settings = ev.settings()
+    done = _finished(run_dir, settings) if resume else {}
+    done = {i: v for i, v in done.items() if i < ev.trials}
+    (run_dir / SETTINGS_FILE).write_text(json.dumps(settings, indent=1) + "\n")
+    log = run_dir / TRIALS_FILE
+    kept = log.with_suffix(".jsonl.tmp")  # the kept rows replace the log in one step
+    kept.write_text("".join(json.dumps({"row": r, "wall_s": w}) + "\n" for r, w in done.values()))
+    os.replace(kept, log)
+    specs = [spec for spec in ev.specs(run_dir) if spec.index not in done]
     started = time.perf_counter()
-    results: dict[int, TrialResult] = {}
-    wall: dict[int, float] = {}
-    if ev.workers <= 1:
-        for spec in specs:
-            t = time.perf_counter()
-            results[spec.index] = run_trial(spec)
-            wall[spec.index] = time.perf_counter() - t
+    rows_by_index = {i: row for i, (row, _) in done.items()}
+    wall = {i: seconds for i, (_, seconds) in done.items()}
+    with log.open("a") as out:
+
+        def finished(result: TrialResult, seconds: float) -> None:
+            row = result.row()
+            rows_by_index[result.index], wall[result.index] = row, seconds
+            out.write(json.dumps({"row": row, "wall_s": round(seconds, 2)}) + "\n")
+            out.flush()
+            os.fsync(out.fileno())
             if on_result is not None:
-                on_result(results[spec.index])
-    else:
-        spawn = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(ev.workers, mp_context=spawn) as pool:
-            futures = {pool.submit(_timed, spec): spec.index for spec in specs}
-            for future in as_completed(futures):
-                result, seconds = future.result()
-                results[result.index], wall[result.index] = result, seconds
-                if on_result is not None:
-                    on_result(result)
-    rows = [results[i].row() for i in sorted(results)]
+                on_result(row)
+
+        if on_result is not None:
+            for i in sorted(done):
+                on_result(rows_by_index[i])
+        if ev.workers <= 1:
+            for spec in specs:
+                finished(*_timed(spec))
+        else:
+            spawn = multiprocessing.get_context("spawn")
+            with ProcessPoolExecutor(ev.workers, mp_context=spawn) as pool:
+                futures = [pool.submit(_timed, spec) for spec in specs]
+                for future in as_completed(futures):
+                    finished(*future.result())
+    rows = [rows_by_index[i] for i in sorted(rows_by_index)]
     doc = {
         "tree": ev.base.tree,
         "task": ev.base.task,
@@ -108,7 +168,8 @@ def evaluate(
         "rows": rows,
         "timing": {
             "workers": ev.workers,
-            "wall_s": round(time.perf_counter() - started, 2),
+            "wall_s": round(time.perf_counter() - started, 2),  # this session's
+            "resumed": len(done),  # trials kept from before (their wall in trial_wall_s)
             "trial_wall_s": [round(wall[i], 2) for i in sorted(wall)],
             "machine": f"{platform.node()} {platform.machine()} python {platform.python_version()}",
         },
