@@ -7,6 +7,7 @@ points, which is what a reader needs to compare two rows of a table.
 from __future__ import annotations
 
 import math
+import re
 from collections import Counter
 from pathlib import Path
 from typing import Any
@@ -30,6 +31,31 @@ def wilson(k: int, n: int) -> tuple[float, float]:
     centre = (p + Z95**2 / (2 * n)) / (1 + Z95**2 / n)
     half = Z95 * math.sqrt(p * (1 - p) / n + Z95**2 / (4 * n * n)) / (1 + Z95**2 / n)
     return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+_NUMBER = re.compile(r"(?<![\w.])-?\d+(?:\.\d+)?")  # not the digits inside a name (pick2)
+
+
+def grouped_causes(causes: dict[str, int]) -> list[tuple[int, str]]:
+    """(count, text) per failure cause, most frequent first. Causes that differ only in their
+    last number (what was measured: "still 24.9 mm above the goal") are one line with that
+    number's range, so 215 yaw-search misses read as one line, not twenty; any other number
+    (a search radius, a node's name) keeps causes apart."""
+    groups: dict[tuple[str, tuple[str, ...]], list[tuple[str, int]]] = {}
+    for cause, n in causes.items():
+        numbers = _NUMBER.findall(cause)
+        groups.setdefault((_NUMBER.sub("#", cause), tuple(numbers[:-1])), []).append((cause, n))
+    out = []
+    for (pattern, fixed), members in groups.items():
+        text = members[0][0]
+        if len(members) > 1:
+            last = [_NUMBER.findall(cause)[-1] for cause, _ in members]
+            lo, hi = min(last, key=float), max(last, key=float)
+            pieces = pattern.split("#")
+            values = [*fixed, lo if float(lo) == float(hi) else f"{lo} to {hi}", ""]
+            text = "".join(p + v for p, v in zip(pieces, values, strict=True))
+        out.append((sum(n for _, n in members), text))
+    return sorted(out, key=lambda item: -item[0])
 
 
 def _stats(values: list[float]) -> dict[str, float | None]:
@@ -175,7 +201,7 @@ def write_report(doc: dict[str, Any], plots: list[str], run_dir: Path) -> Path:
         "",
     ]
     causes = s["failure_causes"]
-    lines += [f"- {n} x {cause}" for cause, n in causes.items()] or ["- none"]
+    lines += [f"- {n} x {cause}" for n, cause in grouped_causes(causes)] or ["- none"]
     lines += _safety_lines(doc)
     lines += ["", "## Plots", ""] + [f"![{p}]({p})" for p in plots]
     recordings = sorted(p.name for p in run_dir.glob("video-*.mp4"))
