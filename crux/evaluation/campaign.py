@@ -81,6 +81,13 @@ def new_run_dir(tree: str, root: Path = RUNS_DIR) -> Path:
     return path
 
 
+def _write_whole(path: Path, text: str) -> None:
+    """Replace `path` in one step: a crash leaves the old file or the new, never half."""
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
 def _finished(run_dir: Path, settings: dict[str, Any]) -> dict[int, tuple[dict, float]]:
     """The trials already in `run_dir` (index -> row, wall s), after checking its settings."""
     saved = run_dir / SETTINGS_FILE
@@ -119,11 +126,9 @@ def evaluate(
     settings = ev.settings()
     done = _finished(run_dir, settings) if resume else {}
     done = {i: v for i, v in done.items() if i < ev.trials}
-    (run_dir / SETTINGS_FILE).write_text(json.dumps(settings, indent=1) + "\n")
+    _write_whole(run_dir / SETTINGS_FILE, json.dumps(settings, indent=1) + "\n")
     log = run_dir / TRIALS_FILE
-    kept = log.with_suffix(".jsonl.tmp")  # the kept rows replace the log in one step
-    kept.write_text("".join(json.dumps({"row": r, "wall_s": w}) + "\n" for r, w in done.values()))
-    os.replace(kept, log)
+    _write_whole(log, "".join(json.dumps({"row": r, "wall_s": w}) + "\n" for r, w in done.values()))
     specs = [spec for spec in ev.specs(run_dir) if spec.index not in done]
     started = time.perf_counter()
     rows_by_index = {i: row for i, (row, _) in done.items()}
