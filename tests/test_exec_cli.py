@@ -32,8 +32,8 @@ def write(path: Path, text: str) -> Path:
     return path
 
 
-def test_run_demo_succeeds_with_progress_and_statistics() -> None:
-    done = crux("run", str(DEMO), "--fast")
+def test_run_demo_succeeds_with_progress_and_statistics(tmp_path: Path) -> None:
+    done = crux("run", str(DEMO), "--fast", cwd=tmp_path)  # its runs/ folder goes there
     assert done.returncode == 0, done.stderr
     assert "SUCCESS after" in done.stdout
     assert "pick_insert/insert/seat_and_confirm/seat/push_down" in done.stdout  # progress + table
@@ -53,7 +53,7 @@ def test_run_failure_exits_1_and_names_the_cause(tmp_path: Path) -> None:
               - fail: {name: grasp, reason: nothing between the fingers}
         """,
     )
-    done = crux("run", str(tree), "--fast")
+    done = crux("run", str(tree), "--fast", cwd=tmp_path)
     assert done.returncode == 1
     assert "FAILURE after 3 ticks" in done.stdout
     assert "main/grasp: nothing between the fingers" in done.stdout
@@ -63,7 +63,7 @@ def test_run_refuses_an_invalid_tree_with_exit_2_before_ticking(tmp_path: Path) 
     tree = write(
         tmp_path / "t.yaml", "root:\n  sequence:\n    - log: {message: moving}\n    - wiat\n"
     )
-    done = crux("run", str(tree), "--fast")
+    done = crux("run", str(tree), "--fast", cwd=tmp_path)
     assert done.returncode == 2
     assert f"{tree}:4:7: unknown node type 'wiat'" in done.stderr
     assert "moving" not in done.stderr and "tick" not in done.stdout
@@ -71,7 +71,7 @@ def test_run_refuses_an_invalid_tree_with_exit_2_before_ticking(tmp_path: Path) 
 
 def test_run_max_ticks_exits_1(tmp_path: Path) -> None:
     tree = write(tmp_path / "t.yaml", "root: {running: {name: slow, ticks: 50}}\n")
-    done = crux("run", str(tree), "--fast", "--max-ticks", "4")
+    done = crux("run", str(tree), "--fast", "--max-ticks", "4", cwd=tmp_path)
     assert done.returncode == 1
     assert "MAX_TICKS after 4 ticks" in done.stdout
     assert "halted: slow" in done.stdout
@@ -136,7 +136,7 @@ def test_sigint_halts_every_running_leaf_and_exits_130(tmp_path: Path) -> None:
     )
     proc = subprocess.Popen(
         [CRUX, "run", str(tree), "--rate", "50"],
-        cwd=ROOT,
+        cwd=tmp_path,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
