@@ -148,11 +148,11 @@ def merge(
     ) as bar:
         task = bar.add_task("merge", total=None)
         try:
-            writer = merge_datasets(
+            episodes, steps = merge_datasets(
                 datasets, out, lambda k, n: bar.update(task, completed=k, total=n)
             )
         except (DatasetFileError, FileExistsError, ValueError) as err:
             bar.stop()
             typer.echo(f"error: {err}", err=True)
             raise typer.Exit(2) from None
-    typer.echo(f"{out}: {writer.total_episodes} episodes, {writer.total_steps} datapoints")
+    typer.echo(f"{out}: {episodes} episodes, {steps} datapoints")

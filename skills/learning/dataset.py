@@ -262,14 +262,14 @@ def _plain(attrs: dict[str, Any]) -> dict[str, Any]:
 
 def merge(
     sources: list[Path], out: Path, progress: Callable[[int, int], None] | None = None
-) -> DatasetWriter:
+) -> tuple[int, int]:
     """One dataset at `out` holding the episodes of `sources` in order, renumbered.
 
     For data collected in several runs (more episodes, or a wider estimate error added to a
     first set). The sources must share the task and the observation and action spaces. The
     shards are copied (their `id` attributes rewritten; hard links would change the sources
     too) into `out`.tmp, which becomes `out` only when complete. `progress(done, total)`
-    is called after each episode.
+    is called after each episode. Returns (episodes, datapoints).
     """
     out = Path(out)
     if out.exists():
@@ -315,10 +315,10 @@ def merge(
         ],
     }
     _write_json(tmp / "data" / METADATA_FILE, metadata)
-    DatasetWriter.open(tmp, started=time.monotonic())
+    writer = DatasetWriter.open(tmp, started=time.monotonic())  # the link file (relative paths)
     os.replace(tmp, out)
     _fsync_dir(out.parent)
-    return DatasetWriter.open(out, started=time.monotonic())
+    return writer.total_episodes, writer.total_steps
 
 
 def load(root: Path | str) -> minari.MinariDataset:
