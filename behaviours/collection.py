@@ -162,6 +162,9 @@ class ExploreInsertConfig(LeafConfig):
     force_threshold: float = Field(3.0, gt=0.0, le=100.0, description="N: contact")
     insert_force: float = Field(15.0, gt=0.0, le=70.0, description="N pressed at a_z = -1")
     crop_px: int = Field(64, ge=8, le=448, description="side of the stored wrist crop, px")
+    crop_radius: float | None = Field(
+        None, gt=0.0, le=0.2, description="m about the target the crop shows; None: safe_radius"
+    )
 
     @model_validator(mode="after")
     def _frame(self) -> ExploreInsertConfig:
@@ -213,11 +216,15 @@ class ExploreInsert(MoveLeaf):
             max_steps=c.max_steps,
             contact_force=c.force_threshold,
             press_force=c.insert_force,
-            crop_px=c.crop_px,
+            **self.crop(),
         )
         segment = Segment(goal, safe.p, frame.apply(np.array(c.safe_centre)), ds)
         self.skill.start(segment, config, episode_rng(self.context))  # type: ignore[union-attr]
         return ""
+
+    def crop(self) -> dict[str, float | None]:
+        """The wrist crop's `crop_px` and `crop_radius` (ExploreConfig fields)."""
+        return {"crop_px": self.config.crop_px, "crop_radius": self.config.crop_radius}
 
     def episode(self) -> Episode | None:
         return self.skill.episode() if isinstance(self.skill, Explore) else None

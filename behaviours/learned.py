@@ -1,12 +1,13 @@
 """The learned insert and the Q-function success check (the paper's critical segment).
 
 `learned_insert` is `explore_insert` with the trained actor in place of pi_explore: the same
-segment set-up, wrist crop, observation builder (`skills.explore.Explore`), safety sphere
-and action -> hybrid-command mapping, so the policy sees exactly what it was trained on. Each
-tick it writes Q(s, pi(s)) (ensemble mean, from the same forward pass as the action) to the
-blackboard; `q_success` reads it and returns SUCCESS when the rule fires (see
-`skills.learning.q_success`). Run them under `parallel: {success: one}` so the check ends the
-insert; the insert FAILS at `max_steps` (the insert timeout).
+segment set-up, wrist crop (the one its dataset was recorded with: the sidecar's `wrist_crop`),
+observation builder (`skills.explore.Explore`), safety sphere and action -> hybrid-command
+mapping, so the policy sees exactly what it was trained on. Each tick it writes Q(s, pi(s))
+(ensemble mean, from the same forward pass as the action) to the blackboard; `q_success`
+reads it and returns SUCCESS when the rule fires (see `skills.learning.q_success`). Run them
+under `parallel: {success: one}` so the check ends the insert; the insert FAILS at
+`max_steps` (the insert timeout).
 """
 
 from __future__ import annotations
@@ -81,6 +82,18 @@ class LearnedInsert(ExploreInsert):
         path = self.config.policy
         policy = self._resource(f"policy:{path}", lambda: Policy(Path(path)))
         return PolicyInsert(self.robot, policy)
+
+    def crop(self) -> dict[str, float | None]:
+        """The crop the policy's dataset was recorded with (its sidecar's `wrist_crop`), so
+        the policy sees what it was trained on; the config's for sidecars without one."""
+        assert isinstance(self.skill, PolicyInsert)
+        recorded = self.skill.policy.info.get("wrist_crop") or {}
+        crop = super().crop()
+        if recorded.get("px") is not None:
+            crop["crop_px"] = int(recorded["px"])
+        if recorded.get("radius") is not None:
+            crop["crop_radius"] = float(recorded["radius"])
+        return crop
 
     def initialise(self) -> None:
         super().initialise()

@@ -50,6 +50,13 @@ class ExploreConfig(BaseModel):
     contact_force: float = Field(3.0, gt=0.0, le=100.0, description="|F_z| that latches force")
     press_force: float = Field(15.0, gt=0.0, le=70.0, description="N along -z at a_z = -1")
     crop_px: int = Field(64, ge=8, le=448, description="side of the stored wrist crop")
+    crop_radius: float | None = Field(
+        None, gt=0.0, le=0.2, description="m about the region the crop shows; None: safe_radius"
+    )
+
+    @property
+    def crop_half(self) -> float:
+        return self.safe_radius if self.crop_radius is None else self.crop_radius
 
 
 @dataclass
@@ -180,7 +187,7 @@ class Explore(Skill):
         dyaw = wrap(state.ee_pose.yaw - seg.goal.yaw)
         force = float(np.linalg.norm(state.wrench[:3]))
         values = {
-            "wrist": crop_region(frame, seg.region, c.safe_radius, c.crop_px),
+            "wrist": crop_region(frame, seg.region, c.crop_half, c.crop_px),
             "ft": np.clip(state.wrench, -FT_LIMIT, FT_LIMIT).astype(np.float32),
             "ctrl_error": np.clip(state.ctrl_error, -1.0, 1.0).astype(np.float32),
             "ee_velocity": np.clip(state.ee_twist, -10.0, 10.0).astype(np.float32),
@@ -215,6 +222,7 @@ class Explore(Skill):
                 "ds_grasp": [float(v) for v in self.seg.ds_grasp],
                 "p": self.cfg.p,
                 "safe_radius": self.cfg.safe_radius,
+                "crop_radius": self.cfg.crop_half,
             },
         )
 

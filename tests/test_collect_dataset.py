@@ -15,7 +15,15 @@ import pytest
 from typer.testing import CliRunner
 
 from crux.cli import app
-from skills.learning.dataset import DatasetWriter, Episode, episode_attrs, load, observation_space
+from skills.learning.dataset import (
+    DatasetFileError,
+    DatasetWriter,
+    Episode,
+    episode_attrs,
+    load,
+    observation_space,
+    wrist_crop,
+)
 
 CROP = 16
 
@@ -175,3 +183,19 @@ def test_merge_refuses_other_tasks_and_an_existing_output(tmp_path: Path) -> Non
     )
     assert result.exit_code == 2 and "already exists" in result.output
     assert episode_attrs(tmp_path / "b")[0]["task"] == "peg"  # untouched
+
+
+def test_wrist_crop_is_the_one_the_episodes_were_recorded_with(tmp_path: Path) -> None:
+    # A policy must see the crop it was trained on: the dataset says which. Episodes from
+    # before the radius was stored were cropped to the safe sphere (safe_radius).
+    old = DatasetWriter.create(tmp_path / "old", CROP, "crux/old-v0")
+    old.append(episode(3, 1, True))
+    assert wrist_crop(tmp_path / "old") == {"px": CROP, "radius": 0.02}
+    wide = episode(3, 2, True)
+    wide.attrs["crop_radius"] = 0.05
+    new = DatasetWriter.create(tmp_path / "new", CROP, "crux/new-v0")
+    new.append(wide)
+    assert wrist_crop(tmp_path / "new") == {"px": CROP, "radius": 0.05}
+    old.append(wide)  # one of each: no single crop to deploy with
+    with pytest.raises(DatasetFileError, match=r"radius \[0.02, 0.05\] m"):
+        wrist_crop(tmp_path / "old")

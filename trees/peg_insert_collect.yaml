@@ -9,6 +9,11 @@ params:
   max_steps: {default: 150, description: truncation (10 s at 15 Hz)}
   estimate_error: {default: 0.008, description: "m: the target estimate's xy error, uniform in a disc"}
   estimate_yaw: {default: 0.05, description: "rad: the target estimate's yaw error, uniform"}
+  # 50 mm: the crop shows the whole 80 mm block, whose long edges tell the yaw (the encoder
+  # reads it to 0.23 deg on held-out frames, 0.74 deg from the 20 mm safe-sphere crop that
+  # shows only the hole's rim: 0.6 deg of yaw error already jams the peg)
+  crop_radius: {default: 0.05, description: "m about the hole the wrist crop shows"}
+  crop_px: {default: 64, description: "side of the stored wrist crop"}
 root:
   sequence:
     name: episode
@@ -62,3 +67,5 @@ root:
               insert_force: "${task.critical_segment.insert_force}"
               p: "${params.p}"
               max_steps: "${params.max_steps}"
+              crop_radius: "${params.crop_radius}"
+              crop_px: "${params.crop_px}"

@@ -343,3 +343,22 @@ def episode_attrs(root: Path | str) -> tuple[dict[str, Any], list[dict[str, Any]
     except OSError as err:
         raise DatasetFileError(f"{data / MAIN_FILE}: unreadable link file ({err})") from None
     return metadata, attrs
+
+
+def wrist_crop(root: Path | str) -> dict[str, Any]:
+    """The wrist crop the dataset was recorded with: `px` (side) and `radius` (m about the
+    target region; None where the episodes do not say), so that deployment builds the
+    observation the policy was trained on. Episodes recorded before the radius was stored
+    used the safe-sphere radius."""
+    metadata, attrs = episode_attrs(root)
+    space = json.loads(metadata["observation_space"])
+    px = int(space["subspaces"]["wrist"]["shape"][0])
+    radii = {a.get("crop_radius", a.get("safe_radius")) for a in attrs}
+    if len(radii) > 1:
+        shown = sorted(float(r) if r is not None else float("nan") for r in radii)
+        raise DatasetFileError(
+            f"{Path(root) / 'data'}: episodes recorded with wrist crops of radius {shown} m; "
+            "a policy needs one (collect them apart, or with one crop_radius)"
+        )
+    radius = radii.pop() if radii else None
+    return {"px": px, "radius": None if radius is None else float(radius)}

@@ -30,6 +30,7 @@ from skills.learning.checkpoint import (
     save_tensors,
 )
 from skills.learning.config import TrainConfig
+from skills.learning.dataset import wrist_crop
 from skills.learning.encoder_pretrain import embed, pretrain_encoder, probe_score
 from skills.learning.q_success import QSuccessCheck, calibrate, precision_recall
 from skills.learning.replay import (
@@ -276,6 +277,7 @@ def train(
         "dataset_sha256": dataset_hash(job.dataset),
         "dataset_episodes": int(len(torch.unique(data.episode))),
         "dataset_transitions": len(data),
+        "wrist_crop": wrist_crop(job.dataset) if c.use_image else None,
         "held_out_episodes": int(len(torch.unique(held.episode))),
         "git_commit": git_commit(),
         "command": job.command,
