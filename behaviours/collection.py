@@ -161,6 +161,9 @@ class ExploreInsertConfig(LeafConfig):
     success_reward: float = Field(10.0, gt=0.0)
     force_threshold: float = Field(3.0, gt=0.0, le=100.0, description="N: contact")
     insert_force: float = Field(15.0, gt=0.0, le=70.0, description="N pressed at a_z = -1")
+    press_speed: float | None = Field(
+        None, gt=0.0, le=0.5, description="m/s a pressed part sinks at most; None: undamped"
+    )
     crop_px: int = Field(64, ge=8, le=448, description="side of the stored wrist crop, px")
     crop_radius: float | None = Field(
         None, gt=0.0, le=0.2, description="m about the target the crop shows; None: safe_radius"
@@ -216,6 +219,7 @@ class ExploreInsert(MoveLeaf):
             max_steps=c.max_steps,
             contact_force=c.force_threshold,
             press_force=c.insert_force,
+            press_speed=c.press_speed,
             **self.crop(),
         )
         segment = Segment(goal, safe.p, frame.apply(np.array(c.safe_centre)), ds)

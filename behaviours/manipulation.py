@@ -339,6 +339,9 @@ class PushDownConfig(LeafConfig):
     force: float = Field(gt=0.0, le=70.0, description="N: the demonstration's press force")
     duration: float = Field(1.0, gt=0.0, le=10.0, description="s at the force")
     timeout: float = Field(3.0, gt=0.0, le=30.0, description="s to reach it")
+    speed: float | None = Field(
+        None, gt=0.0, le=0.5, description="m/s the part sinks at most; None: undamped"
+    )
 
 
 @leaf("push_down")
@@ -352,7 +355,7 @@ class PushDownLeaf(MoveLeaf):
 
     def begin(self) -> str:
         c = self.config
-        self.skill.start(c.force, c.duration, c.timeout)  # type: ignore[union-attr]
+        self.skill.start(c.force, c.duration, c.timeout, speed=c.speed)  # type: ignore[union-attr]
         return ""
 
 

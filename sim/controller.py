@@ -210,7 +210,8 @@ class CartesianImpedanceController:
             damp = 2.0 * np.sqrt(k * lam_task)
         else:
             damp = np.asarray(cmd.damping, dtype=float).reshape(6) * imp
-        damp = damp + self._sel_force * np.asarray(cfg.force_damping)
+        force_damping = cfg.force_damping if cmd.force_damping is None else cmd.force_damping
+        damp = damp + self._sel_force * np.asarray(force_damping)
         feed = push + self._sel_force * cmd.wrench
 
         acts = self._task_act

@@ -49,6 +49,9 @@ class ExploreConfig(BaseModel):
     max_steps: int = Field(150, gt=0, le=10_000, description="truncation")
     contact_force: float = Field(3.0, gt=0.0, le=100.0, description="|F_z| that latches force")
     press_force: float = Field(15.0, gt=0.0, le=70.0, description="N along -z at a_z = -1")
+    press_speed: float | None = Field(
+        None, gt=0.0, le=0.5, description="m/s a pressed part sinks at most; None: undamped"
+    )
     crop_px: int = Field(64, ge=8, le=448, description="side of the stored wrist crop")
     crop_radius: float | None = Field(
         None, gt=0.0, le=0.2, description="m about the region the crop shows; None: safe_radius"
@@ -174,7 +177,7 @@ class Explore(Skill):
         if n > bound:
             target = Pose(self.seg.safe_centre + off * (bound / n), target.q)
         self._target = target
-        self.robot.command(insert_command(target, a, self._contact, c.press_force))
+        self.robot.command(insert_command(target, a, self._contact, c.press_force, c.press_speed))
         self._actions.append(a)
         self._prev = a
         self._steps += 1

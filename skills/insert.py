@@ -66,17 +66,28 @@ class SeatCheck:
         return ""
 
 
+def sink_damping(force: float, speed: float | None) -> np.ndarray | None:
+    """Force-axis damping (z) under which a part pressed with `force` N that gives way (drops
+    into its hole) sinks at most `speed` m/s; None (the controller's damping) for None."""
+    return None if speed is None else np.array([0.0, 0.0, force / speed, 0.0, 0.0, 0.0])
+
+
 def press_command(
     target: Pose,
     force: float,
     xy_stiffness: float | None = None,
     tilt_stiffness: float | None = None,
+    sink_speed: float | None = None,
 ) -> CartesianCommand:
     """Impedance on x, y and rotations towards `target`; force mode pressing `force` along -z.
     `xy_stiffness` (N/m) for moves that must overcome friction, `tilt_stiffness` (Nm/rad about
-    x, y) to let walls straighten a part; either None: the controller's default."""
+    x, y) to let walls straighten a part; either None: the controller's default. `sink_speed`
+    (m/s) damps the press (`sink_damping`)."""
     command = CartesianCommand(
-        target=target, force_axes=(2,), wrench=np.array([0.0, 0.0, -force, 0.0, 0.0, 0.0])
+        target=target,
+        force_axes=(2,),
+        wrench=np.array([0.0, 0.0, -force, 0.0, 0.0, 0.0]),
+        force_damping=sink_damping(force, sink_speed),
     )
     if xy_stiffness is None and tilt_stiffness is None:
         return command

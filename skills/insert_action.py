@@ -14,6 +14,7 @@ from typing import Protocol
 
 import numpy as np
 
+from skills.insert import sink_damping
 from skills.robot import CartesianCommand, Pose
 
 
@@ -40,13 +41,22 @@ def move_target(
 
 
 def insert_command(
-    target: Pose, action: np.ndarray, in_contact: bool, press_force: float
+    target: Pose,
+    action: np.ndarray,
+    in_contact: bool,
+    press_force: float,
+    press_speed: float | None = None,
 ) -> CartesianCommand:
-    """The hybrid command: impedance to `target`, and z pressing along -z once in contact."""
+    """The hybrid command: impedance to `target`, and z pressing along -z once in contact.
+    `press_speed` (m/s) damps the press so that a part that drops in (a peg finding the hole)
+    sinks at most that fast instead of hitting the bottom; None: the controller's damping."""
     if not in_contact:
         return CartesianCommand(target=target)
     a_z = float(np.clip(action[2], -1.0, 1.0))
     fz = -press_force * (1.0 - a_z) / 2.0
     return CartesianCommand(
-        target=target, force_axes=(2,), wrench=np.array([0.0, 0.0, fz, 0.0, 0.0, 0.0])
+        target=target,
+        force_axes=(2,),
+        wrench=np.array([0.0, 0.0, fz, 0.0, 0.0, 0.0]),
+        force_damping=sink_damping(press_force, press_speed),
     )

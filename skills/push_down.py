@@ -20,10 +20,18 @@ class PushDown(Skill):
         self.peak = 0.0
 
     def start(
-        self, force: float, duration: float = 1.0, timeout: float = 3.0, fraction: float = 0.8
+        self,
+        force: float,
+        duration: float = 1.0,
+        timeout: float = 3.0,
+        fraction: float = 0.8,
+        speed: float | None = None,
     ) -> None:
+        """`speed` (m/s): the most the part may sink at while pressed (a damped press, for
+        parts that still have travel left); None: the controller's damping."""
         self._target = self.robot.state().ee_pose
         self._force = force
+        self._speed = speed
         self._need = int(np.ceil(duration / self.robot.period))
         self._left = int(np.ceil(timeout / self.robot.period))
         self._fraction = fraction
@@ -43,5 +51,5 @@ class PushDown(Skill):
                 f"pressed with at most {self.peak:.1f} N of {self._force:.1f} N "
                 "(nothing underneath, or the part slipped?)"
             )
-        self.robot.command(press_command(self._target, self._force))
+        self.robot.command(press_command(self._target, self._force, sink_speed=self._speed))
         return RUNNING

@@ -171,6 +171,9 @@ class CartesianCommand:
     force_axes: tuple[int, ...] = ()
     wrench: Vec = field(default_factory=lambda: np.zeros(6))  # desired, task frame
     task_frame: Pose = field(default_factory=Pose.identity)  # orientation of the force axes
+    # damping on the force axes (N s/m, N m s/rad): a part that gives way under the wrench
+    # moves at most |wrench| / damping; None: the controller's own
+    force_damping: Vec | None = None
 
     def __post_init__(self) -> None:
         for a in self.force_axes:
@@ -181,6 +184,11 @@ class CartesianCommand:
             raise ValueError(f"stiffness must be finite and >= 0, got {stiffness}")
         object.__setattr__(self, "stiffness", stiffness)
         object.__setattr__(self, "wrench", np.asarray(self.wrench, dtype=float).reshape(6))
+        if self.force_damping is not None:
+            damping = np.asarray(self.force_damping, dtype=float).reshape(6)
+            if np.any(damping < 0) or not np.all(np.isfinite(damping)):
+                raise ValueError(f"force_damping must be finite and >= 0, got {damping}")
+            object.__setattr__(self, "force_damping", damping)
 
     @staticmethod
     def hold(state: RobotState, **kwargs: object) -> CartesianCommand:

@@ -120,6 +120,13 @@ class CriticalSegment(Strict):
     max_steps: int = Field(gt=0, le=10_000)
     action_bounds: ActionBounds
     velocity: float = Field(gt=0.0, le=0.2, description="m/s descent before contact")
+    press_speed: float | None = Field(
+        None,
+        gt=0.0,
+        le=0.5,
+        description="m/s a part pressed by the learned insert sinks at most once it drops in "
+        "(damps the press); None: the controller's damping",
+    )
 
 
 class Spiral(Strict):
@@ -134,6 +141,9 @@ class Spiral(Strict):
 class PushDown(Strict):
     force: float = Field(gt=0.0, le=70.0, description="N, the demonstration's press force")
     duration: float = Field(1.0, gt=0.0, le=10.0, description="s at the force")
+    speed: float | None = Field(
+        None, gt=0.0, le=0.5, description="m/s the part sinks at most while pressed (damped)"
+    )
 
 
 class Demonstration(Strict):

@@ -105,6 +105,33 @@ def test_force_mode_tracks_minus_10_newton_on_the_table(robot: SimRobot) -> None
     assert max(xy) < 1e-3  # x, y stay position-controlled
 
 
+def test_force_damping_caps_how_fast_a_pressed_axis_gives_way(robot: SimRobot) -> None:
+    # A press with nothing below (a peg that found its hole) accelerates until the damping
+    # balances the force: 10 N over the controller's 100 N s/m sinks at ~10 cm/s, over
+    # 500 N s/m at most 2 cm/s (10 N / 500 N s/m).
+    def sink_speed(force_damping: np.ndarray | None) -> float:
+        start = Pose(np.array([0.45, 0.0, 0.35]), np.array([0.0, 1.0, 0.0, 0.0]))
+        move(robot, start, 1.5)
+        cmd = CartesianCommand(
+            target=start,
+            force_axes=(2,),
+            wrench=np.array([0.0, 0.0, -10.0, 0.0, 0.0, 0.0]),
+            force_damping=force_damping,
+        )
+        robot.command(cmd)
+        robot.run_for(0.3)  # past the transient
+        z0 = robot.state().ee_pose.p[2]
+        robot.run_for(0.5)
+        return float(z0 - robot.state().ee_pose.p[2]) / 0.5
+
+    default = sink_speed(None)
+    damped = sink_speed(np.array([0.0, 0.0, 500.0, 0.0, 0.0, 0.0]))
+    assert damped == pytest.approx(0.02, rel=0.15)  # a damper, not a stop
+    assert default == pytest.approx(0.1, rel=0.15)
+    with pytest.raises(ValueError, match="force_damping must be finite and >= 0"):
+        CartesianCommand(target=Pose.identity(), force_damping=np.full(6, -1.0))
+
+
 def test_force_mode_in_a_rotated_task_frame(robot: SimRobot) -> None:
     """The force axis is the task frame's z; here the task frame is the (z-down) TCP frame."""
     contact = press_table(robot, (0.45, 0.1))

@@ -78,6 +78,9 @@ root:
                 centre: here
                 yaw_offsets: [0, 1, -1, 2, -2]
                 xy_stiffness: 5000.0
-      - push_down: {force: "${task.push_down.force}", duration: "${task.push_down.duration}"}
+      - push_down:
+          force: "${task.push_down.force}"
+          duration: "${task.push_down.duration}"
+          speed: "${task.push_down.speed}"
       - release: {name: let_go}
       - retreat: {name: away, height: 0.08}

@@ -38,6 +38,7 @@ critical_segment:
   max_steps: 60
   action_bounds: {translation: 0.002, rotation: 0.02}
   velocity: 0.01
+  press_speed: null  # the controller's damping (the peg's task damps its drop into the hole)
 spiral: {force: 5.0, pitch: 0.0004, max_radius: 0.003, speed: 0.003}  # 0.3 mm stud clearance
 push_down:
   force: 20.0  # above the ~16 N the hooks need

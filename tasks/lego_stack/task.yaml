@@ -38,6 +38,7 @@ critical_segment:
   max_steps: 60
   action_bounds: {translation: 0.002, rotation: 0.02}
   velocity: 0.01
+  press_speed: null  # the controller's damping (the peg's task damps its drop into the hole)
 spiral: {force: 8.0, pitch: 0.0005, max_radius: 0.003, speed: 0.005}  # studs have lead-in domes
 push_down:
   force: 15.0  # the demonstration's press force (demo/summary.json: press_force); 25 N made

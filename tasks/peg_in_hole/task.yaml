@@ -40,10 +40,15 @@ critical_segment:
   max_steps: 60
   action_bounds: {translation: 0.002, rotation: 0.02}
   velocity: 0.01
+  # A peg that finds the hole drops 25 mm: pressed at 10 N through the controller's damping it
+  # hit the bottom at ~7 cm/s and 60-130 N (13 force stops in 200 trials); sinking at <= 1 cm/s
+  # (this and push_down.speed), none of 200 stops and the peak is 35 N
+  press_speed: 0.01
 spiral: {force: 3.0, pitch: 0.00015, max_radius: 0.0015, speed: 0.002}  # 0.1 mm clearance, no chamfer
 push_down:
   force: 10.0
   duration: 1.0
+  speed: 0.01  # the Q check fires with the peg up to ~3 mm above the bottom: no hammering home
 safety:  # the envelope under every skill (skills/safety.py, docs/safety.md)
   # 30 seeds of peg_insert_mppe (oracle, 0 noise): |F| <= 13.8 N; the insert's 40 N contact
   # guard acts first, the envelope is the backstop

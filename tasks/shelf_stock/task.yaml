@@ -38,6 +38,7 @@ critical_segment:
   max_steps: 90  # 6 s: the 30 mm gap at 1.5 cm/s plus the alignment
   action_bounds: {translation: 0.002, rotation: 0.02}
   velocity: 0.015
+  press_speed: null  # the controller's damping (the peg's task damps its drop into the hole)
 spiral: {force: 5.0, pitch: 0.001, max_radius: 0.005, speed: 0.005}  # 1.5 mm clearance per side
 push_down:
   force: 10.0

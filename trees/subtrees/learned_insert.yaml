@@ -33,5 +33,6 @@ root:
                 rotation_bound: "${task.critical_segment.action_bounds.rotation}"
                 force_threshold: "${task.critical_segment.force_threshold}"
                 insert_force: "${task.critical_segment.insert_force}"
+                press_speed: "${task.critical_segment.press_speed}"
                 max_steps: 150
             - q_success: {name: q_check, held: "${params.held}", policy: "${params.policy}"}
