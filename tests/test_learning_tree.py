@@ -1,8 +1,10 @@
-"""The shipped Lego policy in its tree, in the simulated cell: the learned insert runs under
-the hybrid controller and puts a fresh Q on the blackboard every tick for q_success."""
+"""The shipped policies in their trees, in the simulated cell: the learned insert runs under
+the hybrid controller, puts a fresh Q on the blackboard every tick for q_success, and sees
+the wrist crop its dataset was recorded with."""
 
 from __future__ import annotations
 
+import json
 import math
 
 import py_trees
@@ -10,7 +12,7 @@ from skills_cell import ROOT, robot, task
 from torch_threads import one_thread  # noqa: F401 (autouse fixture)
 
 from behaviours.context import RunContext
-from behaviours.learned import LearnedInsert, q_key
+from behaviours.learned import LearnedInsert, PolicyInsert, q_key
 from crux.compiler import compile_tree
 from crux.runner import Runner, preorder
 
@@ -37,3 +39,33 @@ def test_lego_tree_runs_the_learned_insert_with_q_every_tick() -> None:
     Runner(compiled, max_ticks=400, on_tick=watch).run()
     assert len(qs) >= 5, "the learned insert never ran"
     assert len(set(qs)) > len(qs) // 2  # recomputed on each tick, not a stale value
+
+
+def test_the_peg_insert_crops_the_wrist_image_as_its_dataset_was_recorded() -> None:
+    # The peg's data were cropped 50 mm about the hole (the block's edges tell the yaw); the
+    # tree's safe sphere is 20 mm: the policy must see the crop it was trained on, which its
+    # sidecar records, not the one the tree's parameters would give.
+    data, spec = task("peg_in_hole")
+    context = RunContext(robot=robot("peg_in_hole", seed=0))
+    policy = ROOT / "policies" / "peg_insert"
+    recorded = json.loads(policy.with_suffix(".json").read_text())["wrist_crop"]
+    assert recorded["radius"] != spec.critical_segment.safe_sphere.radius
+    tree = ROOT / "trees" / "peg_insert.yaml"
+    compiled = compile_tree(tree, task=data, context=context, params={"policy": str(policy)})
+    inserts = [n for n in preorder(compiled.root) if isinstance(n, LearnedInsert)]
+    seen: list[tuple[float, tuple[int, ...], float | None]] = []
+
+    def watch(runner: Runner) -> None:
+        for node in inserts:
+            skill = node.skill
+            if node.status == py_trees.common.Status.RUNNING and isinstance(skill, PolicyInsert):
+                crop = skill._obs["wrist"][-1].shape
+                seen.append((skill.cfg.crop_half, crop, skill.cfg.press_speed))
+
+    Runner(compiled, max_ticks=300, on_tick=watch).run()
+    assert seen, "the learned insert never ran"
+    px = recorded["px"]
+    # and the task's damped press (a peg that drops in sinks at <= press_speed)
+    press = spec.critical_segment.press_speed
+    assert press is not None
+    assert set(seen) == {(recorded["radius"], (px, px, 3), press)}
