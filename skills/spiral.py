@@ -13,11 +13,11 @@ without `seat_travel`, within `epsilon` of the goal height. FAILURE when the spi
 With `yaw_offsets` the search is a sequence of spirals, each with the part turned by one
 offset about the goal's yaw (the part turns to the next at `yaw_rate`, pressing at the
 centre): a square peg with 0.1 mm clearance enters only within ~0.6 deg of the hole's yaw,
-finer than the camera resolves it, and a pressed peg feels no torque that says which way to
-turn. Once the part has dropped `SINK` into an opening the search stops moving and turning it
-(it would jam the part against the walls) and presses it home, with `SINK_FORCE` while it is
-slow, following it in x, y; FAILURE when it stops going deeper (`SINK_STALL`) or the last
-spiral passes `max_radius`.
+finer than a crop of the hole's rim resolves it, and a pressed peg feels no torque that says
+which way to turn. Once the part has dropped `SINK` into an opening the search stops moving
+and turning it (it would jam the part against the walls) and presses it home, with
+`SINK_FORCE` while it is slow, following it in x, y; FAILURE when it stops going deeper
+(`SINK_STALL`) or the last spiral passes `max_radius`.
 """
 
 from __future__ import annotations

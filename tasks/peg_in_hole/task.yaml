@@ -41,7 +41,7 @@ critical_segment:
   action_bounds: {translation: 0.002, rotation: 0.02}
   velocity: 0.01
   # A peg that finds the hole drops 25 mm: pressed at 10 N through the controller's damping it
-  # hit the bottom at ~7 cm/s and 60-130 N (13 force stops in 200 trials); sinking at <= 1 cm/s
+  # hit the bottom at ~7 cm/s and 60-130 N (12 force stops in 200 trials); sinking at <= 1 cm/s
   # (this and push_down.speed), none of 200 stops and the peak is 35 N
   press_speed: 0.01
 spiral: {force: 3.0, pitch: 0.00015, max_radius: 0.0015, speed: 0.002}  # 0.1 mm clearance, no chamfer
