@@ -132,7 +132,7 @@ def test_plugins_register_through_the_entry_point_group(tmp_path: Path) -> None:
     schema = json.loads(crux("schema").stdout)
     assert {"node.beep", "node.honk"} <= set(schema["$defs"])
     tree.write_text("root:\n  sequence:\n    - beep: {times: 2}\n    - honk\n")
-    assert crux("run", str(tree), "--fast").returncode == 0
+    assert crux("run", str(tree), "--fast", "--runs", str(tmp_path / "runs")).returncode == 0
     # without the plugin on the path the names are unknown, with a hint
     plain = subprocess.run(
         [CRUX, "validate", str(tree)], capture_output=True, text=True, timeout=60, check=False

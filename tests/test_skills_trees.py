@@ -54,9 +54,10 @@ root:
     return head + textwrap.indent(textwrap.dedent(steps).strip("\n") + "\n", " " * 6)
 
 
-def test_crux_run_stacks_the_brick_with_classical_perception() -> None:
+def test_crux_run_stacks_the_brick_with_classical_perception(tmp_path: Path) -> None:
+    runs = ["--runs", str(tmp_path / "runs")]  # not the checkout's runs/
     done = subprocess.run(
-        [CRUX, "run", str(LEGO_TREE), "--task", "lego_stack", "--fast", "--seed", "3"],
+        [CRUX, "run", str(LEGO_TREE), "--task", "lego_stack", "--fast", "--seed", "3", *runs],
         cwd=ROOT,
         capture_output=True,
         text=True,
