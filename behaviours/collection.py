@@ -162,7 +162,10 @@ class ExploreInsertConfig(LeafConfig):
     force_threshold: float = Field(3.0, gt=0.0, le=100.0, description="N: contact")
     insert_force: float = Field(15.0, gt=0.0, le=70.0, description="N pressed at a_z = -1")
     press_speed: float | None = Field(
-        None, gt=0.0, le=0.5, description="m/s a pressed part sinks at most; None: undamped"
+        None,
+        gt=0.0,
+        le=0.5,
+        description="m/s a pressed part sinks at most (None: the controller's)",
     )
     crop_px: int = Field(64, ge=8, le=448, description="side of the stored wrist crop, px")
     crop_radius: float | None = Field(

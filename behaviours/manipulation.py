@@ -340,7 +340,7 @@ class PushDownConfig(LeafConfig):
     duration: float = Field(1.0, gt=0.0, le=10.0, description="s at the force")
     timeout: float = Field(3.0, gt=0.0, le=30.0, description="s to reach it")
     speed: float | None = Field(
-        None, gt=0.0, le=0.5, description="m/s the part sinks at most; None: undamped"
+        None, gt=0.0, le=0.5, description="m/s the part sinks at most (None: the controller's)"
     )
 
 

@@ -50,7 +50,10 @@ class ExploreConfig(BaseModel):
     contact_force: float = Field(3.0, gt=0.0, le=100.0, description="|F_z| that latches force")
     press_force: float = Field(15.0, gt=0.0, le=70.0, description="N along -z at a_z = -1")
     press_speed: float | None = Field(
-        None, gt=0.0, le=0.5, description="m/s a pressed part sinks at most; None: undamped"
+        None,
+        gt=0.0,
+        le=0.5,
+        description="m/s a pressed part sinks at most (None: the controller's)",
     )
     crop_px: int = Field(64, ge=8, le=448, description="side of the stored wrist crop")
     crop_radius: float | None = Field(
@@ -59,6 +62,7 @@ class ExploreConfig(BaseModel):
 
     @property
     def crop_half(self) -> float:
+        """m: the radius of the sphere the crop shows."""
         return self.safe_radius if self.crop_radius is None else self.crop_radius
 
 

@@ -21,6 +21,7 @@ from skills.learning.dataset import (
     Episode,
     episode_attrs,
     load,
+    merge,
     observation_space,
     wrist_crop,
 )
@@ -196,6 +197,9 @@ def test_wrist_crop_is_the_one_the_episodes_were_recorded_with(tmp_path: Path) -
     new = DatasetWriter.create(tmp_path / "new", CROP, "crux/new-v0")
     new.append(wide)
     assert wrist_crop(tmp_path / "new") == {"px": CROP, "radius": 0.05}
+    with pytest.raises(ValueError, match="its wrist crop .* differs"):
+        merge([tmp_path / "old", tmp_path / "new"], tmp_path / "both")
+    assert not (tmp_path / "both").exists() and not (tmp_path / "both.tmp").exists()
     old.append(wide)  # one of each: no single crop to deploy with
     with pytest.raises(DatasetFileError, match=r"radius \[0.02, 0.05\] m"):
         wrist_crop(tmp_path / "old")

@@ -13,6 +13,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from skills.learning.config import TrainConfig
+from skills.learning.dataset import DatasetFileError, wrist_crop
 from skills.learning.replay import load_transitions
 from skills.learning.train import TrainJob, train
 
@@ -58,6 +59,12 @@ def train_command(
     except ValidationError as err:
         typer.echo(f"--set: {err}", err=True)
         raise typer.Exit(EXIT_INVALID) from None
+    if config.use_image:
+        try:
+            wrist_crop(dataset)  # one crop for the whole dataset, checked before training
+        except DatasetFileError as err:
+            typer.echo(str(err), err=True)
+            raise typer.Exit(EXIT_INVALID) from None
     if epochs:
         n = len(load_transitions(dataset, None))
         steps = max(1, round(epochs * n / (config.batch_size * config.utd)))

@@ -266,7 +266,8 @@ def merge(
     """One dataset at `out` holding the episodes of `sources` in order, renumbered.
 
     For data collected in several runs (more episodes, or a wider estimate error added to a
-    first set). The sources must share the task and the observation and action spaces. The
+    first set). The sources must share the task, the observation and action spaces and the
+    wrist crop. The
     shards are copied (their `id` attributes rewritten; hard links would change the sources
     too) into `out`.tmp, which becomes `out` only when complete. `progress(done, total)`
     is called after each episode. Returns (episodes, datapoints).
@@ -283,6 +284,13 @@ def merge(
                     f"{Path(src) / 'data' / METADATA_FILE}: its {key} differs from "
                     f"{sources[0]}'s; only datasets of one task and one observation layout merge"
                 )
+    crops = [wrist_crop(src) for src in sources]
+    for src, crop in zip(sources[1:], crops[1:], strict=True):
+        if crop != crops[0]:
+            raise ValueError(
+                f"{Path(src) / 'data'}: its wrist crop {crop} differs from {sources[0]}'s "
+                f"{crops[0]}; a policy is trained on one crop (collect with the same crop_radius)"
+            )
     tmp = out.with_name(out.name + ".tmp")
     if tmp.exists():
         shutil.rmtree(tmp)  # left by a merge that crashed: never a finished dataset

@@ -230,6 +230,7 @@ def train(
     torch.manual_seed(job.seed)
     gen = torch.Generator().manual_seed(job.seed)
     data = load_transitions(job.dataset, c.image_px if c.use_image else None)
+    crop = wrist_crop(job.dataset) if c.use_image else None  # before training: one crop or none
     train_data, held = split_episodes(data, job.held_out, job.seed)
     agent = Agent(data.state.shape[1], data.action.shape[1], c)
     agent.set_statistics(train_data.state.numpy())
@@ -277,7 +278,7 @@ def train(
         "dataset_sha256": dataset_hash(job.dataset),
         "dataset_episodes": int(len(torch.unique(data.episode))),
         "dataset_transitions": len(data),
-        "wrist_crop": wrist_crop(job.dataset) if c.use_image else None,
+        "wrist_crop": crop,
         "held_out_episodes": int(len(torch.unique(held.episode))),
         "git_commit": git_commit(),
         "command": job.command,
