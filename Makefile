@@ -4,18 +4,35 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test lint bench clean
+.PHONY: demo test lint bench clean lock
 
-$(STAMP): pyproject.toml
+# Every version comes from requirements.lock (`make lock` rewrites it); the project itself is
+# installed without resolving anything, against the lock's own setuptools.
+$(STAMP): pyproject.toml requirements.lock
 	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --upgrade pip
-	# CPU build of torch: the wheel lies on this machine's disk; a plain `torch` pulls CUDA.
-	$(PY) -m pip install --quiet torch==2.13.0
-	$(PY) -m pip install --quiet -e '.[dev,sam3,ray]'
+	# The lock pins pip, setuptools and the CPU build of torch (its wheel lies on this
+	# machine's disk; a plain `torch` pulls CUDA).
+	$(PY) -m pip install --quiet -r requirements.lock
+	$(PY) -m pip install --quiet --no-deps --no-build-isolation -e .
+	$(PY) -m pip check
 	@command -v dot >/dev/null || (apt-get update -qq && apt-get install -y -qq graphviz >/dev/null)
 	# Viewer tests drive Debian's chromium through Playwright (never `playwright install`).
 	@test -x /usr/bin/chromium || (apt-get update -qq && apt-get install -y -qq chromium >/dev/null)
 	touch $(STAMP)
+
+# Re-resolve every dependency (after a change to pyproject.toml, or to take newer releases):
+# a throw-away venv gets the CPU torch and the project with all its extras, and its exact
+# versions become requirements.lock. Review the diff, run `make clean test`, commit both.
+lock:
+	rm -rf .lock-venv
+	$(PYTHON) -m venv .lock-venv
+	.lock-venv/bin/python -m pip install --quiet --upgrade pip
+	.lock-venv/bin/python -m pip install --quiet torch==2.13.0
+	.lock-venv/bin/python -m pip install --quiet '.[dev,sam3,ray]'
+	{ echo "# Every version \`make\` installs. Written by \`make lock\` on $$(date -u +%F); do not edit."; \
+	  .lock-venv/bin/python -m pip freeze --all --exclude crux; } > requirements.lock.tmp
+	mv requirements.lock.tmp requirements.lock
+	rm -rf .lock-venv build
 
 # The Lego task tree end to end in sim with the shipped policy (policies/lego_stack) doing the
 # insert, perceiving with the classical adapter (no ground truth); writes

@@ -1,24 +1,23 @@
 """`crux sweep` on the real simulator at the smoke sizes: locally, SIGKILLed in the middle
 of the second cell and run again on worker processes (it skips what was finished and
-continues the half-collected dataset); then on a local Ray cluster started here (`ray start
---head` in its own session, killed with it), which retrains and re-evaluates to the same
-results table."""
+continues the half-collected dataset); then on a local Ray cluster started here with token
+authentication (tests/ray_cluster.py), which retrains and re-evaluates to the same results
+table."""
 
 from __future__ import annotations
 
 import os
 import shutil
 import signal
-import socket
 import subprocess
 import sys
-import tempfile
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+from ray_cluster import ray_cluster
 
 from crux.sweep.run import SweepResult, prepare, run_sweep
 from crux.sweep.runners import Outcome
@@ -29,41 +28,11 @@ BIN = Path(sys.executable).parent
 ENV = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
 @pytest.fixture(scope="module")
 def ray_address() -> Iterator[str]:
-    """A one-node Ray cluster of 2 CPUs in a private temp dir, for this module only."""
-    if not (BIN / "ray").is_file():
-        pytest.fail("ray is not installed in this environment: pip install -e '.[ray]'")
-    temp = tempfile.mkdtemp(prefix="ray", dir="/tmp")  # short: Ray's socket paths have a limit
-    port = _free_port()
-    names = ("ray-client-server-port", "dashboard-agent-listen-port", "metrics-export-port")
-    ports = [f"--{name}={_free_port()}" for name in names]
-    log = Path(temp) / "head.log"  # a file, not a pipe: nobody reads it after start-up
-    with open(log, "w") as fh:
-        proc = subprocess.Popen(
-            [str(BIN / "ray"), "start", "--head", "--block", "--node-ip-address=127.0.0.1",
-             f"--port={port}", "--num-cpus=2", "--include-dashboard=false",
-             "--disable-usage-stats", "--object-store-memory=100000000", f"--temp-dir={temp}",
-             *ports],
-            env=ENV, start_new_session=True, stdout=fh, stderr=subprocess.STDOUT,
-        )  # fmt: skip
-    try:
-        deadline = time.monotonic() + 120
-        while "Ray runtime started" not in log.read_text():
-            assert proc.poll() is None, f"ray start --head exited:\n{log.read_text()[-2000:]}"
-            assert time.monotonic() < deadline, "the Ray head did not start in 120 s"
-            time.sleep(0.2)
-        yield f"127.0.0.1:{port}"
-    finally:
-        os.killpg(proc.pid, signal.SIGKILL)  # the head, raylet, GCS and workers: our session
-        proc.wait()
-        shutil.rmtree(temp, ignore_errors=True)
+    """A one-node Ray cluster of 2 CPUs with token authentication, for this module only."""
+    with ray_cluster(cpus=2) as address:
+        yield address
 
 
 @dataclass

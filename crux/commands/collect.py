@@ -11,7 +11,13 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from crux.collect import CollectSpec, collect
 from crux.collect import Progress as Counters
-from crux.commands.loading import EXIT_INVALID, ParamOption, parse_params, report
+from crux.commands.loading import (
+    EXIT_INVALID,
+    ParamOption,
+    parse_params,
+    report,
+    require_rendering,
+)
 from crux.problems import TreeInvalid
 from crux.task import task_path
 
@@ -43,6 +49,7 @@ def collect_command(
         if not task_path(task).is_file():
             typer.echo(f"no task spec {task_path(task)} for {tree.name}: pass --task", err=True)
             raise typer.Exit(EXIT_INVALID)
+    require_rendering()
     spec = CollectSpec(str(tree), task, parse_params(param))
     console = Console(highlight=False)
     try:

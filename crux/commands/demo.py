@@ -18,7 +18,7 @@ import numpy as np
 import typer
 import yaml
 
-from crux.commands.loading import EXIT_INVALID, report
+from crux.commands.loading import EXIT_INVALID, report, require_rendering
 from crux.problems import Problems
 from crux.task import WAYPOINTS_FILE, load_task, parse_task, task_path
 from skills.robot import Pose, Robot
@@ -164,6 +164,7 @@ def record_command(
     if spec.scene is None:
         typer.echo(f"task '{spec.task}' has no simulated scene to record in", err=True)
         raise typer.Exit(EXIT_INVALID)
+    require_rendering()
     summary = record(task_path(task).parent, spec)
     typer.echo(
         f"recorded {summary['steps']} steps ({', '.join(summary['phases'])}); "

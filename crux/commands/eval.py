@@ -5,13 +5,12 @@ task's `faults:` section says, or as `--faults SPEC.yaml` says instead (docs/saf
 
 Exit codes: 0 all trials ran (whatever their outcome) and the success rate is at least
 `--fail-under`; 1 a trial raised an error or the rate is below `--fail-under`; 2 the tree,
-task or an option is invalid, `--resume` finds trials of other settings, or no display and no
-MUJOCO_GL (nothing ran).
+task or an option is invalid, `--resume` finds trials of other settings, or nothing can render
+here (no display, no EGL; nothing ran). Without a display it renders with EGL by itself.
 """
 
 from __future__ import annotations
 
-import os
 import shlex
 import sys
 from pathlib import Path
@@ -28,6 +27,7 @@ from crux.commands.loading import (
     load_spec,
     parse_params,
     report,
+    require_rendering,
 )
 from crux.compiler import compile_tree
 from crux.problems import Problems, TreeInvalid
@@ -90,9 +90,7 @@ def eval_command(
     from crux.evaluation.campaign import Evaluation, ResumeError, evaluate, new_run_dir
     from crux.evaluation.trial import TrialSpec, merge
 
-    if not os.environ.get("MUJOCO_GL") and not os.environ.get("DISPLAY"):
-        typer.echo("no display: set MUJOCO_GL=egl (headless rendering) before running", err=True)
-        raise typer.Exit(EXIT_INVALID)
+    require_rendering()
     if resume and out is None:
         raise typer.BadParameter("name the run folder to resume with --out", param_hint="--resume")
     if noise_dist not in ("gaussian", "uniform"):

@@ -13,6 +13,7 @@ from crux.compiler import CompiledTree, compile_tree
 from crux.problems import Problems, TreeInvalid
 from crux.task import load_task, task_path
 from crux.variants import Variant, load_variant
+from sim import gl_backend
 
 EXIT_INVALID = 2
 
@@ -42,6 +43,17 @@ def parse_params(items: list[str] | None) -> dict[str, Any]:
             raise typer.BadParameter(f"'{item}' is not NAME=VALUE", param_hint="--param")
         params[name] = yaml.safe_load(text) if text else ""
     return params
+
+
+def require_rendering() -> None:
+    """Before a command that renders: exit 2 when nothing can render here, and say once
+    that headless rendering was chosen for the user (sim/gl_backend.py)."""
+    why = gl_backend.problem()
+    if why is not None:
+        typer.echo(why, err=True)
+        raise typer.Exit(EXIT_INVALID)
+    if (line := gl_backend.note()) is not None:
+        typer.echo(line, err=True)
 
 
 def report(problems: list[Any]) -> None:

@@ -16,7 +16,13 @@ from rich.logging import RichHandler
 from rich.table import Table
 
 from behaviours.context import RunContext
-from crux.commands.loading import ParamOption, TaskOption, VariantOption, load
+from crux.commands.loading import (
+    ParamOption,
+    TaskOption,
+    VariantOption,
+    load,
+    require_rendering,
+)
 from crux.evaluation.campaign import new_run_dir
 from crux.runner import Outcome, Runner, RunResult
 from crux.task import make_sim_robot
@@ -58,6 +64,7 @@ def run(
     logging.basicConfig(level=logging.INFO, format="%(message)s", handlers=[handler], force=True)
     compiled = load(tree, task, param, RunContext(), variant)
     if compiled.context.task.get("scene"):
+        require_rendering()
         compiled.context.robot = make_sim_robot(dict(compiled.context.task), seed)
     state = {"tip": ""}
 

@@ -9,6 +9,8 @@ import numpy as np
 import typer
 from PIL import Image
 
+from crux.commands.loading import require_rendering
+
 app = typer.Typer(no_args_is_help=True, add_completion=False, help=__doc__)
 
 
@@ -68,6 +70,7 @@ def view(
 
     if scene not in SCENES:
         raise typer.BadParameter(f"unknown scene {scene!r}; known: {', '.join(sorted(SCENES))}")
+    require_rendering()
     image = view_image(scene, seed=seed, fixture=fixture, home=home, height=height)
     output.parent.mkdir(parents=True, exist_ok=True)
     image.save(output)

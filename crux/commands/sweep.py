@@ -1,13 +1,12 @@
 """`crux sweep SPEC.yaml [--out DIR] [--workers N] [--ray ADDRESS] [--dry-run]`.
 
 Exit codes: 0 every cell finished; 1 a stage failed (the other cells still ran; rerun to
-retry only what is missing); 2 the spec is invalid, the folder is busy, or no MUJOCO_GL.
+retry only what is missing); 2 the spec is invalid, the folder is busy, or nothing can render here.
 """
 
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 from typing import Annotated
 
@@ -15,7 +14,8 @@ import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from crux.commands.loading import EXIT_INVALID, report
+from crux.cluster import ClusterError
+from crux.commands.loading import EXIT_INVALID, report, require_rendering
 from crux.problems import TreeInvalid
 from crux.sweep.grid import Plan
 from crux.sweep.report import UNIT, units
@@ -94,9 +94,8 @@ def sweep_command(
         return
     if not todo:
         console.print(f"nothing to run: every stage is done in {plan.out}", markup=False)
-    elif not os.environ.get("MUJOCO_GL") and not os.environ.get("DISPLAY"):
-        typer.echo("no display: set MUJOCO_GL=egl (headless rendering) before running", err=True)
-        raise typer.Exit(EXIT_INVALID)
+    else:
+        require_rendering()
     try:
         with Progress(
             TextColumn("sweep"), BarColumn(), MofNCompleteColumn(),
@@ -110,7 +109,7 @@ def sweep_command(
                 bar.console.print(_describe(outcome), markup=False)
 
             result: SweepResult = run_sweep(plan, workers, ray, show)
-    except SweepBusy as err:
+    except (SweepBusy, ClusterError) as err:
         typer.echo(str(err), err=True)
         raise typer.Exit(EXIT_INVALID) from None
     console.print(f"done: {len(plan.cells)} cells -> {result.files['md']}", markup=False)

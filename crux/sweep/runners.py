@@ -15,7 +15,6 @@ a task of one CPU; the output folder and the project must be at the same path on
 from __future__ import annotations
 
 import multiprocessing
-import os
 import traceback
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
@@ -23,6 +22,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
+from crux.cluster import connect
 from crux.sweep.grid import STAGES, Plan, StageJob
 from crux.sweep.stages import done_record, run_stage
 
@@ -52,11 +52,7 @@ class _Ray(Executor):
     """Submits to a Ray cluster; ObjectRef.future() gives the concurrent.futures view."""
 
     def __init__(self, address: str) -> None:
-        import ray  # the optional extra: crux[ray]
-
-        env = {k: os.environ[k] for k in ("MUJOCO_GL", "PYOPENGL_PLATFORM") if k in os.environ}
-        ray.init(address=address, runtime_env={"env_vars": env}, log_to_driver=False,
-                 configure_logging=False)  # fmt: skip
+        ray = connect(address)
         self._ray = ray
         self._task = ray.remote(num_cpus=1, max_retries=0)(run_stage)
 

@@ -1,0 +1,51 @@
+"""Which OpenGL backend MuJoCo renders with: EGL (headless) when there is no display.
+
+MuJoCo picks its backend from `MUJOCO_GL` once, when `mujoco` is first imported; without a
+display its default (GLFW) cannot open a context, and worker processes have died with
+`__cxa_guard_acquire detected recursive initialization` instead of an error. So the `crux`
+entry point calls `choose()` before anything imports mujoco, and the commands that render
+ask `problem()` before they start.
+"""
+
+from __future__ import annotations
+
+import ctypes.util
+import os
+
+# The backend this process picked for itself (None: the user's MUJOCO_GL, or a display).
+chosen: str | None = None
+
+
+def _has_display() -> bool:
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def choose() -> None:
+    """Without MUJOCO_GL and without a display, render with EGL (or OSMesa) if installed.
+
+    Must run before `mujoco` is imported; child processes inherit the choice."""
+    global chosen
+    if os.environ.get("MUJOCO_GL") or _has_display():
+        return
+    for backend, library in (("egl", "EGL"), ("osmesa", "OSMesa")):
+        if ctypes.util.find_library(library):
+            os.environ["MUJOCO_GL"] = os.environ["PYOPENGL_PLATFORM"] = backend
+            chosen = backend
+            return
+
+
+def problem() -> str | None:
+    """Why nothing can be rendered here, or None when it can."""
+    if os.environ.get("MUJOCO_GL") or _has_display():
+        return None
+    return (
+        "no display, and neither EGL nor OSMesa is installed: install Debian's libegl1 "
+        "(apt-get install libegl1) for headless rendering, or set MUJOCO_GL"
+    )
+
+
+def note() -> str | None:
+    """The one line that says this process chose headless rendering itself."""
+    if chosen is None:
+        return None
+    return f"no display: rendering headless with {chosen.upper()} (MUJOCO_GL={chosen})"
