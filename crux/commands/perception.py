@@ -35,14 +35,32 @@ def serve(
     model: Annotated[
         Path | None, typer.Option(help="local model folder (sam3: Sam3Model + tokenizer)")
     ] = None,
+    token: Annotated[
+        str | None,
+        typer.Option(
+            envvar="CRUX_PERCEPTION_TOKEN",  # wire.TOKEN_ENV (importing wire loads cv2)
+            show_envvar=True,
+            help="bearer token every request must carry; required for a --host beyond "
+            "loopback (prefer the environment variable: options show in `ps`)",
+        ),
+    ] = None,
+    max_connections: Annotated[
+        int, typer.Option(min=1, help="connections served at once; more are answered 503")
+    ] = 8,
+    request_timeout: Annotated[
+        float, typer.Option(min=0.1, help="seconds a client has to send a whole request")
+    ] = 30.0,
 ) -> None:
     """Serve /health, /segment and /estimate until interrupted."""
-    from skills.perception.service_server import make_server
+    from skills.perception.service_server import Limits, make_server
 
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(message)s")
+    limits = Limits(max_connections=max_connections, request_timeout_s=request_timeout)
     try:
-        server = make_server(backend.value, host, port, model)
-    except RuntimeError as e:  # a backend that cannot run here says what it needs
+        server = make_server(backend.value, host, port, model, token=token or None, limits=limits)
+    except (RuntimeError, ValueError, OSError) as e:
+        # a backend that cannot run here says what it needs; no token beyond loopback; the
+        # address is taken or not this host's
         typer.echo(f"error: {e}", err=True)
         raise typer.Exit(2) from e
     # Printed (and flushed) so that a parent process can read the port it got.

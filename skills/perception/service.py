@@ -7,6 +7,7 @@ The robot side stays the same whether perception runs in-process or on a GPU hos
 from __future__ import annotations
 
 import json
+import os
 import urllib.error
 import urllib.request
 from typing import Any
@@ -30,19 +31,21 @@ class PerceptionServiceError(RuntimeError):
 
 
 class PerceptionClient:
-    """Implements both Segmenter and PoseEstimator against a service at `url`."""
+    """Implements both Segmenter and PoseEstimator against a service at `url`; `token` (by
+    default $CRUX_PERCEPTION_TOKEN, kept out of task specs) is sent as a bearer token."""
 
-    def __init__(self, url: str, timeout: float = 30.0) -> None:
+    def __init__(self, url: str, timeout: float = 30.0, token: str | None = None) -> None:
         self.url = url.rstrip("/")
         self.timeout = timeout
+        self.token = token if token is not None else os.environ.get(wire.TOKEN_ENV) or None
 
     def _call(self, path: str, body: dict[str, Any] | None = None) -> dict[str, Any]:
         data = None if body is None else json.dumps(body).encode()
+        headers = {"Content-Type": "application/json"}
+        if self.token:
+            headers["Authorization"] = f"Bearer {self.token}"
         request = urllib.request.Request(
-            self.url + path,
-            data=data,
-            method="GET" if body is None else "POST",
-            headers={"Content-Type": "application/json"},
+            self.url + path, data=data, method="GET" if body is None else "POST", headers=headers
         )
         try:
             with urllib.request.urlopen(request, timeout=self.timeout) as response:

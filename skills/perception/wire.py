@@ -2,7 +2,10 @@
 
 Images travel as base64 PNG (lossless, small for masks), float arrays (depth, mesh
 vertices) as base64 .npy loaded with allow_pickle=False, poses as {"p": [3], "q": [4]}.
-Anything malformed raises `WireError`, which the server answers with HTTP 400.
+Anything malformed raises `WireError`, which the server answers with HTTP 400; an image or
+array over the size bounds raises `WireTooLarge` (HTTP 413). The bounds are checked from the
+PNG and .npy headers, before anything is decoded or allocated: a 250 kB PNG can inflate to
+8000 x 8000 pixels, and a .npy header can declare 2^40 floats.
 """
 
 from __future__ import annotations
@@ -10,6 +13,8 @@ from __future__ import annotations
 import base64
 import binascii
 import io
+import math
+import struct
 from typing import Any
 
 import cv2
@@ -20,9 +25,19 @@ from numpy.typing import NDArray
 from skills.perception.types import Mask, PoseEstimate
 from skills.robot import Pose, RGBDFrame
 
+# 4096 x 4096: a 4K frame fits, with room; a colour image at the cap decodes to 48 MiB.
+MAX_IMAGE_PIXELS = 4096 * 4096
+MAX_ARRAY_ELEMENTS = MAX_IMAGE_PIXELS  # a depth map at the image cap, or 5.6 M mesh vertices
+_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+TOKEN_ENV = "CRUX_PERCEPTION_TOKEN"  # the service's bearer token, for server and client
+
 
 class WireError(ValueError):
     """A request or response that does not follow the wire format."""
+
+
+class WireTooLarge(WireError):
+    """An image or array larger than the bounds above (HTTP 413, not 400)."""
 
 
 def _b64decode(text: Any, what: str) -> bytes:
@@ -46,10 +61,28 @@ def encode_png(image: NDArray) -> str:
     return base64.b64encode(buf.tobytes()).decode("ascii")
 
 
-def decode_png(text: Any, what: str, colour: bool) -> NDArray[np.uint8]:
-    raw = np.frombuffer(_b64decode(text, what), np.uint8)
+def _png_size(data: bytes, what: str) -> tuple[int, int]:
+    """(width, height) from the PNG's IHDR chunk, which the PNG spec puts first at a fixed
+    offset. Read by hand: OpenCV has no header-only read, and Pillow's lazy open warns or
+    raises through a process-wide decompression-bomb setting."""
+    if len(data) < 24 or data[:8] != _PNG_SIGNATURE or data[12:16] != b"IHDR":
+        raise WireError(f"{what}: not a PNG image")
+    width, height = struct.unpack(">II", data[16:24])
+    return width, height
+
+
+def decode_png(
+    text: Any, what: str, colour: bool, max_pixels: int = MAX_IMAGE_PIXELS
+) -> NDArray[np.uint8]:
+    """A PNG no larger than `max_pixels`, checked from its header before decoding."""
+    data = _b64decode(text, what)
+    width, height = _png_size(data, what)
+    if width * height > max_pixels:
+        raise WireTooLarge(
+            f"{what}: a {width} x {height} image is over the {max_pixels} pixel limit"
+        )
     flag = cv2.IMREAD_COLOR if colour else cv2.IMREAD_GRAYSCALE
-    image = cv2.imdecode(raw, flag) if raw.size else None
+    image = cv2.imdecode(np.frombuffer(data, np.uint8), flag)
     if image is None:
         raise WireError(f"{what}: not a PNG image")
     return cv2.cvtColor(image, cv2.COLOR_BGR2RGB) if colour else image
@@ -61,14 +94,41 @@ def encode_npy(array: NDArray) -> str:
     return base64.b64encode(buf.getvalue()).decode("ascii")
 
 
-def decode_npy(text: Any, what: str) -> NDArray:
+def _npy_header(data: bytes, what: str) -> tuple[tuple[int, ...], np.dtype, int]:
+    """(shape, dtype, offset of the data) from a .npy header, via numpy's own reader."""
+    fp = io.BytesIO(data)
     try:
-        array = np.load(io.BytesIO(_b64decode(text, what)), allow_pickle=False)
+        version = np.lib.format.read_magic(fp)
+        if version == (1, 0):
+            shape, _, dtype = np.lib.format.read_array_header_1_0(fp)
+        elif version == (2, 0):
+            shape, _, dtype = np.lib.format.read_array_header_2_0(fp)
+        else:
+            raise ValueError(f".npy version {version} is not supported")
+    except (ValueError, OSError, EOFError, SyntaxError) as e:
+        raise WireError(f"{what}: not a .npy array ({e})") from e
+    return shape, dtype, fp.tell()
+
+
+def decode_npy(text: Any, what: str, max_elements: int = MAX_ARRAY_ELEMENTS) -> NDArray:
+    """A numeric array of at most `max_elements` whose header's shape and dtype match the
+    bytes that follow it, checked before numpy allocates anything."""
+    data = _b64decode(text, what)
+    shape, dtype, offset = _npy_header(data, what)
+    if dtype.kind not in "biuf":
+        raise WireError(f"{what}: numeric array expected, got dtype {dtype}")
+    count = math.prod(shape)
+    if count > max_elements:
+        raise WireTooLarge(f"{what}: shape {shape} is over the {max_elements} element limit")
+    if count * dtype.itemsize != len(data) - offset:
+        raise WireError(
+            f"{what}: header declares {shape} {dtype} ({count * dtype.itemsize} bytes), "
+            f"{len(data) - offset} bytes follow"
+        )
+    try:
+        return np.load(io.BytesIO(data), allow_pickle=False)
     except (ValueError, OSError, EOFError) as e:
         raise WireError(f"{what}: not a .npy array ({e})") from e
-    if array.dtype.kind not in "biuf":
-        raise WireError(f"{what}: numeric array expected, got dtype {array.dtype}")
-    return array
 
 
 def _field(obj: Any, key: str, where: str) -> Any:
