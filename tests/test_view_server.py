@@ -3,6 +3,7 @@ tick for live polling, and nothing outside the run folder or the page's files is
 
 from __future__ import annotations
 
+import http.client
 import json
 import signal
 import subprocess
@@ -79,6 +80,45 @@ def test_api_pages_by_tick_and_names_the_failure(server: ViewerServer, trace: Pa
     assert [t["tick"] for t in later["ticks"]] == [4, 5]
     assert all(c["tick"] > 3 for c in later["status_changes"])
     assert get(server.url + "api/trace?since=x")[0] == 400
+
+
+@pytest.mark.parametrize(
+    "query",
+    [
+        "since=99999999999999999999999",  # fits no SQLite integer: dropped the connection
+        "trial=-9223372036854775809",
+        "since=" + "9" * 5000,  # past int()'s digit limit
+        "since=1_0",
+        "since=%EF%BC%91",  # a full-width digit, which int() accepts
+        "since=1&since=2",
+    ],
+)
+def test_query_parameters_out_of_range_are_400(
+    server: ViewerServer, query: str, capfd: pytest.CaptureFixture[str]
+) -> None:
+    assert get(server.url + "api/trace?" + query)[0] == 400
+    assert "Traceback" not in capfd.readouterr().err
+    assert get(server.url + "api/trace?since=9223372036854775807")[0] == 200  # the largest
+
+
+def _get_with_host(server: ViewerServer, host: str | None) -> int:
+    conn = http.client.HTTPConnection(*server.server_address[:2], timeout=10)
+    conn.putrequest("GET", "/api/trace", skip_host=True)
+    if host is not None:
+        conn.putheader("Host", host)
+    conn.endheaders()
+    status = conn.getresponse().status
+    conn.close()
+    return status
+
+
+def test_only_this_servers_host_names_are_served(server: ViewerServer) -> None:
+    """A page whose DNS name rebinds to 127.0.0.1 sends its own name as Host: refused."""
+    port = server.server_address[1]
+    assert _get_with_host(server, f"127.0.0.1:{port}") == 200
+    assert _get_with_host(server, f"LOCALHOST:{port}") == 200
+    for host in (f"evil.example:{port}", "127.0.0.1", "127.0.0.1:1", "127.0.0.1:x", "", None):
+        assert _get_with_host(server, host) == 400, host
 
 
 def test_only_the_page_and_run_images_are_served(server: ViewerServer) -> None:

@@ -8,6 +8,10 @@ the page polls `/api/trace?since=TICK` and the trace file is read afresh on each
     /static/NAME            its script and style (static/)
     /api/trace?trial&since  crux.viewer.data.payload as JSON
     /run/RELPATH            an image in the run folder (wrist frames), nothing outside it
+
+A request whose Host is not this server's (127.0.0.1 or localhost, with its port) is answered
+400: a page on another site that rebinds its DNS name to 127.0.0.1 would otherwise read the
+trace. Query parameters are checked (integers within SQLite's range), also 400.
 """
 
 from __future__ import annotations
@@ -17,7 +21,7 @@ import threading
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
-from urllib.parse import parse_qs, urlparse
+from urllib.parse import parse_qs, urlparse, urlsplit
 
 from crux.viewer.data import payload
 
@@ -32,6 +36,27 @@ TYPES = {
     ".jpeg": "image/jpeg",
 }
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")
+HOST_NAMES = ("127.0.0.1", "localhost")
+SQLITE_INTS = range(-(2**63), 2**63)  # what a query parameter can bind to
+
+
+class QueryError(ValueError):
+    """A query parameter the API does not accept (HTTP 400)."""
+
+
+def int_arg(args: dict[str, list[str]], name: str) -> int | None:
+    """The one decimal integer given as `name`, None when absent; it must fit SQLite's 64-bit
+    integers (a larger one raised OverflowError in the query and dropped the connection)."""
+    values = args.get(name)
+    if values is None:
+        return None
+    digits = values[0].removeprefix("-")
+    if len(values) > 1 or len(digits) > 19 or not (digits.isascii() and digits.isdigit()):
+        raise QueryError(f"{name} must be one integer of at most 19 digits, got {values!r}")
+    value = int(values[0])
+    if value not in SQLITE_INTS:
+        raise QueryError(f"{name} must fit in 64 bits, got {values[0]}")
+    return value
 
 
 def resolve_trace(run: Path) -> Path:
@@ -71,7 +96,19 @@ class _Handler(BaseHTTPRequestHandler):
     def log_message(self, format: str, *args: object) -> None:  # noqa: A002 (stdlib name)
         """Quiet: a polling page would print a line every half second."""
 
+    def _host_is_ours(self) -> bool:
+        """The Host header names this server: 127.0.0.1 or localhost, at its port."""
+        try:
+            host = urlsplit("//" + self.headers.get("Host", ""))
+            port = host.port or 80
+        except ValueError:  # a port that is not a number
+            return False
+        return host.hostname in HOST_NAMES and port == self.server.server_address[1]
+
     def do_GET(self) -> None:  # noqa: N802 (stdlib name)
+        if not self._host_is_ours():
+            self.send_error(HTTPStatus.BAD_REQUEST, "Host must be 127.0.0.1 or localhost:PORT")
+            return
         url = urlparse(self.path)
         if url.path == "/":
             self._file(STATIC / "index.html")
@@ -91,12 +128,11 @@ class _Handler(BaseHTTPRequestHandler):
     def _json(self, query: str) -> None:
         args = parse_qs(query)
         try:
-            trial = int(args["trial"][0]) if "trial" in args else None
-            since = int(args.get("since", ["-1"])[0])
-        except ValueError:
-            self.send_error(HTTPStatus.BAD_REQUEST, "trial and since are integers")
+            trial, since = int_arg(args, "trial"), int_arg(args, "since")
+        except QueryError as e:  # the message goes in the body: the status line is not escaped
+            self.send_error(HTTPStatus.BAD_REQUEST, "bad query parameter", str(e))
             return
-        data = payload(self.server.trace, trial, since)
+        data = payload(self.server.trace, trial, -1 if since is None else since)
         data["live"] = self.server.live
         self._send(json.dumps(data, allow_nan=False, default=str).encode(), TYPES[".json"])
 
