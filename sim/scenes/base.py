@@ -19,13 +19,13 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Annotated, ClassVar
+from typing import ClassVar
 
 import mujoco
 import numpy as np
 import trimesh
-from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from sim.scene_configs import SceneConfig  # the config models live apart: no MuJoCo there
 from skills.robot import Pose
 
 # Contact parameters for tight-clearance parts (notes/sim.md): stiff, hard, no margin.
@@ -33,14 +33,6 @@ PART_SOLREF = (0.002, 1.0)
 PART_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
 
 MAT_THICKNESS = 0.001  # m, the surface mat of the clutter variants (`sim/scenes/clutter.py`)
-Channel = Annotated[float, Field(ge=0.0, le=1.0)]
-RGBA = tuple[Channel, Channel, Channel, Channel]
-# Red, yellow, green: none in the fan cover's cyan band (the variant that came first).
-DISTRACTOR_RGBA: tuple[RGBA, ...] = (
-    (0.85, 0.1, 0.1, 1.0),
-    (0.95, 0.8, 0.1, 1.0),
-    (0.1, 0.6, 0.2, 1.0),
-)
 
 
 @dataclass(frozen=True)
@@ -57,53 +49,6 @@ class Outcome:
     xy_error: float  # m, lateral distance of the object frame from the goal
     yaw_error: float  # rad, |yaw error| modulo the part's symmetry
     tilt: float  # rad, angle between object z and goal z
-
-
-class SceneConfig(BaseModel):
-    """Randomisation region, fixture pose and clutter shared by all scenes (metres, radians)."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-    region_x: tuple[float, float] = (0.42, 0.52)
-    region_y: tuple[float, float] = (-0.18, -0.08)
-    region_yaw: tuple[float, float] = (-0.5, 0.5)
-    fixture_pose: tuple[float, float, float] = Field(
-        default=(0.47, -0.13, 0.0), description="pick object (x, y, yaw) in fixture mode"
-    )
-    press_force: float = Field(
-        10.0, gt=0.0, description="push along -z that seats the part (demonstration), N"
-    )
-    distractors: int = Field(
-        0, ge=0, le=3, description="boxes (three sizes) placed near the pick part at each reset"
-    )
-    distractor_distance: tuple[float, float] = Field(
-        (0.07, 0.09),
-        description="from the pick part's centre, m: the open fingers' outer faces are 61 mm out "
-        "along the finger axis, so a tall box whose corner lies nearer on that axis blocks the "
-        "descent (the tree's pick fails); at 70-90 mm that happens for some bearings only",
-    )
-    distractor_rgba: tuple[RGBA, ...] = Field(
-        DISTRACTOR_RGBA,
-        description="one colour per distractor: outside the task's part hues, so the colour "
-        "segmenter tells them apart",
-    )
-    mat_rgba: RGBA | None = Field(
-        None, description="a 1 mm mat under the pick region in this colour (surface change)"
-    )
-
-    @model_validator(mode="after")
-    def _ranges_ordered(self) -> SceneConfig:
-        for name in ("region_x", "region_y", "region_yaw", "distractor_distance"):
-            lo, hi = getattr(self, name)
-            if lo > hi:
-                raise ValueError(f"{name} = ({lo}, {hi}): the lower bound exceeds the upper")
-        if self.distractor_distance[0] <= 0.0:
-            raise ValueError(f"distractor_distance {self.distractor_distance}: must be positive")
-        if len(self.distractor_rgba) < self.distractors:
-            raise ValueError(
-                f"{self.distractors} distractors but {len(self.distractor_rgba)} distractor_rgba"
-            )
-        return self
 
 
 def distractor_names(count: int) -> tuple[str, ...]:

@@ -26,58 +26,13 @@ import math
 import mujoco
 import numpy as np
 import trimesh
-from pydantic import Field
 
-from sim.scenes.base import RGBA, Outcome, Scene, SceneConfig, tilt_between, yaw_quat
+from sim.scene_configs import FanCoverConfig
+from sim.scenes.base import Outcome, Scene, tilt_between, yaw_quat
 from sim.scenes.parts import BOX, add_part_geom, box_mesh
 from skills.robot import Pose
 
-TEAL = (0.15, 0.55, 0.6, 1.0)
-PURPLE = (0.4, 0.15, 0.6, 1.0)
 TURN45_X = (math.cos(math.pi / 8), math.sin(math.pi / 8), 0.0, 0.0)  # 45 degrees about x
-
-
-class FanCoverConfig(SceneConfig):
-    """Cover, studs, hooks and placement of the fan cover scene (SI units)."""
-
-    cover_half: float = Field(0.028, gt=0.0, description="half side of the square plate")
-    plate: float = Field(0.003, gt=0.0, description="plate thickness")
-    hub_half: float = Field(0.012, gt=0.0, description="half side of the hub the fingers hold")
-    hub_height: float = Field(0.022, gt=0.0)
-    cover_mass: float = Field(0.03, gt=0.0, description="kg")
-    stud_half: float = Field(0.0025, gt=0.0, description="half side of the square studs")
-    stud_height: float = Field(0.008, gt=0.0)
-    stud_x: float = Field(0.018, gt=0.0, description="studs at (+-stud_x, 0) in the base frame")
-    clearance: float = Field(3e-4, ge=0.0, description="stud in hole, per side, m")
-    base_half: tuple[float, float, float] = (0.045, 0.045, 0.01)
-    base_pose: tuple[float, float, float] = (0.5, 0.08, 0.0)
-    hook_gap: float = Field(
-        5e-4, ge=0.0, description="plate edge to hook post, m (more than the stud clearance)"
-    )
-    catch: float = Field(0.0018, gt=0.0, description="catch reach from the post face, m")
-    hook_stiffness: float = Field(
-        3000.0,
-        gt=0.0,
-        description="N/m per hook: snaps at ~16 N (at 4000, ~21 N; 30 N slips the hub)",
-    )
-    hook_preload: float = Field(5e-4, ge=0.0, description="spring compression at rest, m")
-    hook_damping: float = Field(
-        60.0,
-        ge=0.0,
-        description="N s/m, overdamped: at 20 the hooks sprang back and the F/T read 40-140 N "
-        "impact spikes at the snap (the safety envelope stops at 150 N); at 60, the press force",
-    )
-    friction: float = Field(0.3, gt=0.0, description="PBT/PC on itself")
-    grasp_height: float = Field(
-        0.0185,
-        description="TCP z in the cover frame: the 19 mm pads end 6 mm above the plate, clear "
-        "of the hooks when they open",
-    )
-    depth_tol: float = Field(5e-4, gt=0.0, description="plate above the base for 'seated'")
-    snap_tol: float = Field(3e-4, gt=0.0, description="hook deflection that counts as closed")
-    press_force: float = Field(20.0, gt=0.0, description="press that snaps the hooks, N")
-    cover_rgba: RGBA = Field(TEAL, description="cover colour")
-    base_rgba: RGBA = Field(PURPLE, description="colour of the base, its studs and hooks")
 
 
 class FanCover(Scene):

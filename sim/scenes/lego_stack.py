@@ -22,14 +22,13 @@ and 3/10 at 50 um (the brick tilts in the grasp); 10 N seats 60/60 at 20 um, 7/1
 from __future__ import annotations
 
 import math
-from typing import Literal
 
 import mujoco
 import numpy as np
 import trimesh
-from pydantic import Field
 
-from sim.scenes.base import RGBA, Outcome, Scene, SceneConfig, tilt_between, yaw_quat
+from sim.scene_configs import LegoStackConfig
+from sim.scenes.base import Outcome, Scene, tilt_between, yaw_quat
 from sim.scenes.parts import BOX, CYLINDER, ELLIPSOID, add_part_geom, box_mesh, cylinder_mesh
 from skills.robot import Pose
 
@@ -55,29 +54,6 @@ LENGTH_2X2 = 2 * PITCH - 2 * PLAY
 BODY_CHANNEL = (3, 3)
 STUD_CHANNEL = (8, 0)
 SOCKET_CHANNEL = (0, 8)
-
-RED = (0.85, 0.08, 0.06, 1.0)
-BLUE = (0.08, 0.25, 0.85, 1.0)
-GREEN = (0.1, 0.6, 0.2, 1.0)
-
-
-class LegoStackConfig(SceneConfig):
-    """Clutch, tolerances and placement of the LEGO stacking scene (SI units)."""
-
-    interference: float = Field(20e-6, ge=0.0, le=60e-6, description="radial, stud vs tube, m")
-    friction: float = Field(0.3, gt=0.0, description="ABS on ABS")
-    brick_mass: float = Field(0.0023, gt=0.0, description="kg, a real 2x4 brick")
-    base_pose: tuple[float, float, float] = (0.5, 0.08, 0.0)
-    grasp_height: float = Field(
-        0.011, description="TCP z in the brick frame: the 19 mm pads end 1.5 mm above its bottom"
-    )
-    click_tol: float = Field(0.001, description="stud/hole site distance for success (dm_control)")
-    seat_tol: float = Field(0.0003, description="gap between the bricks for 'seated', m")
-    press_force: float = Field(15.0, gt=0.0, description="seats 20-40 um bricks via the fingers")
-    brick_size: Literal["2x4", "2x2"] = Field("2x4", description="the pick brick's studs")
-    brick_rgba: RGBA = Field(RED, description="pick brick colour")
-    base_rgba: RGBA = Field(BLUE, description="colour of the fixed brick it is stacked on")
-    plate_rgba: RGBA = Field(GREEN, description="colour of the plate under the fixed brick")
 
 
 def tube_radius(interference: float) -> float:

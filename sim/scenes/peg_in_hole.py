@@ -11,52 +11,15 @@ holes from boxes keep box contacts analytic); no chamfer on that one.
 from __future__ import annotations
 
 import math
-from typing import Literal
 
 import mujoco
 import numpy as np
 import trimesh
-from pydantic import Field, model_validator
 
-from sim.scenes.base import RGBA, Outcome, Scene, SceneConfig, tilt_between, yaw_quat
+from sim.scene_configs import PegInHoleConfig
+from sim.scenes.base import Outcome, Scene, tilt_between, yaw_quat
 from sim.scenes.parts import BOX, CYLINDER, add_part_geom, box_mesh, cylinder_mesh
 from skills.robot import Pose
-
-ORANGE = (0.95, 0.5, 0.05, 1.0)
-GREY_BLUE = (0.2, 0.35, 0.6, 1.0)
-
-
-class PegInHoleConfig(SceneConfig):
-    """Peg and hole geometry and placement (SI units)."""
-
-    peg_side: float = Field(0.02, gt=0.0)
-    peg_length: float = Field(0.06, gt=0.0)
-    peg_density: float = Field(2700.0, gt=0.0, description="aluminium")
-    clearance: float = Field(1e-4, ge=0.0, description="per side, m")
-    chamfer: float = Field(0.0, ge=0.0, description="45 degree chamfer width at the rim, m")
-    hole_depth: float = Field(0.025, gt=0.0)
-    block_half: float = Field(0.04, gt=0.0, description="half side of the hole block")
-    floor: float = Field(0.005, gt=0.0, description="thickness of the hole's bottom plate")
-    friction: float = Field(0.5, gt=0.0)
-    hole_pose: tuple[float, float, float] = (0.5, 0.08, 0.0)
-    grasp_height: float = Field(0.045, description="TCP z in the peg frame, m")
-    depth_tol: float = Field(0.001, description="residual depth that still counts as inserted")
-    peg_shape: Literal["square", "round"] = Field("square", description="round: peg_side across")
-    hole_segments: int = Field(24, ge=24, le=96, description="boxes in a round hole's ring")
-    peg_rgba: RGBA = Field(ORANGE, description="peg colour (anodised aluminium)")
-    hole_rgba: RGBA = Field(GREY_BLUE, description="hole block colour")
-
-    @model_validator(mode="after")
-    def _hole_fits(self) -> PegInHoleConfig:
-        wall = self.block_half - self.peg_side / 2 - self.clearance
-        if self.peg_shape == "round" and self.chamfer > 0:
-            raise ValueError("the round hole has no chamfer: set chamfer to 0")
-        if not self.chamfer < min(wall, self.hole_depth):
-            raise ValueError(
-                f"chamfer {self.chamfer} m must be smaller than the wall ({wall:.4f} m) and the "
-                f"hole depth ({self.hole_depth} m)"
-            )
-        return self
 
 
 class PegInHole(Scene):

@@ -20,44 +20,11 @@ import math
 import mujoco
 import numpy as np
 import trimesh
-from pydantic import Field
 
-from sim.scenes.base import RGBA, Outcome, Scene, SceneConfig, tilt_between, yaw_quat
+from sim.scene_configs import ShelfStockConfig
+from sim.scenes.base import Outcome, Scene, tilt_between, yaw_quat
 from sim.scenes.parts import BOX, add_part_geom, box_mesh
 from skills.robot import Pose
-
-YELLOW = (0.95, 0.78, 0.1, 1.0)
-GREEN = (0.15, 0.5, 0.25, 1.0)
-NEIGHBOUR_RGBA = ((0.75, 0.15, 0.1, 1.0), (0.2, 0.3, 0.8, 1.0))  # red, blue cardboard
-
-
-class ShelfStockConfig(SceneConfig):
-    """Box sizes (full extents, m), gap clearance and placement of the shelf scene."""
-
-    box_size: tuple[float, float, float] = Field(
-        (0.04, 0.05, 0.07), description="salt box: along the row, across it (fingers), height"
-    )
-    box_mass: float = Field(
-        0.04, gt=0.0, description="kg: an empty carton (at 0.15 kg the 600 N/m arm sags 2.5 mm)"
-    )
-    neighbour_height: float = Field(0.03, gt=0.0, description="the gap's depth, m")
-    neighbour_width: float = Field(0.04, gt=0.0, description="along the row, m")
-    neighbour_mass: float = Field(0.04, gt=0.0, description="kg")
-    clearance: float = Field(0.0015, ge=0.0, description="per side between box and neighbour, m")
-    slack: float = Field(0.004, ge=0.0, description="neighbour to upright: how far it can shift")
-    board: float = Field(0.02, gt=0.0, description="board thickness = its top's height, m")
-    friction: float = Field(0.5, gt=0.0, description="cardboard")
-    shelf_pose: tuple[float, float, float] = (0.5, 0.08, 0.0)
-    grasp_height: float = Field(
-        0.058, description="TCP z in the box frame: pads end 2.5 mm below its top"
-    )
-    depth_tol: float = Field(0.002, gt=0.0, description="bottom above the board for 'inserted'")
-    press_force: float = Field(10.0, gt=0.0, description="push that seats the box, N")
-    box_rgba: RGBA = Field(YELLOW, description="salt box colour")
-    shelf_rgba: RGBA = Field(GREEN, description="colour of the board, lip and uprights")
-    neighbour_rgba: tuple[RGBA, RGBA] = Field(
-        NEIGHBOUR_RGBA, description="left and right neighbour boxes' colours"
-    )
 
 
 class ShelfStock(Scene):
