@@ -17,14 +17,15 @@ from typing import Any, ClassVar, Generic, TypeVar
 
 import py_trees
 from py_trees.common import Access, Status
-from pydantic import BaseModel, ConfigDict
+from pydantic import ConfigDict
 
 from behaviours.context import RunContext
+from skills.user_model import UserModel
 
 log = logging.getLogger("crux.tree")
 
 
-class LeafConfig(BaseModel):
+class LeafConfig(UserModel):
     """Base of leaf configs: unknown keys are errors, values are immutable once loaded."""
 
     model_config = ConfigDict(extra="forbid", frozen=True)

@@ -14,6 +14,11 @@ Grammar (documented for authors in docs/trees.md):
 Every node gets a path (`main/retry/grasp`), from its `name` or its type (numbered when
 siblings share a type); sibling paths must be unique. `compile_tree` raises `TreeInvalid`
 with all problems, or returns a `CompiledTree` whose nodes map back to file and line.
+
+Includes stay inside the project: the folder of the tree file given to `compile_tree`, with
+its subfolders, and for a variant's substitutions also the variant file's folder. A subtree
+`file` that is absolute or resolves (`..`, symlinks) outside it is refused at the include's
+own line, so no file elsewhere is read or quoted.
 """
 
 from __future__ import annotations
@@ -35,14 +40,15 @@ from behaviours.context import RunContext
 from behaviours.leaf import Leaf
 from behaviours.registry import Registry, load_registry
 from crux.constructs import CONSTRUCTS, STRUCTURAL, SubtreeConfig, threshold
-from crux.problems import Problem, Problems, TreeInvalid, did_you_mean
+from crux.problems import Problem, Problems, TreeInvalid, did_you_mean, echo
 from crux.references import UNRESOLVED, Scope, resolve
 from crux.variants import Rule, Variant, unmatched
-from crux.yaml_source import STR, compose_file, items, kind, to_python
+from crux.yaml_source import STR, compose_file, items, kind, long_name, to_python
 
 HEADER_KEYS = ("tree", "description", "params", "root")
 # Node names become path segments (`main/retry/grasp`) and Graphviz ids: keep them plain.
-NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.-]*$")
+NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*\Z")
+PARAM_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")  # ASCII only: no look-alike letters
 PARAM_KEYS = ("default", "description")
 
 
@@ -105,6 +111,9 @@ def compile_tree(
     if task is not None:
         context.task = task
     compiler = _Compiler(registry or load_registry(), context, task, task_file, variant)
+    compiler.roots = [Path(file).resolve().parent]
+    if variant is not None:
+        compiler.roots.append(Path(variant.file).resolve().parent)
     shown = str(file)
     name, root = compiler.tree_file(Path(file).resolve(), shown, dict(params or {}), {}, None, "")
     if variant is not None:
@@ -148,6 +157,7 @@ class _Compiler:
         self.nodes: dict[uuid.UUID, NodeInfo] = {}
         self.files: list[str] = []
         self.stack: list[tuple[Path, str]] = []  # files being compiled (resolved, shown)
+        self.roots: list[Path] = []  # the project: folders an include may resolve into
         self.types = [*CONSTRUCTS, *registry.names()]
 
     # -- files -----------------------------------------------------------------------------
@@ -178,7 +188,7 @@ class _Compiler:
                 params[pname] = self.value(default, shown, task_scope, "")[0]
             elif ref is not None:
                 rfile, rmark, rpath = ref
-                self.problems.at(rfile, rmark, f"subtree {shown} needs param '{pname}'", rpath)
+                self.problems.at(rfile, rmark, f"subtree {shown} needs param {echo(pname)}", rpath)
             else:
                 self.problems.at(
                     shown,
@@ -192,7 +202,7 @@ class _Compiler:
                 self.problems.at(
                     where,
                     given_marks.get(pname),
-                    f"{shown} declares no param '{pname}'",
+                    f"{shown} declares no param {echo(pname)}",
                     ref[2] if ref else "",
                     did_you_mean(pname, spec),
                 )
@@ -228,7 +238,7 @@ class _Compiler:
             else:
                 hint = did_you_mean(key, HEADER_KEYS)
                 self.problems.at(
-                    file, knode.start_mark, f"unknown top-level key '{key}'", hint=hint
+                    file, knode.start_mark, f"unknown top-level key {echo(key)}", hint=hint
                 )
         name: str | None = None
         for key in ("tree", "description"):
@@ -258,9 +268,12 @@ class _Compiler:
             )
             return spec
         for pname, knode, vnode in items(node):
-            if not pname.isidentifier():
+            if not PARAM_NAME.match(pname):  # too long a key: reported by yaml_source
                 self.problems.at(
-                    file, knode.start_mark, f"param name '{pname}' is not an identifier"
+                    file,
+                    knode.start_mark,
+                    f"param name {echo(pname)} is not an identifier",
+                    hint="ASCII letters, digits and '_', not starting with a digit",
                 )
                 continue
             default: yaml.Node | None = None
@@ -273,7 +286,7 @@ class _Compiler:
                         self.problems.at(
                             file,
                             k2.start_mark,
-                            f"unknown key '{key}' in param '{pname}'",
+                            f"unknown key {echo(key)} in param '{pname}'",
                             hint=hint,
                         )
             elif not _is_null(vnode):
@@ -307,7 +320,7 @@ class _Compiler:
                 self.problems.at(
                     file,
                     mark,
-                    f"duplicate node name '{n}' (first on line {first[n].line + 1})",
+                    f"duplicate node name {echo(n)} (first on line {first[n].line + 1})",
                     f"{parent}/{n}" if parent else n,
                     "sibling paths must be unique: give each a distinct `name`",
                 )
@@ -351,7 +364,7 @@ class _Compiler:
             self.problems.at(
                 file,
                 key_node.start_mark,
-                f"unknown node type '{typ}'",
+                f"unknown node type {echo(typ)}",
                 path,
                 did_you_mean(typ, self.types),
             )
@@ -415,11 +428,15 @@ class _Compiler:
         return None
 
     def check_name(self, node: yaml.Node, file: str, path: str) -> None:
-        if not _valid_name(node):
+        too_long = long_name(node.value) if isinstance(node, yaml.ScalarNode) else None
+        if too_long is not None:
+            self.problems.at(file, node.start_mark, f"`name` {too_long}", path)
+        elif not _valid_name(node):
             self.problems.at(
                 file,
                 node.start_mark,
-                "`name` must be letters, digits, '_', '-' or '.' (it is part of node paths)",
+                "`name` must be letters, digits, '_', '-' or '.' (it is part of node paths); "
+                f"found {kind(node)}",
                 path,
             )
 
@@ -541,7 +558,7 @@ class _Compiler:
             if key not in allowed:
                 hint = did_you_mean(key, allowed)
                 self.problems.at(
-                    file, _mark_of(knode), f"unknown key '{key}' for 'subtree'", path, hint
+                    file, _mark_of(knode), f"unknown key {echo(key)} for 'subtree'", path, hint
                 )
         entry = fields.get("file")
         if entry is None:
@@ -553,6 +570,10 @@ class _Compiler:
             return None
         here = self.stack[-1][0]  # the file being compiled
         real = (here.parent / fnode.value).resolve()
+        outside = self.outside(fnode.value, real)
+        if outside:
+            self.problems.at(file, fnode.start_mark, outside, path, "keep subtrees in the project")
+            return None
         shown = os.path.normpath(os.path.join(os.path.dirname(file), fnode.value))
         chain = [s for r, s in self.stack]
         if real in [r for r, _s in self.stack]:
@@ -565,7 +586,7 @@ class _Compiler:
             self.problems.at(
                 file,
                 fnode.start_mark,
-                f"no such tree file '{fnode.value}' (looked for {shown})",
+                f"no such tree file {echo(fnode.value)} (looked for {echo(shown)})",
                 path,
                 did_you_mean(real.stem, near),
             )
@@ -583,15 +604,44 @@ class _Compiler:
             for key, knode, vnode in items(pnode):
                 given[key] = self.value(vnode, file, scope, path)[0]
                 marks[key] = knode.start_mark
+        config = self.subtree_config(fnode.value, given, fields, file, path, key_node)
         _name, child = self.tree_file(
             real, shown, given, marks, (file, key_node.start_mark, path), path
         )
-        if child is None:
+        if child is None or config is None:
             return None
-        config = SubtreeConfig(file=fnode.value, params=given)
         behaviour = CONSTRUCTS["subtree"].build(name, config, [child], self.context)
         self.record(behaviour, path, "subtree", file, key_node, config)
         return behaviour
+
+    def outside(self, text: str, real: Path) -> str:
+        """Why the include `text` (resolved to `real`) leaves the project; '' when it stays."""
+        if Path(text).is_absolute():
+            return f"subtree file {echo(text)} is an absolute path: write it relative to this file"
+        if any(real.is_relative_to(root) for root in self.roots):
+            return ""
+        return (
+            f"subtree file {echo(text)} is outside the project {echo(str(self.roots[0]))}: "
+            "includes stay in the folder of the tree given to crux (or of the variant)"
+        )
+
+    def subtree_config(
+        self,
+        text: str,
+        given: dict[str, Any],
+        fields: dict[str, Entry],
+        file: str,
+        path: str,
+        key_node: yaml.Node,
+    ) -> SubtreeConfig | None:
+        """The include's validated config (NaN or inf passed as a param is reported here);
+        params whose references failed are left out: they are reported already."""
+        params = {k: v for k, v in given.items() if v is not UNRESOLVED}
+        try:
+            return SubtreeConfig(file=text, params=params)
+        except ValidationError as err:
+            self.report(err, fields, set(), file, path, key_node, "subtree", SubtreeConfig)
+            return None
 
     # -- values ----------------------------------------------------------------------------
     def value(self, node: yaml.Node, file: str, scope: Scope, path: str) -> tuple[Any, bool]:
@@ -627,7 +677,7 @@ class _Compiler:
             if key not in model.model_fields:
                 hint = did_you_mean(key, [*known, *structural, "name"])
                 self.problems.at(
-                    file, _mark_of(knode), f"unknown param '{key}' for '{typ}'", path, hint
+                    file, _mark_of(knode), f"unknown param {echo(key)} for '{typ}'", path, hint
                 )
                 failed.add(key)
                 continue
@@ -668,7 +718,7 @@ class _Compiler:
                 continue
             mark, where = _locate(fields, loc, owner, e["type"] == "extra_forbidden")
             quiet = not loc or e["type"] in ("missing", "extra_forbidden")
-            text = e["msg"] if quiet else f"{e['msg']}, got {_short(e['input'])}"
+            text = e["msg"] if quiet else f"{e['msg']}, got {echo(e['input'])}"
             subject = f"param '{where}'" if where else f"'{typ}'"
             merged.setdefault((mark.line, mark.column), (mark, [subject]))[1].append(text)
         for mark, (subject, *texts) in merged.values():
@@ -747,8 +797,3 @@ def _locate(
         walked.append(str(part))
     target = knode if key and knode is not None else node
     return target.start_mark, ".".join(walked)
-
-
-def _short(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."

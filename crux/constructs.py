@@ -13,12 +13,13 @@ from typing import Any, Literal
 
 import py_trees
 from py_trees.behaviour import Behaviour
-from pydantic import BaseModel, ConfigDict, Field, JsonValue
+from pydantic import ConfigDict, Field, JsonValue
 
 from behaviours.collection import Record
 from behaviours.context import RunContext
 from behaviours.decorators import Guard, Subtree, Timeout
 from behaviours.parallel import Parallel
+from skills.user_model import UserModel
 
 Shape = Literal["children", "child", "guard", "subtree"]
 STRUCTURAL: dict[Shape, tuple[str, ...]] = {
@@ -29,7 +30,7 @@ STRUCTURAL: dict[Shape, tuple[str, ...]] = {
 }
 
 
-class ConstructConfig(BaseModel):
+class ConstructConfig(UserModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 

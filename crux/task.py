@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any, get_origin
 import yaml
 from pydantic import ValidationError
 
-from crux.problems import Problems, did_you_mean
+from crux.problems import Problems, did_you_mean, echo
 from crux.variants import Variant, deep_merge, in_overlay
 from crux.yaml_source import compose_file, to_python
 from skills.task_spec import TaskSpec
@@ -108,13 +108,13 @@ def _report(
             loc = loc[1:]
         where = ".".join(str(p) for p in e["loc"])
         if extra:
-            message = f"unknown key '{where}'"
+            message = f"unknown key {echo(where)}"
         elif e["type"] == "missing":
             message = f"'{where}' is required"
         else:
             message = f"'{where}': {e['msg']}" if where else e["msg"]
             if not isinstance(e["input"], dict | list):
-                message += f", got {e['input']!r}"
+                message += f", got {echo(e['input'])}"
         hint = ""
         if extra and len(e["loc"]) >= 1:
             fields = _fields_at(tuple(e["loc"][:-1]))

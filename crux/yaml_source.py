@@ -4,18 +4,24 @@ Files are only *composed* (PyYAML's node graph with start marks), never loaded: 
 tag is checked against the plain YAML types and anything else (`!!python/object`, custom
 `!tags`, `!!binary`, merge keys) is reported as a problem, so no tag can run code. Values are
 then built from the nodes by `to_python`, which knows where each came from.
+
+Scalars with a core tag are built once while checking: text that is not what its tag says
+(`!!int "three"`, `!!bool maybe`, a plain `0x_` that reads as an int) is a problem at its
+mark, and the node is kept as a string so the rest of the file is still checked. Keys
+longer than `MAX_NAME` characters are problems too (names are echoed in messages and paths).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import yaml
 from yaml.constructor import SafeConstructor
 
-from crux.problems import Problems
+from crux.problems import Problems, echo
 
 Loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml when present: 10x faster
 
@@ -24,6 +30,7 @@ MAP, SEQ, STR = TAG + "map", TAG + "seq", TAG + "str"
 _SCALARS = {TAG + "null", TAG + "bool", TAG + "int", TAG + "float", STR, TAG + "timestamp"}
 MAX_BYTES = 1 << 20  # 1 MiB: a tree or spec is a few kB; more is a mistake (or an attack)
 MAX_NODES = 100_000  # nodes after aliases are expanded: stops "billion laughs" alias bombs
+MAX_NAME = 100  # characters of a key or a name: the longest shipped one has 22
 _constructor = SafeConstructor()
 _BUILD: dict[str, Callable[[yaml.ScalarNode], Any]] = {
     TAG + "null": _constructor.construct_yaml_null,
@@ -31,6 +38,7 @@ _BUILD: dict[str, Callable[[yaml.ScalarNode], Any]] = {
     TAG + "int": _constructor.construct_yaml_int,
     TAG + "float": _constructor.construct_yaml_float,
 }
+_WHAT = {TAG + "int": "an integer", TAG + "float": "a number", TAG + "bool": "a boolean"}
 
 
 def compose_file(path: Path, shown: str, problems: Problems) -> yaml.Node | None:
@@ -57,11 +65,11 @@ def compose_file(path: Path, shown: str, problems: Problems) -> yaml.Node | None
     return compose_text(text, shown, problems)
 
 
-def compose_text(text: str, shown: str, problems: Problems) -> yaml.Node | None:
+def compose_text(text: str, shown: str, problems: Problems, what: str = "file") -> yaml.Node | None:
     """Compose YAML `text`; syntax errors and forbidden tags become problems.
 
     A graph with forbidden tags is still returned (tags are inert in a node graph), so the
-    rest of the file is checked in the same pass.
+    rest of the file is checked in the same pass. `what` names the text in messages.
     """
     try:
         node = yaml.compose(text, Loader=Loader)
@@ -78,7 +86,7 @@ def compose_text(text: str, shown: str, problems: Problems) -> yaml.Node | None:
         problems.at(shown, None, f"YAML error: {err}")
         return None
     if node is None:
-        problems.at(shown, None, "file is empty")
+        problems.at(shown, None, f"{what} is empty")
         return None
     # Problems are recorded and compilation goes on to find more; only a graph with
     # non-string keys (every consumer indexes mappings by string) or one too big to expand
@@ -149,6 +157,15 @@ def _check(root: yaml.Node, shown: str, problems: Problems) -> bool:
         if isinstance(node, yaml.ScalarNode):
             if node.tag not in _SCALARS:
                 problems.at(shown, node.start_mark, _tag_message(node.tag))
+            elif not _builds(node):
+                tag = node.tag.replace(TAG, "!!")
+                problems.at(
+                    shown,
+                    node.start_mark,
+                    f"{tag} {echo(node.value)} is not {_WHAT[node.tag]}",
+                    hint="fix the value, or quote it to make it a string",
+                )
+                node.tag = STR  # checked on as the text it is
         elif isinstance(node, yaml.SequenceNode):
             if node.tag != SEQ:
                 problems.at(shown, node.start_mark, _tag_message(node.tag))
@@ -167,23 +184,59 @@ def _check(root: yaml.Node, shown: str, problems: Problems) -> bool:
                     problems.at(
                         shown,
                         key.start_mark,
-                        f"duplicate key '{key.value}' (first on line {first})",
+                        f"duplicate key {echo(key.value)} (first on line {first})",
                     )
                 else:
                     keys[key.value] = key
+                    if (too_long := long_name(key.value)) is not None:
+                        problems.at(shown, key.start_mark, too_long)
                 stack.append(value)
     return usable
 
 
+def _builds(node: yaml.ScalarNode) -> bool:
+    """Whether a core-tagged scalar's text is what its tag says."""
+    build = _BUILD.get(node.tag)
+    try:
+        if build is not None:
+            build(node)
+    except (ValueError, LookupError):  # int(''), a bool not in the table, ''[0]
+        return False
+    return True
+
+
+def long_name(text: str) -> str | None:
+    """The problem with a key or name longer than `MAX_NAME` characters (None: not too long)."""
+    if len(text) <= MAX_NAME:
+        return None
+    return f"{echo(text)} is too long: names and keys are at most {MAX_NAME} characters"
+
+
 def _tag_message(tag: str) -> str:
     tag = tag.replace(TAG, "!!")
-    return f"tag '{tag}' is not allowed: trees hold plain YAML data only, nothing is constructed"
+    return (
+        f"tag {echo(tag)} is not allowed: trees hold plain YAML data only, nothing is constructed"
+    )
 
 
 def scalar(node: yaml.ScalarNode) -> Any:
     """The Python value of a checked scalar node (timestamps stay strings)."""
     build = _BUILD.get(node.tag)
     return build(node) if build is not None else node.value
+
+
+def parse_value(name: str, text: str, problems: Problems) -> Any:
+    """The value of `--param NAME=TEXT`: TEXT read as YAML exactly like a file (composed,
+    tags and scalars checked, nothing constructed); problems are located at
+    `--param NAME:LINE:COL` and quote the text."""
+    found = Problems()
+    node = compose_text(text, f"--param {name}", found, "the value")
+    for problem in found:
+        message = f"{problem.message} (in --param {name}={echo(text)})"
+        problems.append(replace(problem, message=message))
+    if node is None or found:
+        return None
+    return to_python(node, lambda s: s.value)
 
 
 def items(node: yaml.MappingNode) -> Iterator[tuple[str, yaml.Node, yaml.Node]]:
@@ -209,4 +262,4 @@ def kind(node: yaml.Node) -> str:
         return "a list"
     if node.tag == TAG + "null":
         return "nothing (null)"
-    return f"the scalar {node.value!r}"
+    return f"the scalar {echo(node.value)}"

@@ -14,16 +14,17 @@ from __future__ import annotations
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import ConfigDict, Field, model_validator
 
 from skills.robot import Pose
 from skills.safety import SafetyLimits
+from skills.user_model import Quaternion, UserModel
 
 Vec3 = tuple[float, float, float]
-Quat = tuple[float, float, float, float]
+Quat = Quaternion
 
 
-class Strict(BaseModel):
+class Strict(UserModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 

@@ -6,13 +6,13 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import typer
-import yaml
 
 from behaviours.context import RunContext
 from crux.compiler import CompiledTree, compile_tree
-from crux.problems import Problems, TreeInvalid
+from crux.problems import Problem, Problems, TreeInvalid, echo, shown
 from crux.task import load_task, task_path
 from crux.variants import Variant, load_variant
+from crux.yaml_source import parse_value
 from sim import gl_backend
 
 EXIT_INVALID = 2
@@ -36,12 +36,18 @@ ParamOption = Annotated[
 
 
 def parse_params(items: list[str] | None) -> dict[str, Any]:
+    """`--param NAME=VALUE` values, VALUE read as YAML like a file (`parse_value`); exit 2
+    after printing every bad value, located at `--param NAME:LINE:COL`."""
     params: dict[str, Any] = {}
+    problems = Problems()
     for item in items or []:
         name, sep, text = item.partition("=")
         if not sep or not name:
-            raise typer.BadParameter(f"'{item}' is not NAME=VALUE", param_hint="--param")
-        params[name] = yaml.safe_load(text) if text else ""
+            raise typer.BadParameter(f"{echo(item)} is not NAME=VALUE", param_hint="--param")
+        params[name] = parse_value(name, text, problems) if text else ""
+    if problems:
+        report(problems)
+        raise typer.Exit(EXIT_INVALID)
     return params
 
 
@@ -56,10 +62,10 @@ def require_rendering() -> None:
         typer.echo(line, err=True)
 
 
-def report(problems: list[Any]) -> None:
-    for problem in problems:
-        typer.echo(str(problem), err=True)
-    typer.echo(f"{len(problems)} problem(s)", err=True)
+def report(problems: list[Problem]) -> None:
+    """Print problems, at most `MAX_SHOWN` per file (`crux.problems.shown`), and the count."""
+    for line in shown(problems):
+        typer.echo(line, err=True)
 
 
 def load_spec(

@@ -12,21 +12,22 @@ from pathlib import Path
 from typing import Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import ConfigDict, Field, ValidationError, model_validator
 
 from crux.compiler import validate_tree
 from crux.evaluation.trial import merge
-from crux.problems import Problems, did_you_mean
+from crux.problems import Problems, did_you_mean, echo
 from crux.task import load_task
 from crux.yaml_source import compose_file, to_python
 from skills.learning.config import TrainConfig
+from skills.user_model import UserModel
 
 Sensing = Literal["ft", "camera", "both"]
 AXES = ("p", "seed", "episodes", "noise_mm", "sensing", "steps")
 POLICY_TO_BE = "sweep-policy-not-trained-yet"  # the eval tree's policy param at validation
 
 
-class _Strict(BaseModel):
+class _Strict(UserModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
@@ -153,14 +154,14 @@ def _report(err: ValidationError, root: yaml.Node, shown: str, problems: Problem
         where = ".".join(str(p) for p in loc)
         hint = ""
         if e["type"] == "extra_forbidden":
-            message = f"unknown key '{where}'"
+            message = f"unknown key {echo(where)}"
             hint = did_you_mean(str(loc[-1]), _fields(loc[:-1]))
         elif e["type"] == "missing":
             message = f"'{where}' is required"
         else:
             message = f"'{where}': {e['msg']}" if where else e["msg"]
             if not isinstance(e["input"], dict | list):
-                message += f", got {e['input']!r}"
+                message += f", got {echo(e['input'])}"
         problems.at(shown, _locate(root, loc), message, hint=hint)
 
 

@@ -25,7 +25,7 @@ trees:
   wrong_type_attempts.yaml: {at: "4:15", message: "param 'attempts': Input should be a valid integer"}
   wrong_type_height.yaml: {at: "3:21", message: "param 'height': Input should be a valid number"}
   huge_force.yaml: {at: "3:22", message: "param 'force': Input should be less than or equal to 70"}
-  nan_force.yaml: {at: "3:22", message: "param 'force': Input should be less than or equal to 70, got nan"}
+  nan_force.yaml: {at: "3:22", message: "param 'force': Input should be a finite number, got nan"}
   negative_height.yaml: {at: "3:21", message: "param 'height': Input should be greater than 0"}
   negative_timeout.yaml: {at: "4:14", message: "param 'seconds': Input should be greater than 0"}
   retry_two_children.yaml: {at: "5:5", message: "'retry' takes `child` (exactly one node), not `children`"}
@@ -57,7 +57,7 @@ tasks:
   missing_spiral.yaml: {at: "2:1", message: "'spiral' is required"}
   huge_push_force.yaml: {at: "45:10", message: "'push_down.force': Input should be less than or equal to 70"}
   huge_max_force.yaml: {at: "38:14", message: "'critical_segment.max_force': Input should be less than or equal to 200"}
-  nan_insert_force.yaml: {at: "39:17", message: "less than or equal to 70, got nan"}
+  nan_insert_force.yaml: {at: "39:17", message: "Input should be a finite number, got nan"}
   negative_radius.yaml: {at: "18:50", message: "'objects.peg.search.radius': Input should be greater than 0"}
   unknown_pick_object.yaml: {at: "2:1", message: "demonstration.pick_object 'pegg' is not one of the objects"}
   missing_mesh.yaml: {at: "22:11", message: "object 'hole': no mesh file"}
