@@ -295,6 +295,8 @@ class PerceptionHTTPServer(ThreadingHTTPServer):
     one is answered 503 at once. Binding beyond loopback needs a `token`."""
 
     daemon_threads = True
+    # the stdlib's 5: a burst of connections past it waits 1 s for the SYN to be resent
+    request_queue_size = 64
 
     def __init__(
         self,
