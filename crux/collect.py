@@ -14,11 +14,10 @@ Resume: committed seeds are never rerun; new seeds continue after the largest co
 
 from __future__ import annotations
 
-import multiprocessing
 import time
 import traceback
 from collections.abc import Callable, Iterator
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, Future, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -30,6 +29,7 @@ from crux.compiler import compile_tree
 from crux.problems import Problems, TreeInvalid
 from crux.runner import Runner
 from crux.task import load_task
+from crux.workers import pool
 from skills.learning.dataset import DatasetWriter, Episode
 
 
@@ -105,17 +105,18 @@ class EpisodeRunner:
         self.robot.close()
 
 
-_WORKER: EpisodeRunner | None = None
+_WORKER: tuple[CollectSpec, EpisodeRunner] | None = None  # a worker process's own cell
 
 
-def _init_worker(spec: CollectSpec) -> None:
+def _run_in_worker(job: tuple[CollectSpec, int]) -> EpisodeResult:
+    """One episode in a worker process (local or Ray), on the cell it built for `spec`."""
     global _WORKER
-    _WORKER = EpisodeRunner(spec)
-
-
-def _run_in_worker(seed: int) -> EpisodeResult:
-    assert _WORKER is not None
-    return _WORKER.run(seed)
+    spec, seed = job
+    if _WORKER is None or _WORKER[0] != spec:
+        if _WORKER is not None:
+            _WORKER[1].close()
+        _WORKER = (spec, EpisodeRunner(spec))
+    return _WORKER[1].run(seed)
 
 
 @dataclass
@@ -147,12 +148,17 @@ class Progress:
 
 
 def _results(
-    spec: CollectSpec, seeds: Iterator[int], workers: int, wanted: Callable[[], int]
+    spec: CollectSpec,
+    seeds: Iterator[int],
+    workers: int,
+    ray_address: str | None,
+    wanted: Callable[[], int],
 ) -> Iterator[EpisodeResult]:
-    """Episode results as they finish, keeping `workers` runs in flight while more are wanted."""
+    """Episode results as they finish, keeping `workers` runs (or, on Ray, one per cluster
+    CPU) in flight while more are wanted."""
     if wanted() <= 0:
         return
-    if workers == 1:
+    if workers == 1 and ray_address is None:
         runner = EpisodeRunner(spec)
         try:
             while wanted() > 0:
@@ -160,13 +166,11 @@ def _results(
         finally:
             runner.close()
         return
-    spawn = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(workers, mp_context=spawn, initializer=_init_worker,
-                             initargs=(spec,)) as pool:  # fmt: skip
+    with pool(workers, ray_address) as (jobs, capacity):
         flying: set[Future[EpisodeResult]] = set()
         while True:
-            while len(flying) < min(workers, wanted()):  # never more in flight than wanted
-                flying.add(pool.submit(_run_in_worker, next(seeds)))
+            while len(flying) < min(capacity, wanted()):  # never more in flight than wanted
+                flying.add(jobs.submit(_run_in_worker, (spec, next(seeds))))
             if not flying:
                 return
             finished, flying = wait(flying, return_when=FIRST_COMPLETED)
@@ -180,6 +184,7 @@ def collect(
     episodes: int,
     *,
     workers: int = 1,
+    ray_address: str | None = None,
     resume: bool = False,
     first_seed: int = 0,
     on_progress: Callable[[Progress], None] | None = None,
@@ -206,7 +211,7 @@ def collect(
     def wanted() -> int:
         return episodes - progress.episodes
 
-    for result in _results(spec, seeds, workers, wanted):
+    for result in _results(spec, seeds, workers, ray_address, wanted):
         if result.episode is None:
             progress.aborted += 1
             progress.last_reason = f"seed {result.seed}: {result.reason}"

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 from rich.console import Console
@@ -20,6 +20,7 @@ from crux.commands.loading import (
 )
 from crux.problems import TreeInvalid
 from crux.task import task_path
+from crux.workers import ClusterError
 
 
 def _line(c: Counters) -> str:
@@ -38,6 +39,10 @@ def collect_command(
         str, typer.Option("--task", "-t", help="task spec, a file or NAME [default: from TREE]")
     ] = "",
     workers: Annotated[int, typer.Option(min=1, max=64, help="parallel simulated cells")] = 1,
+    ray: Annotated[
+        str | None,
+        typer.Option(help="HOST:PORT of a Ray cluster: episodes run there (docs/results.md)"),
+    ] = None,
     resume: Annotated[bool, typer.Option(help="continue an existing dataset up to N")] = False,
     seed: Annotated[int, typer.Option(min=0, help="first episode seed of a new dataset")] = 0,
     param: ParamOption = None,
@@ -51,6 +56,8 @@ def collect_command(
             raise typer.Exit(EXIT_INVALID)
     require_rendering()
     spec = CollectSpec(str(tree), task, parse_params(param))
+    how: dict[str, Any] = {"workers": workers, "ray_address": ray, "resume": resume,
+                           "first_seed": seed}  # fmt: skip
     console = Console(highlight=False)
     try:
         if console.is_terminal:
@@ -67,19 +74,17 @@ def collect_command(
                 def show(c: Counters) -> None:
                     bar.update(job, completed=c.episodes, line=_line(c))
 
-                final = collect(spec, out, episodes, workers=workers, resume=resume,
-                                first_seed=seed, on_progress=show)  # fmt: skip
+                final = collect(spec, out, episodes, **how, on_progress=show)
         else:
 
             def show(c: Counters) -> None:
                 console.print(_line(c), markup=False)
 
-            final = collect(spec, out, episodes, workers=workers, resume=resume,
-                            first_seed=seed, on_progress=show)  # fmt: skip
+            final = collect(spec, out, episodes, **how, on_progress=show)
     except TreeInvalid as err:
         report(err.problems)
         raise typer.Exit(EXIT_INVALID) from None
-    except FileExistsError as err:
+    except (FileExistsError, ClusterError) as err:
         typer.echo(str(err), err=True)
         raise typer.Exit(EXIT_INVALID) from None
     console.print(f"done: {_line(final)}", markup=False)

@@ -31,6 +31,7 @@ from crux.commands.loading import (
 )
 from crux.compiler import compile_tree
 from crux.problems import Problems, TreeInvalid
+from crux.workers import ClusterError
 
 
 def parse_noise(text: str | None, distribution: str, axes: str = "all") -> dict[str, Any] | None:
@@ -66,6 +67,10 @@ def eval_command(
         str, typer.Option(help="oracle noise axes: all, or planar (x, y and yaw only)")
     ] = "all",
     workers: Annotated[int, typer.Option(min=1, max=64, help="worker processes")] = 1,
+    ray: Annotated[
+        str | None,
+        typer.Option(help="HOST:PORT of a Ray cluster: trials run there (docs/results.md)"),
+    ] = None,
     max_ticks: Annotated[int, typer.Option(min=1, help="tick budget per trial")] = 1800,
     param: ParamOption = None,
     out: Annotated[
@@ -163,8 +168,8 @@ def eval_command(
             progress.update(bar, advance=1, **counts)
 
         try:
-            doc = evaluate(ev, run_dir, done, resume=resume)
-        except ResumeError as err:
+            doc = evaluate(ev, run_dir, done, resume=resume, ray_address=ray)
+        except (ResumeError, ClusterError) as err:
             progress.stop()
             typer.echo(f"error: {err}", err=True)
             raise typer.Exit(EXIT_INVALID) from None

@@ -14,13 +14,13 @@ import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from crux.cluster import ClusterError
 from crux.commands.loading import EXIT_INVALID, report, require_rendering
 from crux.problems import TreeInvalid
 from crux.sweep.grid import Plan
 from crux.sweep.report import UNIT, units
 from crux.sweep.run import SweepBusy, SweepResult, prepare, run_sweep
 from crux.sweep.runners import Outcome, pending
+from crux.workers import ClusterError
 
 
 def _describe(outcome: Outcome) -> str:

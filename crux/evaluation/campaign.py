@@ -1,9 +1,9 @@
-"""An evaluation: N seeded trials of one tree on one task, in K worker processes, into a
-run folder `runs/<timestamp>-<tree>/` with `results.json`, `report.md` and plots.
+"""An evaluation: N seeded trials of one tree on one task, in K worker processes or on a Ray
+cluster, into a run folder `runs/<timestamp>-<tree>/` with `results.json`, `report.md` and
+plots.
 
 Trial i runs with seed `seed + i`, so any trial can be rerun alone (`--seed S+i --trials 1`)
-and the rows do not depend on K or on which worker ran what. Workers are spawned, not
-forked: each builds its own MuJoCo model and rendering context.
+and the rows do not depend on K, on the cluster, or on which worker ran what (crux/workers.py).
 
 Nothing is lost on a crash: each finished trial's row is appended to `trials.jsonl` (flushed
 and fsync'd) as it arrives, beside `evaluation.json` (what the rows depend on). `resume=True`
@@ -14,12 +14,10 @@ trials; a resume with other settings is refused.
 from __future__ import annotations
 
 import json
-import multiprocessing
 import os
 import platform
 import time
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field, replace
 from datetime import UTC, datetime
 from pathlib import Path
@@ -27,6 +25,7 @@ from typing import Any
 
 from crux.evaluation.report import summarise, write_plots, write_report
 from crux.evaluation.trial import TrialResult, TrialSpec, run_trial
+from crux.workers import as_finished, pool
 
 RUNS_DIR = Path("runs")
 TRIALS_FILE = "trials.jsonl"  # one finished trial per line: {"row": ..., "wall_s": ...}
@@ -119,9 +118,11 @@ def evaluate(
     run_dir: Path,
     on_result: Callable[[dict[str, Any]], None] | None = None,
     resume: bool = False,
+    ray_address: str | None = None,
 ) -> dict[str, Any]:
     """Run every trial (with `resume`, only those not yet in `run_dir`), write the run folder,
-    return the results document. `on_result` gets each row, the resumed ones first."""
+    return the results document. `on_result` gets each row, the resumed ones first. Trials
+    run in `ev.workers` local processes, or as tasks on the Ray cluster at `ray_address`."""
     run_dir.mkdir(parents=True, exist_ok=True)
     settings = ev.settings()
     done = _finished(run_dir, settings) if resume else {}
@@ -147,15 +148,9 @@ def evaluate(
         if on_result is not None:
             for i in sorted(done):
                 on_result(rows_by_index[i])
-        if ev.workers <= 1:
-            for spec in specs:
-                finished(*_timed(spec))
-        else:
-            spawn = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(ev.workers, mp_context=spawn) as pool:
-                futures = [pool.submit(_timed, spec) for spec in specs]
-                for future in as_completed(futures):
-                    finished(*future.result())
+        with pool(ev.workers, ray_address if specs else None) as (jobs, inflight):
+            for result, seconds in as_finished(jobs, _timed, specs, inflight):
+                finished(result, seconds)
     rows = [rows_by_index[i] for i in sorted(rows_by_index)]
     doc = {
         "tree": ev.base.tree,

@@ -11,8 +11,9 @@ from pathlib import Path
 
 from crux.sweep import report
 from crux.sweep.grid import Plan, plan
-from crux.sweep.runners import Outcome, executor, pending, run_plan
+from crux.sweep.runners import Outcome, pending, run_plan
 from crux.sweep.spec import SweepSpec, load_sweep
+from crux.workers import pool
 
 RUNS_DIR = Path("runs")
 
@@ -65,7 +66,7 @@ def run_sweep(
     started = time.perf_counter()
     with locked(the_plan.out):
         todo = bool(pending(the_plan))  # nothing to do: no pool, no cluster connection
-        with executor(workers if todo else 1, ray_address if todo else None) as (pool, capacity):
-            outcomes = run_plan(the_plan, pool, capacity, on_outcome or (lambda o: None))
+        with pool(workers if todo else 1, ray_address if todo else None) as (jobs, capacity):
+            outcomes = run_plan(the_plan, jobs, capacity, on_outcome or (lambda o: None))
         files = report.write(the_plan, outcomes, time.perf_counter() - started)
     return SweepResult(the_plan, outcomes, files)
