@@ -16,7 +16,7 @@ import numpy as np
 import trimesh
 
 from skills.motion import CartesianMove
-from skills.perception.mesh_model import find_symmetries
+from skills.perception.mesh_model import mesh_symmetries
 from skills.perception.types import Mask, PoseEstimate, PoseEstimator, Segmenter
 from skills.robot import Pose, Robot
 from skills.skill import RUNNING, Result, Skill, failure, success
@@ -71,7 +71,7 @@ class Detect(Skill):
     ) -> None:
         self._prompt = prompt
         self._mesh = mesh
-        self._symmetries = find_symmetries(mesh)
+        self._symmetries = mesh_symmetries(mesh)
         self._top = float(mesh.bounds[1][2])  # top of the part above its frame, m
         self._fine_height = fine_height
         self._min_score = min_score

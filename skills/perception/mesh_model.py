@@ -116,6 +116,31 @@ def find_symmetries(mesh: trimesh.Trimesh, tol_ratio: float = 2.0) -> list[Mat]:
     return found
 
 
+_SYMMETRIES: OrderedDict[str, list[Mat]] = OrderedDict()
+_SYMMETRIES_LOCK = threading.Lock()
+SYMMETRY_CACHE_SIZE = 64
+
+
+def mesh_symmetries(mesh: trimesh.Trimesh) -> list[Mat]:
+    """`find_symmetries`, computed once per mesh content in a process: `Detect` asks at every
+    start (~0.5 s each, ~1.4 s of a Lego trial) and the answer depends on the mesh only (its
+    samples are seeded). The matrices are shared: read-only."""
+    key = mesh_key(mesh)
+    with _SYMMETRIES_LOCK:
+        found = _SYMMETRIES.get(key)
+        if found is not None:
+            _SYMMETRIES.move_to_end(key)
+            return list(found)
+    found = find_symmetries(mesh)
+    for T in found:
+        T.setflags(write=False)
+    with _SYMMETRIES_LOCK:
+        _SYMMETRIES[key] = found
+        while len(_SYMMETRIES) > SYMMETRY_CACHE_SIZE:
+            _SYMMETRIES.popitem(last=False)
+    return list(found)
+
+
 def build_mesh_model(mesh: trimesh.Trimesh, samples: int = 6000) -> MeshModel:
     points, normals = _sample(mesh, samples, seed=0)
     tree = cKDTree(points)
@@ -129,7 +154,7 @@ def build_mesh_model(mesh: trimesh.Trimesh, samples: int = 6000) -> MeshModel:
         silhouette=SilhouetteShape.from_mesh(mesh),
         hull=np.asarray(mesh.convex_hull.vertices),
         rest_rotations=rest_rotations or [np.eye(3)],
-        symmetries=find_symmetries(mesh),
+        symmetries=mesh_symmetries(mesh),
         diameter=float(np.linalg.norm(mesh.extents)),
     )
 
