@@ -14,8 +14,6 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from skills.learning.config import TrainConfig
 from skills.learning.dataset import DatasetFileError, wrist_crop
-from skills.learning.replay import load_transitions
-from skills.learning.train import TrainJob, train
 
 EXIT_INVALID = 2
 
@@ -38,6 +36,9 @@ def train_command(
 ) -> None:
     """Train SAC + REDQ + LayerNorm offline on a collected dataset; writes NAME.safetensors,
     NAME.json (config, dataset hash, commit, command, metrics) and NAME.train/ (CSV, plots)."""
+    from skills.learning.replay import load_transitions  # torch: only when training
+    from skills.learning.train import TrainJob, train
+
     if (steps > 0) == (epochs > 0):
         typer.echo("give exactly one of --steps and --epochs", err=True)
         raise typer.Exit(EXIT_INVALID)
