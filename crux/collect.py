@@ -1,15 +1,19 @@
 """Autonomous data collection: run a collection tree once per episode, append to a dataset.
 
-Each worker owns one simulated cell (fixture mode: the pick part at its fixture pose) and the
-compiled tree; an episode is one run of the tree with a fresh blackboard and the episode's
-seed (which seeds the scene reset, ds_grasp and pi_explore). The `reset_scene` leaf calls the
-worker's reset: the cell back to the fixture state, and the fixture poses (known by
-construction of the fixture, as the demonstration's poses are on hardware) written for the
-replay. Workers are spawned processes; the parent is the only writer of the dataset, so an
-episode is committed (fsync'd and renamed, `skills.learning.dataset`) the moment it arrives.
-A run that ends without a recorded episode (the replay failed: a missed grasp; or it raised)
-is counted as aborted and its seed skipped; more aborted runs than max(10, N) stop the job.
-Resume: committed seeds are never rerun; new seeds continue after the largest committed one.
+Each worker owns one simulated cell (fixture mode: the pick part at its fixture pose) under
+the task's safety envelope, built where `crux run` and `crux eval` build theirs
+(`crux.task.build_cell`), and the compiled tree; an episode is one run of the tree with a
+fresh blackboard and the episode's seed (which seeds the scene reset, ds_grasp and
+pi_explore). The `reset_scene` leaf calls the worker's reset: the cell back to the fixture
+state with its envelope re-armed, and the fixture poses (known by construction of the
+fixture, as the demonstration's poses are on hardware) written for the replay. Workers are
+spawned processes; the parent is the only writer of the dataset, so an episode is committed
+(fsync'd and renamed, `skills.learning.dataset`) the moment it arrives. A run that ends
+without a recorded episode (the replay failed: a missed grasp; or it raised) is counted as
+aborted and its seed skipped; so is a run the envelope stopped, whatever it recorded (the
+exploration's safe sphere bounds where it goes, the envelope what it may command and meet).
+More aborted runs than max(10, N) stop the job. Resume: committed seeds are never rerun; new
+seeds continue after the largest committed one.
 """
 
 from __future__ import annotations
@@ -28,7 +32,8 @@ from behaviours.context import RunContext
 from crux.compiler import compile_tree
 from crux.problems import Problems, TreeInvalid
 from crux.runner import Runner
-from crux.task import load_task
+from crux.task import build_cell, load_task
+from crux.variants import deep_merge
 from crux.workers import pool
 from skills.learning.dataset import DatasetWriter, Episode
 
@@ -55,18 +60,16 @@ class EpisodeRunner:
     """One simulated cell and the compiled collection tree, reused across episodes."""
 
     def __init__(self, spec: CollectSpec) -> None:
-        from sim.scenes import make_scene  # the simulator only where episodes run
-        from sim.sim_robot import SimRobot
-
         problems = Problems()
         task, _ = load_task(spec.task, problems)
         if task is None:
             raise TreeInvalid(list(problems))
-        scene_spec = task.get("scene") or {}
-        if not scene_spec.get("name"):
+        if not (task.get("scene") or {}).get("name"):
             raise ValueError(f"task {spec.task} has no simulated scene to collect in")
-        scene = make_scene(scene_spec["name"], **dict(scene_spec.get("config") or {}))
-        self.robot = SimRobot(scene, seed=0, fixture=True)
+        task = deep_merge(task, {"scene": {"fixture": True}})
+        # the cell `crux run` and `crux eval` build: the simulator under the task's envelope
+        cell = build_cell(task, seed=0)
+        self.sim, self.robot = cell.sim, cell.robot
         self.objects = list(task["objects"])
         self.context = RunContext(robot=self.robot, task=task)
         self.tree = compile_tree(
@@ -76,8 +79,8 @@ class EpisodeRunner:
         self._seed = 0
 
     def _reset(self) -> dict[str, Any]:
-        self.robot.reset(self._seed)
-        truth = self.robot.ground_truth
+        self.robot.reset(self._seed)  # the cell and its envelope (`SafeRobot.reset`)
+        truth = self.sim.ground_truth
         return {name: truth.object_pose(name) for name in self.objects}
 
     def run(self, seed: int) -> EpisodeResult:
@@ -92,6 +95,10 @@ class EpisodeRunner:
             return EpisodeResult(seed, None, f"error: {last}", time.perf_counter() - started)
         recorded: list[Episode] = resources["episodes"]
         wall = time.perf_counter() - started
+        if result.safety is not None:  # what it recorded ran into a limit: not a datapoint
+            assert result.failure is not None  # a safety stop always names itself
+            reason = f"{result.failure.path}: {result.failure.reason}"
+            return EpisodeResult(seed, None, reason, wall)
         if not recorded:
             why = result.failure.reason if result.failure else result.outcome.value
             where = f"{result.failure.path}: " if result.failure else ""
@@ -102,7 +109,7 @@ class EpisodeRunner:
         return EpisodeResult(seed, episode, "", wall)
 
     def close(self) -> None:
-        self.robot.close()
+        self.sim.close()
 
 
 _WORKER: tuple[CollectSpec, EpisodeRunner] | None = None  # a worker process's own cell

@@ -29,6 +29,7 @@ import yaml
 
 from crux.problems import Problems, did_you_mean
 from crux.yaml_source import STR, compose_file, items, kind, to_python
+from skills.safety import SafetyLimits, loosened
 
 VARIANTS_DIR = "variants"
 VARIANT_KEYS = ("variant", "description", "task", "substitute")
@@ -59,9 +60,10 @@ class Variant:
     overlay_node: yaml.Node | None = None
     rules: list[Rule] = field(default_factory=list)
 
-    def rule_for(self, path: str) -> Rule | None:
-        """The first rule matching `path` (None: the node stays)."""
-        return next((r for r in self.rules if r.matches(path)), None)
+    def rule_for(self, path: str, skip: frozenset[str] = frozenset()) -> Rule | None:
+        """The first rule matching `path`, of those whose pattern is not in `skip` (None:
+        the node stays)."""
+        return next((r for r in self.rules if r.pattern not in skip and r.matches(path)), None)
 
 
 def pattern_regex(pattern: str) -> re.Pattern[str]:
@@ -214,6 +216,24 @@ def _child(node: yaml.Node, part: str | int) -> tuple[yaml.Node | None, yaml.Nod
     return None
 
 
+def root_rules(variant: Variant, root: str, problems: Problems) -> frozenset[str]:
+    """The patterns matching the tree's root `root` (`*`, `**`, its name): a variant replaces
+    nodes inside a tree, never the tree itself (that is another tree file); each is a
+    problem at the pattern, and such a rule replaces nothing."""
+    refused = set()
+    for rule in variant.rules:
+        if rule.matches(root):
+            problems.at(
+                variant.file,
+                rule.mark,
+                f"substitution '{rule.pattern}' matches the tree's root '{root}': a variant "
+                "replaces nodes inside the tree, never the whole tree",
+                hint=f"name nodes under the root, e.g. '{root}/...' or '**/NODE'",
+            )
+            refused.add(rule.pattern)
+    return frozenset(refused)
+
+
 def unmatched(variant: Variant, paths: list[str], used: set[str], problems: Problems) -> None:
     """A problem for each rule that replaced nothing in a tree with these node paths."""
     names = {p.rsplit("/", 1)[-1] for p in paths}
@@ -232,3 +252,26 @@ def unmatched(variant: Variant, paths: list[str], used: set[str], problems: Prob
             f"substitution '{rule.pattern}' matches no node of this tree",
             hint=hint,
         )
+
+
+def check_tightens(
+    variant: Variant, own: SafetyLimits, merged: SafetyLimits, problems: Problems
+) -> bool:
+    """A variant may tighten its task's envelope, never loosen it: each limit stays at or
+    under the task's own value (the task's `safety:`, or the defaults it runs under), and
+    the task's value is itself within the FR3's bounds (`skills.hardware`). A problem at the
+    variant's value for each limit it raised; True when there is none."""
+    found = loosened(own, merged)
+    for loc, why in found:
+        node = None
+        for depth in range(len(loc), -1, -1):  # the value, or the nearest mapping it is in
+            node = in_overlay(variant, ("safety", *loc[:depth]), False)
+            if node is not None:
+                break
+        where = ".".join(str(p) for p in ("safety", *loc))
+        problems.at(
+            variant.file,
+            node.start_mark if node is not None else None,
+            f"'{where}': {why}: a variant may tighten the task's safety envelope, never loosen it",
+        )
+    return not found

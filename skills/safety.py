@@ -22,25 +22,58 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
 from numpy.typing import NDArray
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BeforeValidator, Field, model_validator
 
+from skills import hardware as hw
 from skills.robot import CartesianCommand, Robot, RobotState
 from skills.robot_wrapper import RobotWrapper
+from skills.user_model import UserModel
 
-Vec3 = tuple[float, float, float]
+
+def _not_a_bool(value: object) -> object:
+    """YAML reads `yes`, `on`, `true` as booleans, which pydantic would take as 1.0: a limit
+    written that way is a mistake, never a number."""
+    if isinstance(value, bool):
+        raise ValueError(f"a boolean ({str(value).lower()}) is not a number; write the value")
+    return value
 
 
-class Workspace(BaseModel):
-    """An axis-aligned box in the robot base frame (m) the TCP and every target stay inside."""
+NotBool = BeforeValidator(_not_a_bool)
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
-    min: Vec3 = (0.15, -0.5, -0.01)
-    max: Vec3 = (0.85, 0.5, 0.8)
+def _within(lo: float, hi: float) -> Any:
+    """Finite, in (lo, hi]: NaN and inf fail whatever the model's config says."""
+    return Field(gt=lo, le=hi, allow_inf_nan=False)
+
+
+Force = Annotated[float, NotBool, _within(0.0, hw.MAX_FORCE)]
+Torque = Annotated[float, NotBool, _within(0.0, hw.MAX_TORQUE)]
+Speed = Annotated[float, NotBool, _within(0.0, hw.MAX_SPEED)]
+AngularSpeed = Annotated[float, NotBool, _within(0.0, hw.MAX_ANGULAR_SPEED)]
+Accel = Annotated[float, NotBool, _within(0.0, hw.MAX_ACCEL)]
+Stiffness = Annotated[float, NotBool, _within(0.0, hw.MAX_STIFFNESS[0])]
+AngularStiffness = Annotated[float, NotBool, _within(0.0, hw.MAX_STIFFNESS[1])]
+Margin = Annotated[
+    float, NotBool, Field(ge=hw.MIN_JOINT_MARGIN, le=hw.MAX_JOINT_MARGIN, allow_inf_nan=False)
+]
+Periods = Annotated[int, NotBool, Field(ge=1, le=hw.MAX_WATCHDOG_PERIODS)]
+X, Y, Z = (
+    Annotated[float, NotBool, Field(ge=lo, le=hi, allow_inf_nan=False)]
+    for lo, hi in zip(hw.WORKSPACE_MIN, hw.WORKSPACE_MAX, strict=True)
+)
+Point = tuple[X, Y, Z]
+
+
+class Workspace(UserModel):
+    """An axis-aligned box in the robot base frame (m) the TCP and every target stay inside;
+    never beyond the box around the FR3's reach (`skills.hardware`)."""
+
+    min: Point = (0.15, -0.5, -0.01)
+    max: Point = (0.85, 0.5, 0.8)
 
     @model_validator(mode="after")
     def _ordered(self) -> Workspace:
@@ -49,22 +82,56 @@ class Workspace(BaseModel):
         return self
 
 
-class SafetyLimits(BaseModel):
-    """The envelope of one task (task spec section `safety:`); defaults suit the FR3 cell."""
+class SafetyLimits(UserModel):
+    """The envelope of one task (task spec section `safety:`); defaults suit the FR3 cell.
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    Every field is finite and bounded by the FR3's own limits (`skills.hardware`), so no
+    spec can switch a check off: not with inf or NaN, a huge box, a zero margin or `yes`.
+    The fields refuse booleans and non-finite values themselves (not only through
+    `UserModel`): the envelope's bounds must not hang on a shared base.
+    """
 
-    max_force: float = Field(150.0, gt=0.0, le=500.0, description="N at the TCP, measured or asked")
-    max_torque: float = Field(15.0, gt=0.0, le=100.0, description="Nm at the TCP")
+    max_force: Force = Field(150.0, description="N at the TCP, measured or asked")
+    max_torque: Torque = Field(15.0, description="Nm at the TCP")
     workspace: Workspace = Field(default_factory=Workspace)
-    joint_margin: float = Field(0.02, ge=0.0, le=0.5, description="rad kept from each limit")
-    max_speed: float = Field(1.0, gt=0.0, le=3.0, description="m/s of the TCP")
-    max_angular_speed: float = Field(3.0, gt=0.0, le=10.0, description="rad/s of the TCP")
-    max_accel: float = Field(5.0, gt=0.0, le=200.0, description="m/s^2 of the TCP, per period")
-    max_stiffness: tuple[float, float] = Field(
-        (5000.0, 500.0), description="commanded stiffness: N/m, Nm/rad"
+    joint_margin: Margin = Field(0.05, description="rad kept from each limit")
+    max_speed: Speed = Field(1.0, description="m/s of the TCP")
+    max_angular_speed: AngularSpeed = Field(2.5, description="rad/s of the TCP")
+    max_accel: Accel = Field(5.0, description="m/s^2 of the TCP, per period")
+    max_stiffness: tuple[Stiffness, AngularStiffness] = Field(
+        (5000.0, 300.0), description="commanded stiffness: N/m, Nm/rad"
     )
-    watchdog_periods: int = Field(15, ge=1, le=10_000, description="periods without a command")
+    watchdog_periods: Periods = Field(15, description="periods without a command")
+
+
+# What "tighter" means per field: a smaller maximum, a wider margin, a box inside the box.
+_UPPER = ("max_force", "max_torque", "max_speed", "max_angular_speed", "max_accel",
+          "watchdog_periods")  # fmt: skip
+
+
+def loosened(own: SafetyLimits, new: SafetyLimits) -> list[tuple[tuple[str | int, ...], str]]:
+    """Where `new` allows more than `own` (a variant against its task): (location, why)."""
+    found: list[tuple[tuple[str | int, ...], str]] = []
+    for name in _UPPER:
+        mine, theirs = getattr(own, name), getattr(new, name)
+        if theirs > mine:
+            found.append(((name,), f"{theirs:g} is above the task's {mine:g}"))
+    for i, unit in enumerate(("N/m", "Nm/rad")):
+        mine, theirs = own.max_stiffness[i], new.max_stiffness[i]
+        if theirs > mine:
+            found.append((("max_stiffness", i), f"{theirs:g} {unit} is above the task's {mine:g}"))
+    if new.joint_margin < own.joint_margin:
+        detail = f"{new.joint_margin:g} rad is below the task's {own.joint_margin:g}"
+        found.append((("joint_margin",), detail))
+    for i, axis in enumerate("xyz"):
+        lo, hi = own.workspace.min[i], own.workspace.max[i]
+        if new.workspace.min[i] < lo:
+            detail = f"{axis} {new.workspace.min[i]:g} m is outside the task's box (min {lo:g})"
+            found.append((("workspace", "min", i), detail))
+        if new.workspace.max[i] > hi:
+            detail = f"{axis} {new.workspace.max[i]:g} m is outside the task's box (max {hi:g})"
+            found.append((("workspace", "max", i), detail))
+    return found
 
 
 @dataclass(frozen=True)
@@ -249,6 +316,13 @@ class SafeRobot(RobotWrapper):
     def gripper(self, width: float, force: float) -> None:
         if self.stop is None:
             self.inner.gripper(width, force)
+
+    def reset(self, seed: int | None = None) -> None:
+        """A new episode of the simulated cell (`crux collect` between episodes): the wrapped
+        robot back at home, then the envelope re-armed, since a stop latched on the old
+        episode's state went with it. A robot without `reset` (a real arm) raises."""
+        self.inner.reset(seed)  # type: ignore[attr-defined]
+        self.stop, self.holding, self._idle, self._previous = None, False, 0, None
 
     def step(self) -> None:
         """One period of the wrapped robot, then the state checks and the watchdog."""

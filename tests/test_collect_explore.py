@@ -123,11 +123,15 @@ def test_the_estimate_is_perturbed_but_the_goal_stays_the_fixture_truth(
 def test_the_peg_tree_collects_too() -> None:
     runner = EpisodeRunner(CollectSpec("trees/peg_insert_collect.yaml", "peg_in_hole", {"p": 0.0}))
     try:
-        eps = [runner.run(seed).episode for seed in range(2)]
+        results = [runner.run(seed) for seed in range(3)]
     finally:
         runner.close()
-    for ep in eps:
-        assert ep is not None
+    # Collection runs under the task's envelope: seed 1's peg jams at 71 N, over the peg
+    # task's 60 N, and the envelope ends that run (nothing recorded); the others seat.
+    stopped = [r.reason for r in results if r.episode is None]
+    assert [r.seed for r in results if r.episode is None] == [1], stopped
+    assert stopped[0].startswith("safety: safety stop at") and "force" in stopped[0]
+    for ep in (r.episode for r in results if r.episode is not None):
         check_layout(ep)
         assert ep.success and ep.steps <= 60  # 29 mm down at 1 cm/s, then seated
         assert np.linalg.norm(ep.infos["tcp_rel_goal"][-1, :3]) <= 0.001  # peg epsilon
