@@ -30,6 +30,7 @@ import numpy as np
 
 from behaviours.context import RunContext
 from crux.compiler import compile_tree
+from crux.evaluation.trial import settle_heap
 from crux.problems import Problems, TreeInvalid
 from crux.runner import Runner
 from crux.task import build_cell, load_task
@@ -84,6 +85,7 @@ class EpisodeRunner:
         return {name: truth.object_pose(name) for name in self.objects}
 
     def run(self, seed: int) -> EpisodeResult:
+        settle_heap()  # the last episode's garbage collected, the survivors frozen
         started, cpu = time.perf_counter(), time.process_time()
         self._seed = seed
         resources = self.context.resources

@@ -17,6 +17,7 @@ trace, and `crux.evaluation.faults.Audit` judges whether the trial stayed safe.
 from __future__ import annotations
 
 import copy
+import gc
 import time
 import traceback
 from dataclasses import asdict, dataclass, field
@@ -139,6 +140,15 @@ def close_resources(resources: dict[str, Any]) -> None:
                 close()
 
 
+def settle_heap() -> None:
+    """Collect the garbage of the run that just ended and freeze what survives (modules,
+    caches). A worker holds ~270k objects after its first trial and every full collection
+    would walk them all again (~0.2 s each, a tenth of a trial); frozen, the collector walks
+    only what later runs allocate. Only survivors are frozen: nothing that was garbage."""
+    gc.collect()
+    gc.freeze()
+
+
 def run_trial(spec: TrialSpec) -> TrialResult:
     """Run one trial; exceptions become an `error` row (with the traceback's last line)."""
     started = time.perf_counter()
@@ -150,6 +160,8 @@ def run_trial(spec: TrialSpec) -> TrialResult:
             spec.index, spec.seed, "error", False, False, None, None, None, None, 0.0, 0.0,
             0.0, 0, None, f"{last} (after {time.perf_counter() - started:.1f} s)", None,
         )  # fmt: skip
+    finally:
+        settle_heap()
 
 
 def _run(spec: TrialSpec) -> TrialResult:
