@@ -23,7 +23,7 @@ from py_trees.common import Status
 from pydantic import Field, model_validator
 
 from behaviours.context import RunContext
-from behaviours.leaf import Leaf, LeafConfig, NoParams
+from behaviours.leaf import Leaf, LeafConfig, NoParams, ObjectName
 from behaviours.manipulation import Approach
 from behaviours.registry import leaf
 from behaviours.skill_leaf import (
@@ -71,7 +71,7 @@ class ResetScene(SkillLeaf[NoParams]):
 
 
 class GraspOffsetConfig(LeafConfig):
-    object: str = Field(min_length=1, description="the part to be grasped")
+    object: ObjectName = Field(description="the part to be grasped")
     x: float = Field(0.0, ge=0.0, le=0.02, description="dx uniform in +-x, part frame, m")
     y: float = Field(0.0, ge=0.0, le=0.02, description="dy uniform in +-y, part frame, m")
     yaw: float = Field(0.0, ge=0.0, le=0.5, description="dyaw uniform in +-yaw, rad")
@@ -92,7 +92,7 @@ class DrawGraspOffset(Leaf[GraspOffsetConfig]):
 
 
 class PerturbConfig(LeafConfig):
-    object: str = Field(min_length=1, description="the object whose estimate is perturbed")
+    object: ObjectName = Field(description="the object whose estimate is perturbed")
     radius: float = Field(0.0, ge=0.0, le=0.015, description="m: xy error uniform in a disc")
     yaw: float = Field(0.0, ge=0.0, le=0.5, description="rad: yaw error uniform in +-yaw")
 
@@ -145,8 +145,8 @@ class ApproachOffset(Approach):
 
 
 class ExploreInsertConfig(LeafConfig):
-    target: str = Field(min_length=1, description="the object inserted into")
-    held: str = Field(min_length=1, description="the grasped object")
+    target: ObjectName = Field(description="the object inserted into")
+    held: ObjectName = Field(description="the grasped object")
     waypoint: Waypoint = Field(description="held object's pose in the target frame, inserted")
     safe_centre: tuple[float, float, float] = Field(
         description="held object's position at the sphere centre, target frame (m)"

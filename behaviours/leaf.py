@@ -8,21 +8,57 @@ the two apart: preemption must stop motion and hold the pose. `Leaf.terminate` m
 A leaf overrides `initialise()` (fresh start), `update()` (one tick, never blocking) and
 `halt()`; it must not override `terminate()`. On FAILURE it says why in `feedback_message`
 (use `self.fail(reason)`); the runner reports the last failing leaf's path and reason.
+
+A leaf whose `initialise` or `update` raises (a damaged policy file, a skill's bug) fails that
+tick with the exception as its reason, after `halt()` so the robot holds its pose: the tree's
+fallbacks get their chance and the run ends with a report, never a traceback.
+
+Params that name something the task spec defines (an object, a camera) are typed with
+`ObjectName` / `CameraName`: the `TaskName` marker tells the compiler to check the name
+against the task at load time, with did-you-mean.
 """
 
 from __future__ import annotations
 
 import logging
-from typing import Any, ClassVar, Generic, TypeVar
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import Annotated, Any, ClassVar, Generic, TypeVar
 
 import py_trees
 from py_trees.common import Access, Status
-from pydantic import ConfigDict
+from pydantic import ConfigDict, Field
 
 from behaviours.context import RunContext
 from skills.user_model import UserModel
 
 log = logging.getLogger("crux.tree")
+REASON_CHARS = 300  # an exception's text in a failure reason (a pydantic error can be pages)
+
+
+@dataclass(frozen=True)
+class TaskName:
+    """Marks a leaf param whose value names an entry the task spec defines.
+
+    `section` is the dotted path of the mapping (or list) of names in the task spec
+    (`objects`, `robot.cameras`); `what` names the kind in messages. The compiler checks the
+    value against it whenever a task is given, so a misspelt name fails at load time.
+    """
+
+    section: str
+    what: str
+
+
+ObjectName = Annotated[
+    str,
+    Field(min_length=1, description="an object of the task spec"),
+    TaskName("objects", "object"),
+]
+CameraName = Annotated[
+    str,
+    Field(min_length=1, description="a camera of the task's robot"),
+    TaskName("robot.cameras", "camera"),
+]
 
 
 class LeafConfig(UserModel):
@@ -57,6 +93,36 @@ class Leaf(py_trees.behaviour.Behaviour, Generic[C]):
 
     def halt(self) -> None:
         """Preempted while RUNNING: stop what was started (hold the pose). Called once."""
+
+    def tick(self) -> Iterator[py_trees.behaviour.Behaviour]:
+        """py_trees' tick, except that an exception from `initialise`/`update` fails the leaf."""
+        try:
+            if self.status != Status.RUNNING:
+                self.initialise()
+            new_status = self.update()
+        except Exception as err:  # any leaf bug or bad file: FAILURE, never a dead run
+            new_status = self._raised(err)
+        if not isinstance(new_status, Status):
+            log.error("%s: update() returned %r, not a Status", self.path, new_status)
+            new_status = Status.INVALID
+        if new_status != Status.RUNNING:
+            self.stop(new_status)
+        self.status = new_status
+        yield self
+
+    def _raised(self, err: Exception) -> Status:
+        """Hold the pose, log, and fail with the exception as the reason."""
+        log.debug("%s raised", self.path, exc_info=err)
+        try:
+            self.halt()  # a skill may have started moving before it raised
+        except Exception:
+            log.exception("%s: halt after an exception raised too", self.path)
+        text = str(err)
+        if len(text) > REASON_CHARS:
+            text = text[: REASON_CHARS - 3] + "..."
+        reason = f"raised {type(err).__name__}: {text}" if text else f"raised {type(err).__name__}"
+        log.warning("%s: %s", self.path, reason)
+        return self.fail(reason)
 
     def terminate(self, new_status: Status) -> None:
         if new_status == Status.INVALID and self.status == Status.RUNNING:

@@ -20,7 +20,7 @@ from py_trees.common import Status
 from pydantic import Field, field_validator
 
 from behaviours.collection import ExploreInsert, ExploreInsertConfig
-from behaviours.leaf import Leaf, LeafConfig
+from behaviours.leaf import Leaf, LeafConfig, ObjectName
 from behaviours.registry import leaf
 from skills.explore import Explore
 from skills.learning.policy import Policy
@@ -107,7 +107,7 @@ class LearnedInsert(ExploreInsert):
 
 
 class QSuccessConfig(LeafConfig):
-    held: str = Field(min_length=1, description="the held object (names the Q key)")
+    held: ObjectName = Field(description="the held object (names the Q key)")
     reward: float = Field(10.0, gt=0.0, description="R_success")
     lambda_success: float = Field(0.93, gt=0.0)
     lambda_high: float = Field(0.8, gt=0.0)

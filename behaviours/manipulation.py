@@ -12,7 +12,7 @@ import numpy as np
 from py_trees.common import Status
 from pydantic import Field, model_validator
 
-from behaviours.leaf import LeafConfig
+from behaviours.leaf import LeafConfig, ObjectName
 from behaviours.registry import leaf
 from behaviours.skill_leaf import MoveLeaf, SkillLeaf, frame_matches, nearest_twin, offset_key
 from skills.contact import GuardedApproach
@@ -27,7 +27,7 @@ from skills.task_spec import Waypoint
 
 
 class ApproachConfig(LeafConfig):
-    object: str = Field(min_length=1, description="detected object the waypoint is relative to")
+    object: ObjectName = Field(description="detected object the waypoint is relative to")
     waypoint: Waypoint = Field(description="TCP pose in the object's frame")
     speed: float = Field(0.1, gt=0.0, le=0.5, description="m/s")
     tolerance: float = Field(0.001, gt=0.0, le=0.02, description="m at the end")
@@ -67,8 +67,8 @@ class Approach(MoveLeaf):
 
 
 class TransportConfig(LeafConfig):
-    target: str = Field(min_length=1, description="object the waypoint is relative to")
-    held: str = Field(min_length=1, description="the grasped object")
+    target: ObjectName = Field(description="object the waypoint is relative to")
+    held: ObjectName = Field(description="the grasped object")
     waypoint: Waypoint = Field(description="held object's pose in the target's frame")
     speed: float = Field(0.1, gt=0.0, le=0.5)
     tolerance: float = Field(0.002, gt=0.0, le=0.02, description="m; a heavy part sags ~1 mm")
@@ -119,7 +119,7 @@ class Retreat(MoveLeaf):
 
 
 class GraspConfig(LeafConfig):
-    object: str = Field(min_length=1, description="the object between the fingers")
+    object: ObjectName = Field(description="the object between the fingers")
     force: float = Field(40.0, gt=0.0, le=70.0, description="N squeeze")
     min_width: float = Field(0.003, ge=0.0, le=0.08, description="narrower is 'closed on nothing'")
 
@@ -234,8 +234,8 @@ class Seated(SkillLeaf[SeatedConfig]):
 
 
 class InsertConfig(LeafConfig):
-    target: str = Field(min_length=1)
-    held: str = Field(min_length=1)
+    target: ObjectName
+    held: ObjectName
     waypoint: Waypoint = Field(description="held object's pose in the target frame when inserted")
     force: float = Field(10.0, gt=0.0, le=70.0, description="N pressed along -z after contact")
     speed: float = Field(0.02, gt=0.0, le=0.1, description="m/s descent before contact")
@@ -273,8 +273,8 @@ class PlannedInsertLeaf(MoveLeaf):
 
 
 class SpiralConfig(LeafConfig):
-    target: str = Field(min_length=1)
-    held: str = Field(min_length=1)
+    target: ObjectName
+    held: ObjectName
     waypoint: Waypoint = Field(description="held object's pose in the target frame when inserted")
     force: float = Field(8.0, gt=0.0, le=70.0, description="N pressed along -z while searching")
     pitch: float = Field(0.0005, gt=0.0, le=0.01, description="m between spiral turns")

@@ -7,7 +7,7 @@ import trimesh
 from py_trees.common import Status
 from pydantic import Field
 
-from behaviours.leaf import LeafConfig
+from behaviours.leaf import CameraName, LeafConfig, ObjectName
 from behaviours.registry import leaf
 from behaviours.skill_leaf import SkillLeaf, pose_key, score_key
 from skills.detect import Detect
@@ -16,11 +16,12 @@ from skills.perception.adapters import make_perception
 
 
 class DetectConfig(LeafConfig):
-    object: str = Field(min_length=1, description="object name in the task spec")
+    object: ObjectName = Field(description="object name in the task spec")
     coarse_height: float = Field(0.15, ge=0.05, le=0.6, description="TCP above the search area, m")
     fine_height: float = Field(0.07, ge=0.03, le=0.3, description="TCP above the estimate, m")
     min_score: float = Field(0.5, ge=0.0, le=1.0, description="reject weaker estimates")
     speed: float = Field(0.15, gt=0.0, le=0.5, description="m/s between views")
+    camera: CameraName = Field("wrist", description="the camera it looks through (the robot's)")
 
 
 @leaf("detect")
@@ -41,7 +42,8 @@ class DetectLeaf(SkillLeaf[DetectConfig]):
             seg, est = self._resource(
                 "perception", lambda: make_perception(spec, self.robot, spec.perception.seed)
             )
-            self.skill = Detect(self.robot, CartesianMove(self.robot, self.checker), seg, est)
+            mover = CartesianMove(self.robot, self.checker)
+            self.skill = Detect(self.robot, mover, seg, est, self.config.camera)
         mesh = self._resource(f"mesh:{obj.mesh}", lambda: trimesh.load_mesh(obj.mesh))
         c = self.config
         self.skill.start(

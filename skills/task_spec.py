@@ -158,6 +158,9 @@ class Demonstration(Strict):
 class RobotSpec(Strict):
     description: str = Field(description="MJCF of the arm, relative to task.yaml (IK checks)")
     tcp_site: str = "tcp"
+    cameras: tuple[str, ...] = Field(
+        ("wrist", "overview"), min_length=1, description="the cell's cameras: what `detect` may use"
+    )
 
 
 Phase = Literal["start", "transport", "insertion"]

@@ -76,6 +76,13 @@ def expected_line(folder: Path, name: str, entry: dict[str, str]) -> tuple[str, 
     return f"{file}:{at}: ", entry["message"]
 
 
+def assert_entry(shown: list[str], folder: Path, name: str, entry: dict) -> None:
+    """The entry's problem is reported, and so is each of its `also` places (same run)."""
+    assert_reported(shown, *expected_line(folder, name, entry))
+    for at in entry.get("also", []):
+        assert_reported(shown, f"{folder / name}:{at}: ", "")
+
+
 def assert_reported(shown: list[str], prefix: str, fragment: str) -> None:
     hits = [line for line in shown if line.startswith(prefix)]
     assert hits, f"nothing reported at {prefix}\n" + "\n".join(shown)
@@ -104,7 +111,7 @@ def test_bad_trees_fail_with_located_problems(tmp_path: Path) -> None:
     assert done.returncode == 2
     shown = messages(done)
     for name in names:
-        assert_reported(shown, *expected_line(folder, name, EXPECTED["trees"][name]))
+        assert_entry(shown, folder, name, EXPECTED["trees"][name])
         assert f"{folder / name}: ok" not in done.stdout
     assert not Path("/tmp/crux_pwned").exists()  # the python tags constructed nothing
     assert_nothing_ran(tmp_path)
@@ -134,9 +141,25 @@ def test_bad_specs_and_variants_fail_with_located_problems(tmp_path: Path, kind:
     for name, run in zip(names, runs, strict=True):
         lines = run.strip().splitlines()
         assert lines[-1] == "rc 2", (name, lines)
-        assert_reported(lines, *expected_line(folder, name, EXPECTED[kind][name]))
+        assert_entry(lines, folder, name, EXPECTED[kind][name])
     assert not Path("/tmp/crux_pwned").exists()
     assert_nothing_ran(tmp_path)
+
+
+def test_trees_naming_damaged_policies_fail_at_the_param() -> None:
+    """Damaged sidecars, headers, shapes: exit 2 at the tree's param naming the policy (for a
+    policy passed down through a subtree: where the name was written). Run from the root,
+    since policy paths are relative to the working directory."""
+    folder = CORPUS / "policy_trees"
+    names = sorted(EXPECTED["policy_trees"])
+    rel = [str((folder / n).relative_to(ROOT)) for n in names]
+    done = crux(ROOT, "validate", *rel, "--task", TASK)
+    assert done.returncode == 2
+    shown = messages(done)
+    for name, shown_name in zip(names, rel, strict=True):
+        entry = EXPECTED["policy_trees"][name]
+        assert_entry(shown, Path(shown_name).parent, name, entry)
+        assert f"{shown_name}: ok" not in done.stdout
 
 
 def test_huge_file_and_bad_tree_for_run_exit_2_before_anything_runs(tmp_path: Path) -> None:

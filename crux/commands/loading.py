@@ -8,7 +8,7 @@ from typing import Annotated, Any
 import typer
 
 from behaviours.context import RunContext
-from crux.compiler import CompiledTree, compile_tree
+from crux.compiler import CompiledTree, compile_tree, validate_tree
 from crux.problems import Problem, Problems, TreeInvalid, echo, shown
 from crux.task import load_task, task_path
 from crux.variants import Variant, load_variant
@@ -69,10 +69,11 @@ def report(problems: list[Problem]) -> None:
 
 
 def load_spec(
-    task: str | None, variant: str | None, problems: Problems
+    task: str | None, variant: str | None, problems: Problems, keep_invalid: bool = False
 ) -> tuple[dict[str, Any] | None, str, Variant | None]:
     """(task mapping, task file, variant) with the variant's overlay merged in; problems
-    are appended (a variant without a task is one)."""
+    are appended (a variant without a task is one). `keep_invalid`: the mapping of a task
+    file that parsed despite its problems, to check trees against (`crux.task.load_task`)."""
     if task is None:
         if variant is not None:
             problems.at(variant, None, "--variant needs --task (variants belong to a task)")
@@ -82,7 +83,7 @@ def load_spec(
         chosen = load_variant(task_path(task), variant, problems)
         if chosen is None:
             return None, "", None
-    spec, task_file = load_task(task, problems, variant=chosen)
+    spec, task_file = load_task(task, problems, variant=chosen, keep_invalid=keep_invalid)
     return spec, task_file, chosen
 
 
@@ -93,10 +94,21 @@ def load(
     context: RunContext | None = None,
     variant: str | None = None,
 ) -> CompiledTree:
-    """Compile `tree` or exit 2 after printing every problem (task spec problems included)."""
+    """Compile `tree` or exit 2 after printing every problem (task spec problems included:
+    the tree is checked against a task that parsed even when the task has problems)."""
     problems = Problems()
-    spec, task_file, chosen = load_spec(task, variant, problems)
+    spec, task_file, chosen = load_spec(task, variant, problems, keep_invalid=True)
     if problems:
+        if spec is not None or task is None:
+            problems.extend(
+                validate_tree(
+                    tree,
+                    task=spec,
+                    task_file=task_file,
+                    params=parse_params(params),
+                    variant=chosen,
+                )
+            )
         report(problems)
         raise typer.Exit(EXIT_INVALID)
     try:

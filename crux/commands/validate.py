@@ -29,15 +29,16 @@ def validate(
     """Check tree files without running them: syntax, nodes, params, references, includes
     (and, with --variant, the variant's overlay and substitutions)."""
     problems = Problems()
-    spec, task_file, chosen = load_spec(task, variant, problems)
+    spec, task_file, chosen = load_spec(task, variant, problems, keep_invalid=True)
+    task_ok = not problems
     params = parse_params(param)
-    if not problems:
+    if spec is not None or task is None:  # also against a task with problems: all at once
         for file in files:
             found = validate_tree(
                 file, task=spec, task_file=task_file, params=params, variant=chosen
             )
             problems.extend(found)
-            if not found:
+            if not found and task_ok:
                 typer.echo(f"{file}: ok")
     if problems:
         report(problems)

@@ -2,7 +2,8 @@
 # a problem `FILE:LINE:COL: ...MESSAGE...`. `at` is LINE:COL in the file itself, or
 # OTHER_FILE:LINE:COL when the problem lives in a file it includes. Trees are checked with
 # --task peg_in_hole; task specs as --task FILE; variants as --task peg_in_hole --variant FILE,
-# both against trees/peg_insert_mppe.yaml. tests/test_bad_inputs.py runs them.
+# both against trees/peg_insert_mppe.yaml. tests/test_bad_inputs.py runs them. `also` lists
+# the other places (LINE:COL) a file with several problems must be reported at in the same run.
 trees:
   syntax_unclosed_flow.yaml: {at: "6:16", message: "YAML syntax error: did not find expected ',' or '}' (a flow mapping opened at 5:18)"}
   syntax_bad_indent.yaml: {at: "6:6", message: "YAML syntax error: did not find expected key"}
@@ -43,6 +44,15 @@ trees:
   recursive_alias.yaml: {at: "2:7", message: "recursive alias"}
   deep_nesting.yaml: {at: "2:1006", message: "exceeded maximum nesting depth"}
   bad_param_decl.yaml: {at: "3:11", message: "param 'height' is declared with the scalar '0.05'"}
+  misspelt_object_detect.yaml: {at: "3:20", message: "'detect' param 'object': no object 'hoel' in task spec"}
+  misspelt_object_grasp.yaml: {at: "5:23", message: "no object 'pge'"}
+  misspelt_object_via_subtree.yaml: {at: "7:15", message: "no object 'pegg'"}
+  misspelt_object_param_default.yaml: {at: "3:21", message: "no object 'hloe'"}
+  misspelt_waypoint.yaml: {at: "3:38", message: "has no 'pregarsp' in 'task.waypoints'"}
+  misspelt_waypoint_subtree_param.yaml: {at: "8:14", message: "has no 'grap' in 'task.waypoints'"}
+  misspelt_camera.yaml: {at: "3:34", message: "'detect' param 'camera': no camera 'wirst'"}
+  misspelt_camera_param.yaml: {at: "3:19", message: "no camera 'overveiw'"}
+  several_problems.yaml: {at: "5:24", message: "no object 'hoel'", also: ["5:38", "6:35", "7:39", "7:55", "8:17"]}
 tasks:
   syntax_error.yaml: {at: "46:11", message: "YAML syntax error: did not find expected ',' or ']' (a flow sequence opened at 44:12)"}
   empty.yaml: {at: "1:1", message: "file is empty"}
@@ -62,6 +72,23 @@ tasks:
   unknown_pick_object.yaml: {at: "2:1", message: "demonstration.pick_object 'pegg' is not one of the objects"}
   missing_mesh.yaml: {at: "22:11", message: "object 'hole': no mesh file"}
   missing_robot.yaml: {at: "5:3", message: "no robot description"}
+  scene_config_typo.yaml: {at: "10:12", message: "unknown key 'scene.config.peg_sid' (did you mean 'peg_side'?)"}
+  scene_config_typo_lego.yaml: {at: "11:5", message: "unknown key 'scene.config.brick_mas' (did you mean 'brick_mass'?)"}
+  scene_config_typo_clutter.yaml: {at: "10:12", message: "unknown key 'scene.config.distractor' (did you mean 'distractors'?)"}
+  scene_negative_mass.yaml: {at: "10:25", message: "'scene.config.peg_density': Input should be greater than 0"}
+  scene_negative_mass_fan.yaml: {at: "11:17", message: "'scene.config.cover_mass': Input should be greater than 0"}
+  scene_negative_mass_shelf.yaml: {at: "10:22", message: "'scene.config.box_mass': Input should be greater than 0"}
+  scene_wrong_type.yaml: {at: "10:23", message: "'scene.config.clearance': Input should be a valid number"}
+  scene_wrong_type_vector.yaml: {at: "10:22", message: "'scene.config.peg_rgba.3' is required"}
+  scene_wrong_type_int.yaml: {at: "10:25", message: "'scene.config.distractors': Input should be a valid integer"}
+  scene_unknown_name.yaml: {at: "9:9", message: "unknown scene 'peg_in_hol' (did you mean 'peg_in_hole'?)"}
+  mesh_outside_etc.yaml: {at: "23:11", message: "object 'hole': mesh /etc/hostname is outside the task's folder"}
+  mesh_outside_relative.yaml: {at: "17:11", message: "object 'peg': mesh"}
+  mesh_not_a_mesh.yaml: {at: "17:11", message: "'notes.stl' is not a valid STL mesh"}
+  mesh_wrong_extension.yaml: {at: "23:11", message: "'empty.yaml' is not a mesh file"}
+  mesh_garbage_ply.yaml: {at: "23:11", message: "'garbage.ply' is not a valid PLY mesh"}
+  mesh_short_obj.yaml: {at: "17:11", message: "'two_vertices.obj' is not a valid OBJ mesh"}
+  several_problems.yaml: {at: "10:12", message: "unknown key 'scene.config.brick_mas'", also: ["10:42", "17:11", "23:11", "41:14", "47:3"]}
 variants:
   syntax_error.yaml: {at: "4:1", message: "YAML syntax error: did not find expected ',' or '}' (a flow mapping opened at 3:12)"}
   python_tag.yaml: {at: "2:7", message: "tag '!!python/object/apply:os.system' is not allowed"}
@@ -74,3 +101,16 @@ variants:
   unknown_overlay_key.yaml: {at: "4:11", message: "unknown key 'objects.peg.yaw_symetry_deg'"}
   huge_force_overlay.yaml: {at: "3:22", message: "'push_down.force': Input should be less than or equal to 70"}
   missing_mesh.yaml: {at: "4:17", message: "object 'peg': no mesh file"}
+  scene_config_typo.yaml: {at: "4:30", message: "unknown key 'scene.config.distractor_distanse' (did you mean 'distractor_distance'?)"}
+  negative_mass_overlay.yaml: {at: "4:27", message: "'scene.config.peg_density': Input should be greater than 0"}
+  mesh_outside.yaml: {at: "4:17", message: "object 'peg': mesh /etc/hostname is outside the task's folder"}
+# Trees naming damaged policies (tests/bad_inputs/policies/), checked from the repository root
+# (policy paths are relative to the working directory) with --task peg_in_hole.
+policy_trees:
+  no_state_dim.yaml: {at: "4:34", message: "no_state_dim.json: no 'state_dim'"}
+  huge_header.yaml: {at: "4:34", message: "huge_header.safetensors: header of 1099511627776 bytes"}
+  wrong_shape.yaml: {at: "4:34", message: "tensor 'state_mean' has shape [22], but wrong_shape.json implies [21]"}
+  bad_json.yaml: {at: "4:34", message: "bad_json.json: not valid JSON"}
+  bad_config.yaml: {at: "4:34", message: "bad_config.json: config.hidden: Input should be a valid integer"}
+  truncated.yaml: {at: "4:34", message: "truncated.safetensors: tensor"}
+  damaged_via_param.yaml: {at: "5:21", message: "no_state_dim.json: no 'state_dim'"}

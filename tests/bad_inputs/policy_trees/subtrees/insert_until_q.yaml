@@ -1,0 +1,17 @@
+# The learned insert and its Q check, both naming the policy given by the includer.
+tree: insert_until_q
+params:
+  policy: {description: "policies/NAME"}
+root:
+  parallel:
+    success: one
+    children:
+      - learned_insert:
+          policy: "${params.policy}"
+          target: hole
+          held: peg
+          waypoint: ${task.waypoints.insert}
+          safe_centre: ${task.critical_segment.safe_sphere.centre}
+          safe_radius: ${task.critical_segment.safe_sphere.radius}
+          epsilon: ${task.critical_segment.success_epsilon}
+      - q_success: {held: peg, policy: "${params.policy}"}

@@ -1,0 +1,3 @@
+tree: misspelt_camera
+root:
+  detect: {object: hole, camera: wirst}

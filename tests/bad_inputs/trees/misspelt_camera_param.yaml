@@ -1,0 +1,5 @@
+tree: misspelt_camera_param
+params:
+  view: {default: overveiw}
+root:
+  detect: {object: peg, camera: "${params.view}"}

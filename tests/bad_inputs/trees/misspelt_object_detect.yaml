@@ -1,0 +1,3 @@
+tree: misspelt_object_detect
+root:
+  detect: {object: hoel}

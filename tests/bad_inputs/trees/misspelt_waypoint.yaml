@@ -1,0 +1,3 @@
+tree: misspelt_waypoint
+root:
+  approach: {object: peg, waypoint: "${task.waypoints.pregarsp}"}

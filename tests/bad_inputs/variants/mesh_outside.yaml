@@ -1,0 +1,4 @@
+variant: outside_mesh
+task:
+  objects:
+    peg: {mesh: /etc/hostname}
