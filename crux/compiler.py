@@ -19,6 +19,11 @@ Includes stay inside the project: the folder of the tree file given to `compile_
 its subfolders, and for a variant's substitutions also the variant file's folder. A subtree
 `file` that is absolute or resolves (`..`, symlinks) outside it is refused at the include's
 own line, so no file elsewhere is read or quoted.
+
+Params typed with a `behaviours.leaf.TaskName` marker (objects, cameras) are checked against
+the task spec when one is given. A param value that is exactly `${params.X}` is reported
+where X's value was written (the includer's `params:` entry or X's default), since that is
+the text to fix; the message names the node and line that use it.
 """
 
 from __future__ import annotations
@@ -30,26 +35,29 @@ from collections import Counter
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, get_args
 
 import yaml
 from py_trees.behaviour import Behaviour
 from pydantic import BaseModel, ValidationError
 
 from behaviours.context import RunContext
-from behaviours.leaf import Leaf
+from behaviours.leaf import Leaf, TaskName
 from behaviours.registry import Registry, load_registry
 from crux.constructs import CONSTRUCTS, STRUCTURAL, SubtreeConfig, threshold
 from crux.problems import Problem, Problems, TreeInvalid, did_you_mean, echo
 from crux.references import UNRESOLVED, Scope, resolve
 from crux.variants import Rule, Variant, root_rules, unmatched
 from crux.yaml_source import STR, compose_file, items, kind, long_name, to_python
+from skills.task_spec import TaskSpec
 
 HEADER_KEYS = ("tree", "description", "params", "root")
 # Node names become path segments (`main/retry/grasp`) and Graphviz ids: keep them plain.
 NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*\Z")
 PARAM_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")  # ASCII only: no look-alike letters
 PARAM_KEYS = ("default", "description")
+PARAM_REF = re.compile(r"^\$\{\s*params\.([A-Za-z_][A-Za-z0-9_]*)\s*\}$")
+Origin = tuple[str, yaml.Mark]  # where a tree param's value was written: file, mark
 
 
 @dataclass(frozen=True)
@@ -115,7 +123,9 @@ def compile_tree(
     if variant is not None:
         compiler.roots.append(Path(variant.file).resolve().parent)
     shown = str(file)
-    name, root = compiler.tree_file(Path(file).resolve(), shown, dict(params or {}), {}, None, "")
+    name, root = compiler.tree_file(
+        Path(file).resolve(), shown, dict(params or {}), {}, None, "", {}
+    )
     if variant is not None:
         unmatched(variant, compiler.paths, compiler.used, compiler.problems)
     compiler.problems.raise_if_any()
@@ -159,6 +169,8 @@ class _Compiler:
         self.files: list[str] = []
         self.stack: list[tuple[Path, str]] = []  # files being compiled (resolved, shown)
         self.roots: list[Path] = []  # the project: folders an include may resolve into
+        self.origins: list[dict[str, Origin]] = []  # per file on the stack: its params' origins
+        self.named: set[tuple[str, int, int, str]] = set()  # task-name problems reported
         self.types = [*CONSTRUCTS, *registry.names()]
 
     # -- files -----------------------------------------------------------------------------
@@ -170,8 +182,10 @@ class _Compiler:
         given_marks: dict[str, yaml.Mark],
         ref: tuple[str, yaml.Mark, str] | None,
         parent: str,
+        origins: dict[str, Origin],
     ) -> tuple[str | None, Behaviour | None]:
-        """Compile one tree file with parameter values `given` by the includer (or the user)."""
+        """Compile one tree file with parameter values `given` by the includer (or the user);
+        `origins` says where the includer wrote each of them."""
         node = compose_file(real, shown, self.problems)
         if node is None:
             return None, None
@@ -181,12 +195,16 @@ class _Compiler:
             return None, None
         name, spec, root = header
         params: dict[str, Any] = {}
+        here: dict[str, Origin] = {}
         task_scope = Scope(self.task, {}, self.task_file)
         for pname, (knode, default) in spec.items():
             if pname in given:
                 params[pname] = given[pname]
+                if pname in origins:
+                    here[pname] = origins[pname]
             elif default is not None:
                 params[pname] = self.value(default, shown, task_scope, "")[0]
+                here[pname] = (shown, default.start_mark)
             elif ref is not None:
                 rfile, rmark, rpath = ref
                 self.problems.at(rfile, rmark, f"subtree {shown} needs param {echo(pname)}", rpath)
@@ -210,10 +228,12 @@ class _Compiler:
         if root is None:
             return name, None
         self.stack.append((real, shown))
+        self.origins.append(here)
         names = self.child_names([root], shown, parent)
         behaviour = self.node(
             root, shown, Scope(self.task, params, self.task_file), parent, names[0]
         )
+        self.origins.pop()
         self.stack.pop()
         return name or real.stem, behaviour
 
@@ -617,6 +637,7 @@ class _Compiler:
             return None
         given: dict[str, Any] = {}
         marks: dict[str, yaml.Mark] = {}
+        origins: dict[str, Origin] = {}
         pentry = fields.get("params")
         if pentry is not None and not _is_null(pentry[1]):
             pnode = pentry[1]
@@ -628,9 +649,10 @@ class _Compiler:
             for key, knode, vnode in items(pnode):
                 given[key] = self.value(vnode, file, scope, path)[0]
                 marks[key] = knode.start_mark
+                origins[key] = self.origin(vnode, file)[:2]
         config = self.subtree_config(fnode.value, given, fields, file, path, key_node)
         _name, child = self.tree_file(
-            real, shown, given, marks, (file, key_node.start_mark, path), path
+            real, shown, given, marks, (file, key_node.start_mark, path), path, origins
         )
         if child is None or config is None:
             return None
@@ -710,10 +732,11 @@ class _Compiler:
                 data[key] = value
             else:
                 failed.add(key)
+        misnamed = self.check_names(model, fields, data, file, path, typ)
         try:
             config = model.model_validate(data)
         except ValidationError as err:
-            self.report(err, fields, failed, file, path, owner, typ, model)
+            self.report(err, fields, failed, file, path, owner, typ, model, misnamed)
             return None
         return None if failed else config
 
@@ -727,11 +750,14 @@ class _Compiler:
         owner: yaml.Node,
         typ: str,
         model: type[BaseModel],
+        misnamed: bool = False,
     ) -> None:
-        merged: dict[tuple[int, int], tuple[yaml.Mark, list[str]]] = {}
+        """Pydantic errors at their own lines; with `misnamed` (a param names nothing in the
+        task), the node's cross-field errors are left out: they compare that wrong name."""
+        merged: dict[tuple[str, int, int], tuple[str, yaml.Mark, list[str]]] = {}
         for e in err.errors(include_url=False):
             loc = e["loc"]
-            if loc and loc[0] in failed:
+            if (loc and loc[0] in failed) or (misnamed and not loc):
                 continue
             if e["type"] == "missing" and len(loc) == 1:
                 field = model.model_fields[str(loc[0])]
@@ -744,10 +770,66 @@ class _Compiler:
             quiet = not loc or e["type"] in ("missing", "extra_forbidden")
             text = e["msg"] if quiet else f"{e['msg']}, got {echo(e['input'])}"
             subject = f"param '{where}'" if where else f"'{typ}'"
-            merged.setdefault((mark.line, mark.column), (mark, [subject]))[1].append(text)
-        for mark, (subject, *texts) in merged.values():
+            at, note = file, ""
+            entry = fields.get(str(loc[0])) if loc else None
+            if entry is not None and e["type"] != "extra_forbidden":
+                at, mark, note = self.origin(entry[1], file)
+            if note:
+                subject = f"'{typ}' {subject} (given {note})"
+            key = (at, mark.line, mark.column)
+            merged.setdefault(key, (at, mark, [subject]))[2].append(text)
+        for at, mark, (subject, *texts) in merged.values():
             message = f"{subject}: " + "; or ".join(dict.fromkeys(texts))
-            self.problems.at(file, mark, message, path)
+            self.problems.at(at, mark, message, path)
+
+    def origin(self, node: yaml.Node, file: str) -> tuple[str, yaml.Mark, str]:
+        """(file, mark, note) of where a param value was written: for a value that is exactly
+        `${params.X}`, where X got its value (note: how it is used here), else `node` itself."""
+        name = _param_ref(node)
+        if name is not None and self.origins and name in self.origins[-1]:
+            at, mark = self.origins[-1][name]
+            used = node.start_mark
+            return at, mark, f"as ${{params.{name}}} at {file}:{used.line + 1}:{used.column + 1}"
+        return file, node.start_mark, ""
+
+    def check_names(
+        self,
+        model: type[BaseModel],
+        fields: dict[str, Entry],
+        data: dict[str, Any],
+        file: str,
+        path: str,
+        typ: str,
+    ) -> bool:
+        """Params marked `TaskName` must name an entry of the task spec (when one is given);
+        True when one does not."""
+        misnamed = False
+        if self.task is None:
+            return misnamed
+        for key, field in model.model_fields.items():
+            marker = _task_name(field.metadata, field.annotation)
+            value = data.get(key)
+            if marker is None or not isinstance(value, str) or key not in fields:
+                continue
+            names = _defined(self.task, marker.section)
+            if names is None or value in names:
+                continue
+            misnamed = True
+            at, mark, note = self.origin(fields[key][1], file)
+            seen = (at, mark.line, mark.column, value)
+            if seen in self.named:  # one name passed to several leaves: one problem
+                continue
+            self.named.add(seen)
+            where = f"task spec {self.task_file}".rstrip()
+            subject = f"'{typ}' param '{key}'" + (f" (given {note})" if note else "")
+            self.problems.at(
+                at,
+                mark,
+                f"{subject}: no {marker.what} {echo(value)} in {where}",
+                path,
+                did_you_mean(value, names),
+            )
+        return misnamed
 
     def record(
         self,
@@ -761,6 +843,58 @@ class _Compiler:
         mark = key.start_mark
         params = config.model_dump(exclude_defaults=True)
         self.nodes[behaviour.id] = NodeInfo(path, typ, file, mark.line + 1, mark.column + 1, params)
+
+
+def _param_ref(node: yaml.Node) -> str | None:
+    """X when `node` is a string scalar that is exactly `${params.X}`."""
+    if isinstance(node, yaml.ScalarNode) and node.tag == STR:
+        match = PARAM_REF.match(node.value)
+        if match:
+            return match.group(1)
+    return None
+
+
+def _task_name(metadata: list[Any], annotation: Any) -> TaskName | None:
+    """The TaskName marker of a field: in its metadata, or inside an optional's Annotated."""
+    for item in metadata:
+        if isinstance(item, TaskName):
+            return item
+    for arg in get_args(annotation):
+        found = _task_name(list(getattr(arg, "__metadata__", ())), arg)
+        if found is not None:
+            return found
+    return None
+
+
+def _defined(task: Mapping[str, Any], section: str) -> list[str] | None:
+    """The names at `section` of the task mapping (keys of a mapping, items of a list), or
+    the task spec model's default there when the file leaves it out; None when unknown."""
+    value: Any = task
+    for part in section.split("."):
+        if not (isinstance(value, Mapping) and part in value):
+            value = _spec_default(section)
+            break
+        value = value[part]
+    if isinstance(value, Mapping):
+        return [str(k) for k in value]
+    if isinstance(value, list | tuple):
+        return [str(v) for v in value]
+    return None
+
+
+def _spec_default(section: str) -> Any:
+    """The default `TaskSpec` gives the field at dotted `section` (None if it has none)."""
+    model: Any = TaskSpec
+    field = None
+    for part in section.split("."):
+        fields = getattr(model, "model_fields", {})
+        if part not in fields:
+            return None
+        field = fields[part]
+        model = field.annotation
+    if field is None or field.is_required():
+        return None
+    return field.get_default(call_default_factory=True)
 
 
 def _valid_name(node: yaml.Node) -> bool:

@@ -6,6 +6,13 @@ current directory. Waypoints live in the demonstration's `waypoints.yaml` (writt
 wrong types, missing files) is reported as `file:line:col: message`, like tree problems.
 The returned mapping is what `${task...}` references resolve against; file names in it
 (meshes, robot description, demonstration dir) are made absolute so leaves can open them.
+
+`scene.config` is validated against the named scene's own model (`sim.scene_configs`, which
+needs no MuJoCo). Meshes must lie inside the task's folder and be meshes (`crux.meshes`).
+Every check runs even when another failed, so one pass reports all of them; the exceptions:
+a file that does not parse is not checked further, and the spec's cross-field checks (the
+demonstration's objects, waypoint frames, a scene's geometry constraints) run only once the
+fields they compare are valid.
 """
 
 from __future__ import annotations
@@ -15,11 +22,13 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, get_origin
 
 import yaml
-from pydantic import ValidationError
+from pydantic import BaseModel, ValidationError
 
+from crux.meshes import mesh_problem
 from crux.problems import Problems, did_you_mean, echo
 from crux.variants import Variant, check_tightens, deep_merge, in_overlay
 from crux.yaml_source import compose_file, to_python
+from sim.scene_configs import SCENE_CONFIGS
 from skills.task_spec import TaskSpec
 
 if TYPE_CHECKING:
@@ -86,17 +95,19 @@ def untagged(loc: tuple[str | int, ...]) -> tuple[str | int, ...]:
 
 
 def _report(
-    err: ValidationError,
+    errors: list[Any],
     roots: dict[str, tuple[yaml.Node, str]],
     problems: Problems,
     variant: Variant | None = None,
+    scene_model: type[BaseModel] | None = None,
 ):
     """Pydantic errors as located problems; `roots` maps a top-level key to (node, file).
 
-    What a variant's overlay wrote is located in the variant file.
+    What a variant's overlay wrote is located in the variant file; `scene_model` is the
+    named scene's config model (did-you-mean for `scene.config` keys).
     """
     main_node, main_file = roots[""]
-    for e in err.errors(include_url=False):
+    for e in errors:
         e["loc"] = loc = untagged(tuple(e["loc"]))
         node, file = main_node, main_file
         extra = e["type"] == "extra_forbidden"
@@ -117,14 +128,16 @@ def _report(
                 message += f", got {echo(e['input'])}"
         hint = ""
         if extra and len(e["loc"]) >= 1:
-            fields = _fields_at(tuple(e["loc"][:-1]))
+            fields = _fields_at(tuple(e["loc"][:-1]), scene_model)
             hint = did_you_mean(str(e["loc"][-1]), fields) if fields else ""
         problems.at(file, _locate(node, loc, extra), message, hint=hint)
 
 
-def _fields_at(loc: tuple[str | int, ...]) -> list[str]:
+def _fields_at(loc: tuple[str | int, ...], scene_model: type[BaseModel] | None) -> list[str]:
     """Known keys of the model at `loc` (for did-you-mean on unknown keys)."""
     model: Any = TaskSpec
+    if loc[:2] == ("scene", "config") and scene_model is not None:
+        model, loc = scene_model, loc[2:]
     keyed = False  # the previous part was a dict field: this part is one of its keys
     for part in loc:
         if keyed:
@@ -156,26 +169,89 @@ def _absolute(data: dict[str, Any], base: Path) -> None:
         demo["dir"] = str((base / demo.get("dir", "demo")).resolve())
 
 
+def _entry(node: yaml.Node, *keys: str) -> yaml.Node | None:
+    """The value node at `keys` below `node`, or None."""
+    found: yaml.Node | None = node
+    for key in keys:
+        found = _child(found, key)[1] if found is not None else None
+    return found
+
+
 def _check_files(
-    spec: TaskSpec, node: yaml.Node, shown: str, problems: Problems, variant: Variant | None
+    data: dict[str, Any],
+    node: yaml.Node,
+    shown: str,
+    folder: Path,
+    problems: Problems,
+    variant: Variant | None,
 ) -> None:
-    for name, obj in spec.objects.items():
-        if not Path(obj.mesh).is_file():
-            _, objects = _child(node, "objects")
-            _, entry = _child(objects, name) if objects is not None else (None, None)
-            _, mesh = _child(entry, "mesh") if entry is not None else (None, None)
-            written = in_overlay(variant, ("objects", name, "mesh"), False) if variant else None
-            problems.at(
-                variant.file if written is not None and variant else shown,
-                (written or mesh or node).start_mark,
-                f"object '{name}': no mesh file {obj.mesh}",
-                hint=f"run `crux demo record {spec.task}` to export the scene's meshes",
-            )
-    if not Path(spec.robot.description).is_file():
-        _, robot = _child(node, "robot")
+    """Meshes exist, lie inside the task's `folder` and are meshes; the robot file exists.
+    Runs on the raw mapping, so it reports even when the spec has other problems."""
+    objects = data.get("objects")
+    for name, obj in objects.items() if isinstance(objects, dict) else ():
+        mesh = obj.get("mesh") if isinstance(obj, dict) else None
+        if not isinstance(mesh, str) or not mesh:
+            continue
+        path = Path(mesh)
+        inside = path.resolve().is_relative_to(folder)
+        if not path.is_file():
+            why = f"no mesh file {path}" + ("" if inside else f" (and it is outside {folder})")
+            hint = f"run `crux demo record {data.get('task')}` to export the scene's meshes"
+        elif not inside:
+            why = f"mesh {path} is outside the task's folder {folder}"
+            hint = "keep meshes in the task folder: `crux demo record` exports them to meshes/"
+        else:
+            why, hint = mesh_problem(path), "export the part as STL, OBJ or PLY"
+        if not why:
+            continue
+        written = in_overlay(variant, ("objects", name, "mesh"), False) if variant else None
         problems.at(
-            shown, (robot or node).start_mark, f"no robot description {spec.robot.description}"
+            variant.file if written is not None and variant else shown,
+            (written or _entry(node, "objects", name, "mesh") or node).start_mark,
+            f"object '{name}': {why}",
+            hint=hint,
         )
+    robot = data.get("robot")
+    description = robot.get("description") if isinstance(robot, dict) else None
+    if isinstance(description, str) and not Path(description).is_file():
+        at = _entry(node, "robot") or node
+        problems.at(shown, at.start_mark, f"no robot description {description}")
+
+
+def _scene_errors(
+    data: dict[str, Any],
+    node: yaml.Node,
+    shown: str,
+    problems: Problems,
+    variant: Variant | None,
+) -> tuple[list[Any], type[BaseModel] | None]:
+    """(pydantic errors of `scene.config` against the named scene's model, located under
+    `scene.config`; that model). An unknown scene name is reported here."""
+    scene = data.get("scene")
+    name = scene.get("name") if isinstance(scene, dict) else None
+    if not isinstance(name, str) or not name:
+        return [], None  # no scene, or TaskSpec reports the bad name
+    model = SCENE_CONFIGS.get(name)
+    if model is None:
+        written = in_overlay(variant, ("scene", "name"), False) if variant else None
+        problems.at(
+            variant.file if written is not None and variant else shown,
+            (written or _entry(node, "scene", "name") or node).start_mark,
+            f"unknown scene {echo(name)}",
+            hint=did_you_mean(name, SCENE_CONFIGS),
+        )
+        return [], None
+    config = scene.get("config", {})
+    if not isinstance(config, dict):
+        return [], model  # TaskSpec reports the type
+    try:
+        model.model_validate(config)
+    except ValidationError as err:
+        errors = err.errors(include_url=False)
+        for e in errors:
+            e["loc"] = ("scene", "config", *e["loc"])
+        return errors, model
+    return [], model
 
 
 def _variant_tightens(
@@ -190,18 +266,24 @@ def _variant_tightens(
     try:
         mine = TaskSpec.model_validate(own).safety
     except ValidationError as err:
-        _report(err, roots, problems)
+        _report(err.errors(include_url=False), roots, problems)
         return
     check_tightens(variant, mine, TaskSpec.model_validate(merged).safety, problems)
 
 
 def load_task(
-    spec: str, problems: Problems, check_files: bool = True, variant: Variant | None = None
+    spec: str,
+    problems: Problems,
+    check_files: bool = True,
+    variant: Variant | None = None,
+    keep_invalid: bool = False,
 ) -> tuple[dict[str, Any] | None, str]:
     """(task mapping, file shown in messages); None with problems when unusable.
 
     `check_files=False` skips the mesh check (for `crux demo record`, which exports them);
     `variant`'s overlay (`crux.variants.load_variant`) is merged in before validation.
+    `keep_invalid` returns the mapping of a file that parsed even when it has problems, so
+    `crux validate` can check trees against it in the same pass (never run with it).
     """
     path = task_path(spec)
     shown = str(path)
@@ -228,17 +310,18 @@ def load_task(
                 return None, shown
             data["waypoints"] = to_python(wp_node, lambda s: s.value)
             roots["waypoints"] = (wp_node, wp_shown)
-    try:
-        parsed = TaskSpec.model_validate(data)
-    except ValidationError as err:
-        _report(err, roots, problems, variant)
-        return None, shown
     before = len(problems)
-    if variant is not None:
+    errors, scene_model = _scene_errors(data, node, shown, problems, variant)
+    try:
+        TaskSpec.model_validate(data)
+    except ValidationError as err:
+        errors = [*err.errors(include_url=False), *errors]
+    _report(errors, roots, problems, variant, scene_model)
+    if variant is not None and len(problems) == before:
         _variant_tightens(own, data, roots, variant, problems)
     if check_files:
-        _check_files(parsed, node, shown, problems, variant)
-    if len(problems) > before:
+        _check_files(data, node, shown, path.parent.resolve(), problems, variant)
+    if len(problems) > before and not keep_invalid:
         return None, shown
     return data, shown
 
