@@ -107,6 +107,7 @@ class OracleAdapter:
             if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body) < 0:
                 raise KeyError(f"oracle: no body {body!r} in the simulated cell")
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
+        self._last_camera: str | None = None
 
     def describe(self) -> str:
         return self.noise.describe()
@@ -173,14 +174,20 @@ class OracleAdapter:
             ) from None
 
     def _camera_for(self, rgb: NDArray[np.uint8]) -> str:
-        """The cell camera that took `rgb`: the one whose colour render at its size matches."""
+        """The cell camera that took `rgb`: the one whose colour render at its size matches.
+        The camera found last time is tried first and taken when its render equals `rgb`
+        exactly (the cell's own renders do): one render instead of one per camera."""
         model = self.ground_truth.model
         h, w = rgb.shape[:2]
+        last = self._last_camera
+        if last is not None and np.array_equal(self._render(last, h, w), rgb):
+            return last
         names = [model.camera(i).name for i in range(model.ncam)]
         if not names:
             raise ValueError("oracle: the simulated cell has no camera")
         gaps = [np.abs(self._render(n, h, w).astype(np.int16) - rgb).mean() for n in names]
-        return names[int(np.argmin(gaps))]
+        self._last_camera = names[int(np.argmin(gaps))]
+        return self._last_camera
 
     def _render(self, camera: str, h: int, w: int, segmentation: bool = False) -> NDArray:
         renderer = self._renderers.get((h, w))
