@@ -193,18 +193,20 @@ def _check_files(
         if not isinstance(mesh, str) or not mesh:
             continue
         path = Path(mesh)
-        inside = path.resolve().is_relative_to(folder)
+        written = in_overlay(variant, ("objects", name, "mesh"), False) if variant else None
+        # A variant's mesh may lie in the task folder the variant sits in (VARIANT/../..).
+        root = Path(variant.file).resolve().parent.parent if written and variant else folder
+        inside = path.resolve().is_relative_to(root)
         if not path.is_file():
-            why = f"no mesh file {path}" + ("" if inside else f" (and it is outside {folder})")
+            why = f"no mesh file {path}" + ("" if inside else f" (and it is outside {root})")
             hint = f"run `crux demo record {data.get('task')}` to export the scene's meshes"
         elif not inside:
-            why = f"mesh {path} is outside the task's folder {folder}"
+            why = f"mesh {path} is outside the task's folder {root}"
             hint = "keep meshes in the task folder: `crux demo record` exports them to meshes/"
         else:
             why, hint = mesh_problem(path), "export the part as STL, OBJ or PLY"
         if not why:
             continue
-        written = in_overlay(variant, ("objects", name, "mesh"), False) if variant else None
         problems.at(
             variant.file if written is not None and variant else shown,
             (written or _entry(node, "objects", name, "mesh") or node).start_mark,
