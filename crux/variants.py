@@ -12,7 +12,11 @@ A variant file (`tasks/<task>/variants/<name>.yaml`) lets one tree serve another
 Patterns match node paths as BehaviorTree.CPP's substitution rules do: `*` is any run of
 characters within one path segment, `**` any number of whole segments (`main/insert/*`,
 `**/learned_insert`). The first matching rule wins; a rule that matches no node of the tree
-is an error, so a typo cannot silently leave the original skill in place. File names in the
+is an error, so a typo cannot silently leave the original skill in place. No pattern may match
+the tree's root (`*`, `**`, its name): a variant replaces nodes inside a tree, never the tree
+itself. A guard's condition stays a leaf: a rule that would put a composite, decorator or
+include there is an error. The overlay may tighten the task's `safety:` envelope, never loosen
+it (`check_tightens`; docs/safety.md). File names in the
 overlay are relative to the variant file. Every problem is `file:line:col: message`.
 """
 

@@ -197,3 +197,58 @@ def test_the_authoring_guide_shows_the_shipped_variant() -> None:
     block = page.split("```yaml\n", 1)[1].split("```", 1)[0]
     shipped = ROOT / "tasks" / "peg_in_hole" / "variants" / "round_peg_spiral.yaml"
     assert yaml.safe_load(block) == yaml.safe_load(shipped.read_text())
+
+
+@pytest.mark.parametrize("pattern", ["*", "**", "pick_insert", "**/pick_insert", "pick_*"])
+def test_no_pattern_may_match_the_root(tmp_path: Path, pattern: str) -> None:
+    v, path = variant(tmp_path, f'substitute:\n  "{pattern}": succeed\n')
+    with pytest.raises(TreeInvalid) as err:
+        compile_tree(DEMO, variant=v)
+    [problem] = err.value.problems  # refused, so not also "matches no node"
+    assert (problem.file, problem.line, problem.col) == (str(path), 2, 3)
+    assert f"substitution '{pattern}' matches the tree's root 'pick_insert'" in problem.message
+
+
+def test_crux_run_of_a_whole_tree_variant_exits_2_before_ticking(tmp_path: Path) -> None:
+    """Such a variant used to replace the whole tree: `SUCCESS after 1 ticks`."""
+    _v, path = variant(tmp_path, 'substitute:\n  "*": succeed\n')
+    task = str(ROOT / "tasks" / "peg_in_hole" / "task.yaml")
+    done = CliRunner().invoke(
+        app, ["run", str(DEMO), "-t", task, "-V", str(path), "--fast", "--runs", str(tmp_path)]
+    )
+    assert done.exit_code == 2, done.output
+    assert f"{path}:2:3: substitution '*' matches the tree's root" in done.output
+    assert "SUCCESS" not in done.output
+
+
+@pytest.mark.parametrize(
+    ("replacement", "typ"),
+    [
+        ("{sequence: [succeed, succeed]}", "sequence"),
+        ("{inverter: {child: fail}}", "inverter"),
+        ("{subtree: {file: subtrees/insert.yaml}}", "subtree"),
+    ],
+)
+def test_a_guard_condition_stays_a_leaf(tmp_path: Path, replacement: str, typ: str) -> None:
+    v, path = variant(tmp_path, f'substitute:\n  "**/transport/still_holding": {replacement}\n')
+    with pytest.raises(TreeInvalid) as err:
+        compile_tree(DEMO, variant=v)
+    [problem] = err.value.problems
+    assert (problem.file, problem.line, problem.col) == (str(path), 2, 33)
+    assert f"a guard's condition must be a leaf, found '{typ}'" in problem.message
+    assert problem.path == "pick_insert/transport"
+    leafy, _ = variant(
+        tmp_path, 'substitute:\n  "**/still_holding": {check: {key: part_pose_known}}\n'
+    )
+    assert Runner(compile_tree(DEMO, variant=leafy)).run().outcome.value == "success"
+
+
+def test_a_guard_condition_written_as_an_include_is_refused(tmp_path: Path) -> None:
+    tree = tmp_path / "t.yaml"
+    tree.write_text(
+        "root:\n  guard:\n    condition: {subtree: {file: x.yaml}}\n    child: succeed\n"
+    )
+    with pytest.raises(TreeInvalid) as err:
+        compile_tree(tree)
+    [problem] = err.value.problems  # the include itself is not compiled (no missing-file noise)
+    assert (problem.line, problem.col) == (3, 16) and "found 'subtree'" in problem.message

@@ -53,6 +53,7 @@ trees:
   misspelt_camera.yaml: {at: "3:34", message: "'detect' param 'camera': no camera 'wirst'"}
   misspelt_camera_param.yaml: {at: "3:19", message: "no camera 'overveiw'"}
   several_problems.yaml: {at: "5:24", message: "no object 'hoel'", also: ["5:38", "6:35", "7:39", "7:55", "8:17"]}
+  guard_condition_subtree.yaml: {at: "5:7", message: "a guard's condition must be a leaf, found 'subtree'"}
 tasks:
   syntax_error.yaml: {at: "46:11", message: "YAML syntax error: did not find expected ',' or ']' (a flow sequence opened at 44:12)"}
   empty.yaml: {at: "1:1", message: "file is empty"}
@@ -89,6 +90,16 @@ tasks:
   mesh_garbage_ply.yaml: {at: "23:11", message: "'garbage.ply' is not a valid PLY mesh"}
   mesh_short_obj.yaml: {at: "17:11", message: "'two_vertices.obj' is not a valid OBJ mesh"}
   several_problems.yaml: {at: "10:12", message: "unknown key 'scene.config.brick_mas'", also: ["10:42", "17:11", "23:11", "41:14", "47:3"]}
+  safety_inf_stiffness.yaml: {at: "49:19", message: "'safety.max_stiffness.0': Input should be a finite number"}
+  safety_nan_stiffness.yaml: {at: "49:27", message: "'safety.max_stiffness.1': Input should be a finite number"}
+  safety_huge_workspace.yaml: {at: "49:21", message: "'safety.workspace.min.0': Input should be greater than or equal to -0.855"}
+  safety_inf_workspace.yaml: {at: "49:49", message: "'safety.workspace.max.0': Input should be a finite number"}
+  safety_zero_joint_margin.yaml: {at: "49:17", message: "'safety.joint_margin': Input should be greater than or equal to 0.045"}
+  safety_huge_watchdog.yaml: {at: "49:21", message: "'safety.watchdog_periods': Input should be less than or equal to 15"}
+  safety_bool_max_force.yaml: {at: "49:14", message: "boolean"}
+  safety_bool_watchdog.yaml: {at: "49:21", message: "boolean"}
+  safety_nan_max_speed.yaml: {at: "49:14", message: "'safety.max_speed': Input should be a finite number"}
+  safety_force_above_hardware.yaml: {at: "49:14", message: "'safety.max_force': Input should be less than or equal to 260"}
 variants:
   syntax_error.yaml: {at: "4:1", message: "YAML syntax error: did not find expected ',' or '}' (a flow mapping opened at 3:12)"}
   python_tag.yaml: {at: "2:7", message: "tag '!!python/object/apply:os.system' is not allowed"}
@@ -114,3 +125,15 @@ policy_trees:
   bad_config.yaml: {at: "4:34", message: "bad_config.json: config.hidden: Input should be a valid integer"}
   truncated.yaml: {at: "4:34", message: "truncated.safetensors: tensor"}
   damaged_via_param.yaml: {at: "5:21", message: "no_state_dim.json: no 'state_dim'"}
+  safety_loosen_force.yaml: {at: "4:16", message: "'safety.max_force': 100 is above the task's 60: a variant may tighten"}
+  safety_loosen_workspace.yaml: {at: "4:60", message: "'safety.workspace.max.2': z 0.9 m is outside the task's box"}
+  safety_loosen_margin.yaml: {at: "3:26", message: "'safety.joint_margin': 0.045 rad is below the task's 0.05"}
+  safety_inf_stiffness.yaml: {at: "4:21", message: "'safety.max_stiffness.0': Input should be a finite number"}
+  safety_zero_margin.yaml: {at: "4:19", message: "'safety.joint_margin': Input should be greater than or equal to 0.045"}
+  safety_bool_max_force.yaml: {at: "4:16", message: "boolean"}
+  substitute_root_star.yaml: {at: "3:3", message: "substitution '*' matches the tree's root 'mppe'"}
+  substitute_root_globstar.yaml: {at: "3:3", message: "substitution '**' matches the tree's root 'mppe'"}
+  substitute_root_name.yaml: {at: "3:3", message: "substitution 'mppe' matches the tree's root 'mppe'"}
+  substitute_guard_condition.yaml: {at: "4:5", message: "a guard's condition must be a leaf, found 'sequence'"}
+  substitute_guard_condition_decorator.yaml: {at: "4:5", message: "a guard's condition must be a leaf, found 'inverter'"}
+  substitute_guard_condition_subtree.yaml: {at: "4:5", message: "a guard's condition must be a leaf, found 'subtree'"}

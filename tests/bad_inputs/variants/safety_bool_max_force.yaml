@@ -1,0 +1,4 @@
+variant: yes_force
+task:
+  safety:
+    max_force: yes

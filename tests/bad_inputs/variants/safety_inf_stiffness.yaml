@@ -1,0 +1,4 @@
+variant: stiff
+task:
+  safety:
+    max_stiffness: [.inf, .inf]

@@ -1,0 +1,4 @@
+variant: no_margin
+task:
+  safety:
+    joint_margin: 0

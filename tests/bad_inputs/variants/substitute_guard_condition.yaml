@@ -1,0 +1,4 @@
+variant: composite_condition
+substitute:
+  "**/guarded/contact_guard":
+    sequence: [succeed, succeed]

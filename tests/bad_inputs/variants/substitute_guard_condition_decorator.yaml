@@ -1,0 +1,4 @@
+variant: inverted_condition
+substitute:
+  "**/seat/*/contact_guard":
+    inverter: {child: {contact_guard: {max_force: 40.0}}}

@@ -1,0 +1,4 @@
+variant: whole_tree_deep
+substitute:
+  "**":
+    sequence: [succeed]

@@ -1,0 +1,3 @@
+variant: whole_tree_by_name
+substitute:
+  "mppe": succeed
