@@ -1,7 +1,7 @@
 """CPU seconds per evaluation trial and per collection episode, one commit against another
 in the same run (issue 21), and the wall time of the commands that only read files.
 
-    MUJOCO_GL=egl .venv/bin/python bench/eval_speed.py --old REV [--new HEAD] [--trials 6]
+    MUJOCO_GL=egl .venv/bin/python bench/eval_speed.py --old REV [--new HEAD] [--trials 6] [--mppe]
     MUJOCO_GL=egl .venv/bin/python bench/eval_speed.py --old REV --outcomes 200 --out DIR
 
 Each revision is checked out with `git worktree add --detach` (under --work) and runs with its
@@ -78,9 +78,11 @@ def eval_args(tree: str, task: str, trials: int, out: Path, seed: int = 0) -> li
             *NOISE, "--workers", "1", "--out", str(out)]  # fmt: skip
 
 
-def speed(revs: list[tuple[Path, str]], trials: int, episodes: int, tmp: Path) -> None:
+def speed(revs: list[tuple[Path, str]], trials: int, episodes: int, tmp: Path, mppe: bool) -> None:
     rows: dict[str, dict[str, tuple[float, float]]] = {}
     for name, (tree, task) in EVALS.items():
+        if name.startswith("MP & PE") and not mppe:
+            continue
         for src, commit in revs:
             cpu_n, wall_n, _ = crux(src, eval_args(tree, task, trials, tmp / f"{commit}-{name}"))
             cpu_1, _, _ = crux(src, eval_args(tree, task, 1, tmp / f"{commit}-{name}-1"))
@@ -140,6 +142,7 @@ def main() -> None:
     parser.add_argument("--new", default="HEAD")
     parser.add_argument("--trials", type=int, default=6, help="per eval workload")
     parser.add_argument("--episodes", type=int, default=6, help="collection episodes")
+    parser.add_argument("--mppe", action="store_true", help="also the MP & PE trees")
     parser.add_argument("--outcomes", type=int, default=0, help="seeds per learned tree")
     parser.add_argument("--out", type=Path, default=None, help="run folders (--outcomes)")
     parser.add_argument("--work", type=Path, default=Path(tempfile.gettempdir()) / "eval_speed")
@@ -153,7 +156,7 @@ def main() -> None:
         if args.outcomes:
             outcomes(revs, args.outcomes, args.out or Path(tmp))
         else:
-            speed(revs, args.trials, args.episodes, Path(tmp))
+            speed(revs, args.trials, args.episodes, Path(tmp), args.mppe)
     print(f"load average at the end: {os.getloadavg()[0]:.1f}")
 
 

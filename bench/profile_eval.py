@@ -29,8 +29,9 @@ from pathlib import Path
 
 MEASURED = "measured"  # the name of the function whose samples are the measured trial
 
-# (category, substrings of a py-spy frame "function (file:line)"): first match, innermost
-# frame first, decides. Order matters where frames nest (relinearise inside _physics).
+# (category, substrings of a py-spy frame "function (file:line)"): the innermost frame that
+# matches a rule decides (first rule wins; relinearise sits inside _physics); only where none
+# does, the innermost frame matching a BROAD rule.
 RULES: list[tuple[str, tuple[str, ...]]] = [
     ("imports", ("<module> (", "_find_and_load (")),
     ("controller re-linearisation", ("CartesianImpedanceController.relinearise",)),
@@ -60,18 +61,22 @@ RULES: list[tuple[str, tuple[str, ...]]] = [
             "crux/constructs.py",
         ),
     ),  # fmt: skip
-    ("evaluator (ground truth, audit)", ("crux/evaluation/",)),
+    ("garbage collection between runs", ("settle_heap",)),
+    ("evaluator (ground truth, audit)", ("_run.<locals>.on_tick", "Audit.", "GroundTruth.")),
     ("dataset episode", ("skills/learning/dataset.py", "Explore.episode")),
+]
+BROAD: list[tuple[str, tuple[str, ...]]] = [
     ("tree tick (runner, py_trees)", ("crux/runner.py", "py_trees/")),
     ("leaves and skills (Python)", ("behaviours/", "skills/")),
 ]
 
 
 def category(frames: list[str]) -> str:
-    for frame in reversed(frames):
-        for name, keys in RULES:
-            if any(k in frame for k in keys):
-                return name
+    for rules in (RULES, BROAD):
+        for frame in reversed(frames):
+            for name, keys in rules:
+                if any(k in frame for k in keys):
+                    return name
     return "other Python"
 
 
