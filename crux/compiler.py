@@ -630,7 +630,7 @@ class _Compiler:
             self.problems.at(
                 file,
                 fnode.start_mark,
-                f"no such tree file {echo(fnode.value)} (looked for {echo(shown)})",
+                f"no such tree file {echo(fnode.value)} (looked for {shown})",
                 path,
                 did_you_mean(real.stem, near),
             )

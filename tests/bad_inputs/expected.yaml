@@ -54,6 +54,35 @@ trees:
   misspelt_camera_param.yaml: {at: "3:19", message: "no camera 'overveiw'"}
   several_problems.yaml: {at: "5:24", message: "no object 'hoel'", also: ["5:38", "6:35", "7:39", "7:55", "8:17"]}
   guard_condition_subtree.yaml: {at: "5:7", message: "a guard's condition must be a leaf, found 'subtree'"}
+  # issue 20: YAML 1.1 booleans are not numbers; floats are finite; quaternions have a direction
+  bool_yes_attempts.yaml: {at: "4:15", message: "param 'attempts': Input should be a number, not a boolean"}
+  bool_on_height.yaml: {at: "3:21", message: "param 'height': Input should be a number, not a boolean"}
+  bool_param_default.yaml: {at: "3:20", message: "param 'force' (given as ${params.force}"}
+  bool_parallel_threshold.yaml: {at: "4:14", message: "not a boolean"}
+  nan_waypoint_param.yaml: {at: "5:15", message: "param 'waypoint.p.1': Input should be a finite number, got nan"}
+  inf_wait.yaml: {at: "3:19", message: "param 'seconds': Input should be a finite number, got inf"}
+  inf_q_threshold.yaml: {at: "3:42", message: "param 'lambda_success': Input should be a finite number, got inf"}
+  nan_set_value.yaml: {at: "3:28", message: "param 'value': Input should be a finite number"}
+  zero_quat_param.yaml: {at: "5:15", message: "param 'waypoint.q': Value error, quaternion [0.0, 0.0, 0.0, 0.0] has no direction"}
+  tiny_quat_param.yaml: {at: "6:15", message: "has no direction (norm 1.41e-09)"}
+  # issue 20: core tags on text that is not what they say; includes outside the project
+  tag_int_three.yaml: {at: "4:15", message: "!!int 'three' is not an integer"}
+  tag_int_empty.yaml: {at: "3:20", message: "!!int '' is not an integer"}
+  tag_bool_maybe.yaml: {at: "3:30", message: "!!bool 'maybe' is not a boolean"}
+  tag_float_x.yaml: {at: "3:19", message: "!!float 'x' is not a number"}
+  plain_hex_underscore.yaml: {at: "3:20", message: "!!int '0x_' is not an integer"}
+  include_absolute.yaml: {at: "3:19", message: "subtree file '/etc/passwd' is an absolute path"}
+  include_dotdot_etc.yaml: {at: "4:23", message: "subtree file '../../../../../../../../../../etc/passwd' is outside the project"}
+  include_dotdot_sibling.yaml: {at: "3:19", message: "subtree file '../tasks/empty.yaml' is outside the project"}
+  include_dotdot_shipped.yaml: {at: "3:19", message: "is outside the project"}
+  # issue 20: names are capped, echoes escaped and cut
+  huge_node_name.yaml: {at: "4:23", message: "`name` 'rrrrrrrrrrrrrrrrrrrrrrrrrrrrrrrrrrrrrrrrrrrrrrrrrrrrrrrrrrrr'... (200000 characters) is too long"}
+  huge_node_type.yaml: {at: "4:9", message: "(21000 characters) is too long: names and keys are at most 100 characters"}
+  huge_param_name.yaml: {at: "3:5", message: "(5000 characters) is too long"}
+  zero_width_type.yaml: {at: "4:7", message: "unknown node type 'release\\u200b'"}
+  zero_width_name.yaml: {at: "3:19", message: "found the scalar 'release\\u200b'"}
+  lookalike_param.yaml: {at: "3:13", message: "unknown param 'h\\u0435ight' for 'retreat'"}
+  lookalike_param_name.yaml: {at: "3:3", message: "param name 'f\\u043erce' is not an identifier"}
 tasks:
   syntax_error.yaml: {at: "46:11", message: "YAML syntax error: did not find expected ',' or ']' (a flow sequence opened at 44:12)"}
   empty.yaml: {at: "1:1", message: "file is empty"}
@@ -100,6 +129,21 @@ tasks:
   safety_bool_watchdog.yaml: {at: "49:21", message: "boolean"}
   safety_nan_max_speed.yaml: {at: "49:14", message: "'safety.max_speed': Input should be a finite number"}
   safety_force_above_hardware.yaml: {at: "49:14", message: "'safety.max_force': Input should be less than or equal to 260"}
+  # issue 20: booleans, non-finite floats, zero quaternions, bad core tags, long and invisible keys
+  bool_true_max_steps.yaml: {at: "40:14", message: "'critical_segment.max_steps': Input should be a number, not a boolean"}
+  bool_yes_push_force.yaml: {at: "45:10", message: "'push_down.force': Input should be a number, not a boolean"}
+  bool_off_noise.yaml: {at: "28:45", message: "'perception.noise.trans_mm': Input should be a number, not a boolean"}
+  nan_waypoint.yaml: {at: "51:14", message: "'waypoints.grasp.p.1': Input should be a finite number, got nan"}
+  inf_search_centre.yaml: {at: "24:28", message: "'objects.hole.search.centre.1': Input should be a finite number, got -inf"}
+  nan_safe_sphere.yaml: {at: "34:36", message: "'critical_segment.safe_sphere.centre.2': Input should be a finite number"}
+  zero_quat_waypoint.yaml: {at: "52:8", message: "'waypoints.grasp.q': Value error, quaternion [0.0, 0.0, 0.0, 0.0] has no direction"}
+  zero_quat_flow_waypoint.yaml: {at: "48:51", message: "'waypoints.pregrasp.q': Value error, quaternion"}
+  tag_int_three.yaml: {at: "40:14", message: "!!int 'three' is not an integer"}
+  tag_float_x.yaml: {at: "42:13", message: "!!float 'x' is not a number"}
+  tag_bool_maybe.yaml: {at: "10:12", message: "!!bool 'maybe' is not a boolean"}
+  tag_int_empty.yaml: {at: "40:14", message: "!!int '' is not an integer"}
+  huge_key.yaml: {at: "45:5", message: "(16000 characters) is too long"}
+  zero_width_key.yaml: {at: "46:3", message: "unknown key 'push_down.dura\\u200btion'"}
 variants:
   syntax_error.yaml: {at: "4:1", message: "YAML syntax error: did not find expected ',' or '}' (a flow mapping opened at 3:12)"}
   python_tag.yaml: {at: "2:7", message: "tag '!!python/object/apply:os.system' is not allowed"}
@@ -115,6 +159,17 @@ variants:
   scene_config_typo.yaml: {at: "4:30", message: "unknown key 'scene.config.distractor_distanse' (did you mean 'distractor_distance'?)"}
   negative_mass_overlay.yaml: {at: "4:27", message: "'scene.config.peg_density': Input should be greater than 0"}
   mesh_outside.yaml: {at: "4:17", message: "object 'peg': mesh /etc/hostname is outside the task's folder"}
+  # issue 20: the same rules in overlays and substitutions
+  bool_overlay_force.yaml: {at: "3:22", message: "'push_down.force': Input should be a number, not a boolean"}
+  nan_overlay_centre.yaml: {at: "5:31", message: "'objects.peg.search.centre.1': Input should be a finite number, got nan"}
+  inf_overlay_velocity.yaml: {at: "3:32", message: "'critical_segment.velocity': Input should be a finite number, got inf"}
+  tag_overlay_float.yaml: {at: "3:19", message: "!!float 'x' is not a number"}
+  zero_quat_substitute.yaml: {at: "6:17", message: "param 'waypoint.q': Value error, quaternion [0.0, 0.0, 0.0, 0.0] has no direction"}
+  bool_substitute.yaml: {at: "4:53", message: "param 'force': Input should be a number, not a boolean"}
+  include_absolute_substitute.yaml: {at: "4:21", message: "subtree file '/etc/passwd' is an absolute path"}
+  include_dotdot_substitute.yaml: {at: "4:21", message: "is outside the project"}
+  zero_width_pattern.yaml: {at: "3:3", message: "bad path pattern '**/pre\\u200bgrasp'"}
+  huge_pattern.yaml: {at: "3:5", message: "(16003 characters) is too long"}
 # Trees naming damaged policies (tests/bad_inputs/policies/), checked from the repository root
 # (policy paths are relative to the working directory) with --task peg_in_hole.
 policy_trees:

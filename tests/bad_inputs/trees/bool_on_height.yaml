@@ -1,0 +1,3 @@
+tree: bool_on_height
+root:
+  retreat: {height: on}

@@ -1,0 +1,5 @@
+tree: bool_threshold
+root:
+  parallel:
+    success: no
+    children: [succeed, succeed]

@@ -1,0 +1,5 @@
+tree: bool_param_default
+params:
+  force: {default: true}
+root:
+  push_down: {force: "${params.force}"}

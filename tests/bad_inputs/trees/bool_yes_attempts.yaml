@@ -1,0 +1,5 @@
+tree: bool_yes_attempts
+root:
+  retry:
+    attempts: yes
+    child: {release: {}}

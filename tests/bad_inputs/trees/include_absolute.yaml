@@ -1,0 +1,3 @@
+tree: include_absolute
+root:
+  subtree: {file: /etc/passwd}

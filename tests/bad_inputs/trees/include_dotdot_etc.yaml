@@ -1,0 +1,4 @@
+tree: include_dotdot
+root:
+  sequence:
+    - subtree: {file: ../../../../../../../../../../etc/passwd}

@@ -1,0 +1,3 @@
+tree: include_shipped
+root:
+  subtree: {file: ../../../trees/subtrees/mppe_pick.yaml}

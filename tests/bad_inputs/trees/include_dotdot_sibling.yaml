@@ -1,0 +1,3 @@
+tree: include_sibling
+root:
+  subtree: {file: ../tasks/empty.yaml}

@@ -1,0 +1,3 @@
+tree: inf_wait
+root:
+  wait: {seconds: .inf}

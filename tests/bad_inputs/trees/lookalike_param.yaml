@@ -1,0 +1,3 @@
+tree: lookalike
+root:
+  retreat: {hеight: 0.1}

@@ -1,0 +1,3 @@
+tree: plain_hex
+root:
+  running: {ticks: 0x_}

@@ -1,0 +1,3 @@
+tree: tag_bool
+root:
+  set: {key: holding, value: !!bool "maybe"}

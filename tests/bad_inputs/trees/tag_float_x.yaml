@@ -1,0 +1,3 @@
+tree: tag_float
+root:
+  wait: {seconds: !!float "x"}

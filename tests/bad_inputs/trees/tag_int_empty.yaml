@@ -1,0 +1,3 @@
+tree: tag_int_empty
+root:
+  running: {ticks: !!int ""}

@@ -1,0 +1,5 @@
+tree: tag_int
+root:
+  retry:
+    attempts: !!int "three"
+    child: {release: {}}

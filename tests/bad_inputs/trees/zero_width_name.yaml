@@ -1,0 +1,3 @@
+tree: zero_width_name
+root:
+  release: {name: "release​"}

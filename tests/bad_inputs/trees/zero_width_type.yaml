@@ -1,0 +1,4 @@
+tree: zero_width
+root:
+  sequence:
+    - release​: {}

@@ -1,0 +1,3 @@
+variant: bool_force
+task:
+  push_down: {force: on}

@@ -1,0 +1,4 @@
+variant: abs_include
+substitute:
+  "**/pregrasp":
+    subtree: {file: /etc/passwd}

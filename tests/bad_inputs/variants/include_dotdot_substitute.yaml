@@ -1,0 +1,4 @@
+variant: dotdot_include
+substitute:
+  "**/pregrasp":
+    subtree: {file: ../../../../../../../../etc/hostname}

@@ -1,0 +1,3 @@
+variant: inf_velocity
+task:
+  critical_segment: {velocity: .inf}

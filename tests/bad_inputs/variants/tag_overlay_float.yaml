@@ -1,0 +1,3 @@
+variant: tag_float
+task:
+  spiral: {force: !!float "x"}

@@ -1,0 +1,4 @@
+variant: zero_width
+substitute:
+  "**/pre​grasp":
+    release: {}
