@@ -389,7 +389,9 @@ class Explode(Leaf):
         return Status.RUNNING
 
 
-def test_an_exception_in_a_leaf_halts_the_running_leaves_and_propagates(tmp_path: Path) -> None:
+def test_an_exception_in_a_leaf_fails_it_and_halts_the_running_leaves(tmp_path: Path) -> None:
+    """A raising leaf is a FAILURE with the exception as its reason, not a dead run: the
+    parallel fails and halts its RUNNING child once, and the run reports the leaf."""
     registry = load_registry(plugins=False)
     registry.add("explode", Explode)  # this registry only: the global one is untouched
     t = tree(
@@ -397,6 +399,8 @@ def test_an_exception_in_a_leaf_halts_the_running_leaves_and_propagates(tmp_path
         "root: {parallel: [{running: {name: arm, ticks: 99}}, explode]}",
         registry=registry,
     )
-    with pytest.raises(RuntimeError, match="skill bug"):
-        Runner(t, rate=10).run()
+    result = Runner(t, rate=10).run()
+    assert result.outcome == Outcome.FAILURE and result.ticks == 3
+    assert result.failure is not None and result.failure.path == "parallel/explode"
+    assert result.failure.reason == "raised RuntimeError: skill bug"
     assert t.find("parallel/arm").halts == 1

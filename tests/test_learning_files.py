@@ -82,9 +82,9 @@ def test_damaged_policy_files_are_refused_with_the_reason(tmp_path: Path) -> Non
     with pytest.raises(PolicyFileError, match="sha256 differs"):
         load_policy(tmp_path / "p")
     info = json.loads(meta.read_text())
-    info["weights_sha256"] = None  # without the checksum, safetensors itself must refuse
+    info["weights_sha256"] = None  # without the checksum, the header check must refuse
     meta.write_text(json.dumps(info))
-    with pytest.raises(PolicyFileError, match="not a readable safetensors file"):
+    with pytest.raises(PolicyFileError, match="runs past the end"):
         load_policy(tmp_path / "p")
     weights.unlink()
     with pytest.raises(PolicyFileError, match="no such file"):

@@ -63,12 +63,12 @@ def read_sidecar(stem: Path | str) -> dict[str, Any]:
     config = _sidecar_config(info, meta)
     if not weights.is_file():
         raise PolicyFileError(f"{weights}: no such file")
-    _check_shapes(_header(weights), info, config, weights, meta)
     expected = info.get("weights_sha256")  # always written; absent only in hand-made sidecars
     if expected is not None and sha256(weights) != expected:
         raise PolicyFileError(
             f"{weights}: sha256 differs from the one in {meta.name} (corrupted or replaced)"
         )
+    _check_shapes(_header(weights), info, config, weights, meta)  # hand-made or re-hashed
     return info
 
 
@@ -120,8 +120,10 @@ def _header(weights: Path) -> dict[str, Any]:
         ok = ok and isinstance(shape, list) and all(isinstance(d, int) and d >= 0 for d in shape)
         ok = ok and isinstance(offsets, list) and len(offsets) == 2
         ok = ok and all(isinstance(o, int) for o in offsets) and 0 <= offsets[0] <= offsets[1]
-        if not ok or offsets[1] > data:
+        if not ok:
             raise PolicyFileError(f"{weights}: tensor '{_cut(name)}' is described wrongly")
+        if offsets[1] > data:
+            raise PolicyFileError(f"{weights}: tensor '{_cut(name)}' runs past the end (truncated)")
         if offsets[1] - offsets[0] != math.prod(shape) * DTYPE_BYTES[entry["dtype"]]:
             raise PolicyFileError(f"{weights}: tensor '{_cut(name)}' has the wrong byte count")
     return tensors

@@ -178,7 +178,7 @@ policy_trees:
   wrong_shape.yaml: {at: "4:34", message: "tensor 'state_mean' has shape [22], but wrong_shape.json implies [21]"}
   bad_json.yaml: {at: "4:34", message: "bad_json.json: not valid JSON"}
   bad_config.yaml: {at: "4:34", message: "bad_config.json: config.hidden: Input should be a valid integer"}
-  truncated.yaml: {at: "4:34", message: "truncated.safetensors: tensor"}
+  truncated.yaml: {at: "4:34", message: "truncated.safetensors: tensor 'target_critics.weights.1' runs past the end"}
   damaged_via_param.yaml: {at: "5:21", message: "no_state_dim.json: no 'state_dim'"}
   safety_loosen_force.yaml: {at: "4:16", message: "'safety.max_force': 100 is above the task's 60: a variant may tighten"}
   safety_loosen_workspace.yaml: {at: "4:60", message: "'safety.workspace.max.2': z 0.9 m is outside the task's box"}
