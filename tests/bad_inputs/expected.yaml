@@ -44,6 +44,7 @@ trees:
   recursive_alias.yaml: {at: "2:7", message: "recursive alias"}
   deep_nesting.yaml: {at: "2:1006", message: "exceeded maximum nesting depth"}
   bad_param_decl.yaml: {at: "3:11", message: "param 'height' is declared with the scalar '0.05'"}
+  guard_condition_subtree.yaml: {at: "5:7", message: "a guard's condition must be a leaf, found 'subtree'"}
   misspelt_object_detect.yaml: {at: "3:20", message: "'detect' param 'object': no object 'hoel' in task spec"}
   misspelt_object_grasp.yaml: {at: "5:23", message: "no object 'pge'"}
   misspelt_object_via_subtree.yaml: {at: "7:15", message: "no object 'pegg'"}
@@ -53,7 +54,6 @@ trees:
   misspelt_camera.yaml: {at: "3:34", message: "'detect' param 'camera': no camera 'wirst'"}
   misspelt_camera_param.yaml: {at: "3:19", message: "no camera 'overveiw'"}
   several_problems.yaml: {at: "5:24", message: "no object 'hoel'", also: ["5:38", "6:35", "7:39", "7:55", "8:17"]}
-  guard_condition_subtree.yaml: {at: "5:7", message: "a guard's condition must be a leaf, found 'subtree'"}
   # issue 20: YAML 1.1 booleans are not numbers; floats are finite; quaternions have a direction
   bool_yes_attempts.yaml: {at: "4:15", message: "param 'attempts': Input should be a number, not a boolean"}
   bool_on_height.yaml: {at: "3:21", message: "param 'height': Input should be a number, not a boolean"}
@@ -102,6 +102,16 @@ tasks:
   unknown_pick_object.yaml: {at: "2:1", message: "demonstration.pick_object 'pegg' is not one of the objects"}
   missing_mesh.yaml: {at: "22:11", message: "object 'hole': no mesh file"}
   missing_robot.yaml: {at: "5:3", message: "no robot description"}
+  safety_inf_stiffness.yaml: {at: "49:19", message: "'safety.max_stiffness.0': Input should be a finite number"}
+  safety_nan_stiffness.yaml: {at: "49:27", message: "'safety.max_stiffness.1': Input should be a finite number"}
+  safety_huge_workspace.yaml: {at: "49:21", message: "'safety.workspace.min.0': Input should be greater than or equal to -0.855"}
+  safety_inf_workspace.yaml: {at: "49:49", message: "'safety.workspace.max.0': Input should be a finite number"}
+  safety_zero_joint_margin.yaml: {at: "49:17", message: "'safety.joint_margin': Input should be greater than or equal to 0.045"}
+  safety_huge_watchdog.yaml: {at: "49:21", message: "'safety.watchdog_periods': Input should be less than or equal to 15"}
+  safety_bool_max_force.yaml: {at: "49:14", message: "boolean"}
+  safety_bool_watchdog.yaml: {at: "49:21", message: "boolean"}
+  safety_nan_max_speed.yaml: {at: "49:14", message: "'safety.max_speed': Input should be a finite number"}
+  safety_force_above_hardware.yaml: {at: "49:14", message: "'safety.max_force': Input should be less than or equal to 260"}
   scene_config_typo.yaml: {at: "10:12", message: "unknown key 'scene.config.peg_sid' (did you mean 'peg_side'?)"}
   scene_config_typo_lego.yaml: {at: "11:5", message: "unknown key 'scene.config.brick_mas' (did you mean 'brick_mass'?)"}
   scene_config_typo_clutter.yaml: {at: "10:12", message: "unknown key 'scene.config.distractor' (did you mean 'distractors'?)"}
@@ -119,16 +129,6 @@ tasks:
   mesh_garbage_ply.yaml: {at: "23:11", message: "'garbage.ply' is not a valid PLY mesh"}
   mesh_short_obj.yaml: {at: "17:11", message: "'two_vertices.obj' is not a valid OBJ mesh"}
   several_problems.yaml: {at: "10:12", message: "unknown key 'scene.config.brick_mas'", also: ["10:42", "17:11", "23:11", "41:14", "47:3"]}
-  safety_inf_stiffness.yaml: {at: "49:19", message: "'safety.max_stiffness.0': Input should be a finite number"}
-  safety_nan_stiffness.yaml: {at: "49:27", message: "'safety.max_stiffness.1': Input should be a finite number"}
-  safety_huge_workspace.yaml: {at: "49:21", message: "'safety.workspace.min.0': Input should be greater than or equal to -0.855"}
-  safety_inf_workspace.yaml: {at: "49:49", message: "'safety.workspace.max.0': Input should be a finite number"}
-  safety_zero_joint_margin.yaml: {at: "49:17", message: "'safety.joint_margin': Input should be greater than or equal to 0.045"}
-  safety_huge_watchdog.yaml: {at: "49:21", message: "'safety.watchdog_periods': Input should be less than or equal to 15"}
-  safety_bool_max_force.yaml: {at: "49:14", message: "boolean"}
-  safety_bool_watchdog.yaml: {at: "49:21", message: "boolean"}
-  safety_nan_max_speed.yaml: {at: "49:14", message: "'safety.max_speed': Input should be a finite number"}
-  safety_force_above_hardware.yaml: {at: "49:14", message: "'safety.max_force': Input should be less than or equal to 260"}
   # issue 20: booleans, non-finite floats, zero quaternions, bad core tags, long and invisible keys
   bool_true_max_steps.yaml: {at: "40:14", message: "'critical_segment.max_steps': Input should be a number, not a boolean"}
   bool_yes_push_force.yaml: {at: "45:10", message: "'push_down.force': Input should be a number, not a boolean"}
@@ -156,6 +156,18 @@ variants:
   unknown_overlay_key.yaml: {at: "4:11", message: "unknown key 'objects.peg.yaw_symetry_deg'"}
   huge_force_overlay.yaml: {at: "3:22", message: "'push_down.force': Input should be less than or equal to 70"}
   missing_mesh.yaml: {at: "4:17", message: "object 'peg': no mesh file"}
+  safety_loosen_force.yaml: {at: "4:16", message: "'safety.max_force': 100 is above the task's 60: a variant may tighten"}
+  safety_loosen_workspace.yaml: {at: "4:60", message: "'safety.workspace.max.2': z 0.9 m is outside the task's box"}
+  safety_loosen_margin.yaml: {at: "3:26", message: "'safety.joint_margin': 0.045 rad is below the task's 0.05"}
+  safety_inf_stiffness.yaml: {at: "4:21", message: "'safety.max_stiffness.0': Input should be a finite number"}
+  safety_zero_margin.yaml: {at: "4:19", message: "'safety.joint_margin': Input should be greater than or equal to 0.045"}
+  safety_bool_max_force.yaml: {at: "4:16", message: "boolean"}
+  substitute_root_star.yaml: {at: "3:3", message: "substitution '*' matches the tree's root 'mppe'"}
+  substitute_root_globstar.yaml: {at: "3:3", message: "substitution '**' matches the tree's root 'mppe'"}
+  substitute_root_name.yaml: {at: "3:3", message: "substitution 'mppe' matches the tree's root 'mppe'"}
+  substitute_guard_condition.yaml: {at: "4:5", message: "a guard's condition must be a leaf, found 'sequence'"}
+  substitute_guard_condition_decorator.yaml: {at: "4:5", message: "a guard's condition must be a leaf, found 'inverter'"}
+  substitute_guard_condition_subtree.yaml: {at: "4:5", message: "a guard's condition must be a leaf, found 'subtree'"}
   scene_config_typo.yaml: {at: "4:30", message: "unknown key 'scene.config.distractor_distanse' (did you mean 'distractor_distance'?)"}
   negative_mass_overlay.yaml: {at: "4:27", message: "'scene.config.peg_density': Input should be greater than 0"}
   mesh_outside.yaml: {at: "4:17", message: "object 'peg': mesh /etc/hostname is outside the task's folder"}
@@ -180,15 +192,3 @@ policy_trees:
   bad_config.yaml: {at: "4:34", message: "bad_config.json: config.hidden: Input should be a valid integer"}
   truncated.yaml: {at: "4:34", message: "truncated.safetensors: tensor 'target_critics.weights.1' runs past the end"}
   damaged_via_param.yaml: {at: "5:21", message: "no_state_dim.json: no 'state_dim'"}
-  safety_loosen_force.yaml: {at: "4:16", message: "'safety.max_force': 100 is above the task's 60: a variant may tighten"}
-  safety_loosen_workspace.yaml: {at: "4:60", message: "'safety.workspace.max.2': z 0.9 m is outside the task's box"}
-  safety_loosen_margin.yaml: {at: "3:26", message: "'safety.joint_margin': 0.045 rad is below the task's 0.05"}
-  safety_inf_stiffness.yaml: {at: "4:21", message: "'safety.max_stiffness.0': Input should be a finite number"}
-  safety_zero_margin.yaml: {at: "4:19", message: "'safety.joint_margin': Input should be greater than or equal to 0.045"}
-  safety_bool_max_force.yaml: {at: "4:16", message: "boolean"}
-  substitute_root_star.yaml: {at: "3:3", message: "substitution '*' matches the tree's root 'mppe'"}
-  substitute_root_globstar.yaml: {at: "3:3", message: "substitution '**' matches the tree's root 'mppe'"}
-  substitute_root_name.yaml: {at: "3:3", message: "substitution 'mppe' matches the tree's root 'mppe'"}
-  substitute_guard_condition.yaml: {at: "4:5", message: "a guard's condition must be a leaf, found 'sequence'"}
-  substitute_guard_condition_decorator.yaml: {at: "4:5", message: "a guard's condition must be a leaf, found 'inverter'"}
-  substitute_guard_condition_subtree.yaml: {at: "4:5", message: "a guard's condition must be a leaf, found 'subtree'"}
