@@ -114,8 +114,8 @@ def speed(revs: list[tuple[Path, str]], trials: int, episodes: int, tmp: Path, m
         print(f"| `{name}` | {ow:.2f} | {nw:.2f} | {oc:.2f} | {nc:.2f} |")
 
 
-def outcomes(revs: list[tuple[Path, str]], seeds: int, out: Path) -> None:
-    for name in ("learned lego", "learned peg"):
+def outcomes(revs: list[tuple[Path, str]], seeds: int, out: Path, trees: list[str]) -> None:
+    for name in trees:
         tree, task = EVALS[name]
         got = {}
         for src, commit in revs:
@@ -144,6 +144,8 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=6, help="collection episodes")
     parser.add_argument("--mppe", action="store_true", help="also the MP & PE trees")
     parser.add_argument("--outcomes", type=int, default=0, help="seeds per learned tree")
+    parser.add_argument("--tree", action="append", choices=["learned lego", "learned peg"],
+                        help="--outcomes of this tree only (repeatable; default both)")  # fmt: skip
     parser.add_argument("--out", type=Path, default=None, help="run folders (--outcomes)")
     parser.add_argument("--work", type=Path, default=Path(tempfile.gettempdir()) / "eval_speed")
     args = parser.parse_args()
@@ -154,7 +156,12 @@ def main() -> None:
           f"old {revs[0][1]}, new {revs[1][1]}", flush=True)  # fmt: skip
     with tempfile.TemporaryDirectory() as tmp:
         if args.outcomes:
-            outcomes(revs, args.outcomes, args.out or Path(tmp))
+            outcomes(
+                revs,
+                args.outcomes,
+                args.out or Path(tmp),
+                args.tree or ["learned lego", "learned peg"],
+            )
         else:
             speed(revs, args.trials, args.episodes, Path(tmp), args.mppe)
     print(f"load average at the end: {os.getloadavg()[0]:.1f}")

@@ -85,8 +85,8 @@ def breakdown(path: Path, rate: float) -> None:
     outside = 0
     for line in path.read_text().splitlines():
         stack, _, count = line.rpartition(" ")
-        if not stack:
-            continue
+        if not stack or not count.isdigit():
+            continue  # a frame name py-spy split over lines
         frames = stack.split(";")
         n = int(count)
         inside = [i for i, f in enumerate(frames) if f.startswith(f"{MEASURED} (")]
