@@ -20,6 +20,14 @@ def _has_display() -> bool:
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
+def _headless() -> str | None:
+    """The headless backend whose library is installed: EGL first, then OSMesa."""
+    for backend, library in (("egl", "EGL"), ("osmesa", "OSMesa")):
+        if ctypes.util.find_library(library):
+            return backend
+    return None
+
+
 def choose() -> None:
     """Without MUJOCO_GL and without a display, render with EGL (or OSMesa) if installed.
 
@@ -27,17 +35,19 @@ def choose() -> None:
     global chosen
     if os.environ.get("MUJOCO_GL") or _has_display():
         return
-    for backend, library in (("egl", "EGL"), ("osmesa", "OSMesa")):
-        if ctypes.util.find_library(library):
-            os.environ["MUJOCO_GL"] = os.environ["PYOPENGL_PLATFORM"] = backend
-            chosen = backend
-            return
+    backend = _headless()
+    if backend is not None:
+        os.environ["MUJOCO_GL"] = os.environ["PYOPENGL_PLATFORM"] = backend
+        chosen = backend
 
 
 def problem() -> str | None:
     """Why nothing can be rendered here, or None when it can."""
     if os.environ.get("MUJOCO_GL") or _has_display():
         return None
+    backend = _headless()
+    if backend is not None:  # mujoco was imported before `choose` could run (not `crux`)
+        return f"no display: set MUJOCO_GL={backend} (headless rendering) before running"
     return (
         "no display, and neither EGL nor OSMesa is installed: install Debian's libegl1 "
         "(apt-get install libegl1) for headless rendering, or set MUJOCO_GL"

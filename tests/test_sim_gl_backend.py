@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 from PIL import Image
 
 HEADLESS_VARS = ("MUJOCO_GL", "PYOPENGL_PLATFORM", "DISPLAY", "WAYLAND_DISPLAY")
@@ -26,4 +27,5 @@ def test_no_display_and_no_mujoco_gl_renders_with_egl_and_says_so_once(tmp_path:
     assert done.stderr.count(note) == 1, done.stderr
     with Image.open(png) as image:
         assert image.height == 96
-        assert len(set(image.convert("L").getdata())) > 10  # a rendered cell, not a blank
+        grey = np.asarray(image.convert("L"))
+    assert len(np.unique(grey)) > 10  # a rendered cell, not a blank image

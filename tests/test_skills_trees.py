@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import textwrap
 from pathlib import Path
@@ -27,7 +28,10 @@ def _runner(tree: Path, data: dict[str, Any], cell: SimRobot, **kw: Any) -> Runn
 
 
 def _inline_tree(tmp_path: Path, name: str, text: str) -> Path:
-    """Write a test's tree, given as an indented YAML string, to `tmp_path/name.yaml`."""
+    """Write a test's tree, given as an indented YAML string, to `tmp_path/name.yaml`, beside
+    a copy of the shipped subtrees (includes stay inside the tree's folder)."""
+    if not (tmp_path / "subtrees").exists():
+        shutil.copytree(ROOT / "trees" / "subtrees", tmp_path / "subtrees")
     tree = tmp_path / f"{name}.yaml"
     tree.write_text(textwrap.dedent(text))
     return tree
@@ -36,7 +40,7 @@ def _inline_tree(tmp_path: Path, name: str, text: str) -> Path:
 def _pick_then(target: str, part: str, steps: str) -> str:
     """A test tree's text: detect `target`, pick `part` (the MP & PE pick subtree), then
     `steps` (YAML list items, indented as a block of their own)."""
-    pick = ROOT / "trees" / "subtrees" / "mppe_pick.yaml"
+    pick = "subtrees/mppe_pick.yaml"  # the copy beside the test's tree (_inline_tree)
     head = f"""\
 root:
   sequence:
@@ -136,10 +140,12 @@ def test_both_mppe_trees_validate_against_their_tasks_and_not_across() -> None:
 
     assert validate("lego_stack_mppe.yaml", "lego_stack").returncode == 0
     assert validate("peg_insert_mppe.yaml", "peg_in_hole").returncode == 0
-    # The Lego waypoints are relative to the bricks: the peg tree rejects them at load time.
+    # The peg tree names objects the Lego task lacks: rejected at load time, where it names them.
     crossed = validate("peg_insert_mppe.yaml", "lego_stack")
     assert crossed.returncode == 2
-    assert "waypoint is relative to 'brick' but the object is 'peg'" in crossed.stderr
+    assert "trees/peg_insert_mppe.yaml:9:45: 'detect' param 'object': no object 'hole'" in (
+        crossed.stderr
+    )
 
 
 def test_seated_compares_the_tcp_with_the_recorded_contact(tmp_path: Path) -> None:

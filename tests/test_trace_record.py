@@ -11,6 +11,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+import py_trees
 import pytest
 
 from behaviours.context import RunContext
@@ -93,12 +94,13 @@ def test_q_from_the_learned_insert_key(tmp_path: Path) -> None:
     """behaviours.learned writes /learned/<object>/q, NaN while it has no estimate."""
     (tmp_path / "tree.yaml").write_text(
         "tree: learned_q\nroot:\n  sequence:\n    children:\n"
-        "      - set: {key: learned/brick/q, value: .nan}\n"
         "      - running: {ticks: 2}\n"
         "      - set: {key: learned/brick/q, value: 0.5}\n"
         "      - running: {ticks: 2}\n"
     )
     runner = Runner(compile_tree(tmp_path / "tree.yaml", context=RunContext()))
+    # what the learned insert writes before its first estimate (a tree may not write NaN)
+    py_trees.blackboard.Blackboard.set("/learned/brick/q", float("nan"))
     writer = TraceWriter(tmp_path / "trace.sqlite", runner)
     runner.on_tick = writer.record
     runner.run()
