@@ -1,8 +1,19 @@
-"""report.md's failure list: causes that differ only in a measured number read as one line."""
+"""report.md's failure list: causes that differ only in a measured number read as one line;
+at more than REPORT_TRIALS trials it lists only the misses, and trials.csv holds every trial."""
 
 from __future__ import annotations
 
-from crux.evaluation.report import grouped_causes
+import csv
+from pathlib import Path
+from typing import Any
+
+from crux.evaluation.report import (
+    REPORT_TRIALS,
+    grouped_causes,
+    summarise,
+    write_report,
+    write_rows,
+)
 
 
 def test_causes_differing_only_in_numbers_are_one_line_with_the_range() -> None:
@@ -28,3 +39,47 @@ def test_negative_numbers_and_one_cause_pass_through() -> None:
         (7, "b: still RUNNING after 1800 ticks"),
         (2, "a: offset -2.5 to 1.0 mm"),
     ]
+
+
+def _row(i: int, success: bool) -> dict[str, Any]:
+    """A trial row with the fields `TrialResult.row()` writes that the report reads."""
+    return {
+        "index": i, "seed": 100 + i, "outcome": "success" if success else "failure",
+        "success": success, "partial": False, "depth_residual_mm": 0.1, "xy_error_mm": 0.4,
+        "yaw_error_deg": 0.2, "tilt_deg": 0.1, "max_force_n": 12.0, "max_torque_nm": 0.3,
+        "cycle_time_s": 20.0, "ticks": 300, "failed_node": None if success else "mppe/insert",
+        "failure_reason": None if success else f"still {i / 10:.1f} mm above the goal",
+        "pick_start": [0.4, 0.0, 0.02], "safety_stop": None, "faults": [], "unsafe": None,
+    }  # fmt: skip
+
+
+def _report(rows: list[dict[str, Any]], out: Path) -> str:
+    doc = {"tree": "trees/t.yaml", "task": "t", "params": {}, "seed": 100, "trials": len(rows),
+           "max_ticks": 1800, "perception": None, "command": "crux eval", "rows": rows,
+           "timing": {"wall_s": 1.0, "workers": 1, "machine": "m"},
+           "summary": summarise(rows, [])}  # fmt: skip
+    write_rows(rows, out)
+    return write_report(doc, [], out).read_text()
+
+
+def test_a_large_run_lists_its_misses_in_the_report_and_every_trial_in_trials_csv(
+    tmp_path: Path,
+) -> None:
+    rows = [_row(i, success=i % 7 != 3) for i in range(REPORT_TRIALS + 150)]
+    misses = [r["index"] for r in rows if not r["success"]]
+    report = _report(rows, tmp_path)
+    listed = [line for line in report.splitlines() if line.startswith("| ") and "seed" not in line]
+    listed = [line for line in listed if line.split(" | ")[0].lstrip("| ").isdigit()]
+    assert [int(line.split(" | ")[0].lstrip("| ")) for line in listed] == misses
+    assert f"{len(rows)} trials: the table lists the {len(misses)} that did not succeed" in report
+    with (tmp_path / "trials.csv").open() as f:
+        table = list(csv.DictReader(f))
+    assert [int(r["seed"]) for r in table] == [r["seed"] for r in rows]
+    assert table[3]["pick_start"] == "[0.4, 0.0, 0.02]"  # lists as JSON, not Python repr
+
+
+def test_a_small_run_lists_every_trial(tmp_path: Path) -> None:
+    rows = [_row(i, success=i % 2 == 0) for i in range(10)]
+    report = _report(rows, tmp_path)
+    assert "that did not succeed" not in report
+    assert all(f"| {i} | {100 + i} |" in report for i in range(10))

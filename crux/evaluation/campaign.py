@@ -1,6 +1,6 @@
 """An evaluation: N seeded trials of one tree on one task, in K worker processes or on a Ray
-cluster, into a run folder `runs/<timestamp>-<tree>/` with `results.json`, `report.md` and
-plots.
+cluster, into a run folder `runs/<timestamp>-<tree>/` with `results.json`, `report.md`,
+`trials.csv` and plots.
 
 Trial i runs with seed `seed + i`, so any trial can be rerun alone (`--seed S+i --trials 1`)
 and the rows do not depend on K, on the cluster, or on which worker ran what (crux/workers.py).
@@ -23,7 +23,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from crux.evaluation.report import summarise, write_plots, write_report
+from crux.evaluation.report import summarise, write_plots, write_report, write_rows
 from crux.evaluation.trial import TrialResult, TrialSpec, run_trial
 from crux.workers import as_finished, pool
 
@@ -178,6 +178,7 @@ def evaluate(
     }
     (run_dir / "results.json").write_text(json.dumps(doc, indent=2) + "\n")
     plots = write_plots(rows, run_dir)
+    write_rows(rows, run_dir)
     write_report(doc, plots, run_dir)
     return doc
 

@@ -6,6 +6,8 @@ points, which is what a reader needs to compare two rows of a table.
 
 from __future__ import annotations
 
+import csv
+import json
 import math
 import re
 from collections import Counter
@@ -21,6 +23,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 Z95 = 1.959964
+REPORT_TRIALS = 200  # report.md lists at most this many trials; trials.csv has every one
 
 
 def wilson(k: int, n: int) -> tuple[float, float]:
@@ -209,15 +212,22 @@ def write_report(doc: dict[str, Any], plots: list[str], run_dir: Path) -> Path:
         recordings.append("trace.sqlite")
     if recordings:
         lines += ["", "## Recordings", ""] + [f"- [{name}]({name})" for name in recordings]
+    rows = doc["rows"]
+    listed = rows if len(rows) <= REPORT_TRIALS else [r for r in rows if not r["success"]]
+    lines += ["", "## Trials", ""]
+    if listed is not rows:
+        lines += [
+            f"{len(rows)} trials: the table lists the {len(listed)} that did not succeed"
+            + (f", the first {REPORT_TRIALS} of them" if len(listed) > REPORT_TRIALS else "")
+            + "; every trial is in [trials.csv](trials.csv).",
+            "",
+        ]
     lines += [
-        "",
-        "## Trials",
-        "",
         "| # | seed | tree | success | partial | xy mm | depth mm | peak N | time s "
         "| failed node: reason |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for r in doc["rows"]:
+    for r in listed[:REPORT_TRIALS]:
         why = failure_cause(r) or ""
         lines.append(
             f"| {r['index']} | {r['seed']} | {r['outcome']} | {'yes' if r['success'] else 'no'} "
@@ -227,6 +237,21 @@ def write_report(doc: dict[str, Any], plots: list[str], run_dir: Path) -> Path:
         )
     path = run_dir / "report.md"
     path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def write_rows(rows: list[dict[str, Any]], run_dir: Path) -> Path:
+    """`trials.csv`: one line per trial, every field of its row (lists and mappings as
+    JSON), for a spreadsheet or pandas when report.md lists only the misses."""
+    path = run_dir / "trials.csv"
+    fields = list(rows[0]) if rows else ["index"]
+    with path.open("w", newline="") as out:
+        writer = csv.DictWriter(out, fieldnames=fields, extrasaction="ignore")
+        writer.writeheader()
+        for row in rows:
+            writer.writerow(
+                {k: json.dumps(v) if isinstance(v, list | dict) else v for k, v in row.items()}
+            )
     return path
 
 
