@@ -1,4 +1,5 @@
-"""`crux trace summary RUN`: per-node RUNNING time and outcome counts, and every failure."""
+"""`crux trace summary RUN`: per-node RUNNING time and outcome counts, and every failure;
+`crux trace diff RUN_A RUN_B`: two evaluations' failures per node and the flipped trials."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from crux.viewer.campaign import NotARun, NotComparable, campaign, compare
 from crux.viewer.server import resolve_trace
 from crux.viewer.summary import TrialSummary, connect, summarise, trials
 
@@ -52,3 +54,43 @@ def _print(out: Console, s: TrialSummary) -> None:
     out.print(f"{len(s.failures)} failure(s)", markup=False)
     for f in s.failures:
         out.print(f"  tick {f.tick} (t={f.tree_time:.2f} s): {f.path}: {f.reason}", markup=False)
+
+
+@app.command()
+def diff(
+    run_a: Annotated[Path, typer.Argument(help="evaluation run folder (the before)")],
+    run_b: Annotated[Path, typer.Argument(help="evaluation run folder (the after)")],
+) -> None:
+    """Failures per node in both evaluations, then the common seeds whose result or tree
+    outcome flipped. Exit 2 when a folder is no evaluation or the two share no seed."""
+    try:
+        d = compare(campaign(run_a), campaign(run_b))
+    except (NotARun, NotComparable) as e:
+        typer.echo(str(e), err=True)
+        raise typer.Exit(2) from None
+    out = Console(highlight=False)
+    if not out.is_terminal:
+        out.width = 160
+    out.print(f"A: {run_a} ({d['a']['tree']})", markup=False)
+    out.print(f"B: {run_b} ({d['b']['tree']})", markup=False)
+    n, ok = d["common_seeds"], d["success"]
+    out.print(f"{n} common seed(s): success A {ok['a']}/{n}, B {ok['b']}/{n}", markup=False)
+    table = Table(title="trials failed at each node (failing node, common seeds or not)")
+    for column in ("node", "A", "B", "change"):
+        table.add_column(column, justify="left" if column == "node" else "right", no_wrap=True)
+    for node in d["nodes"]:
+        table.add_row(node["path"], str(node["a"]), str(node["b"]), f"{node['b'] - node['a']:+d}")
+    out.print(table)
+    out.print(f"{len(d['flipped'])} trial(s) flipped", markup=False)
+    for f in d["flipped"]:
+        a, b = f["a"], f["b"]
+        out.print(
+            f"  seed {f['seed']}: {_said(a)} -> {_said(b)} (trial {a['index']} / {b['index']})",
+            markup=False,
+        )
+
+
+def _said(t: dict) -> str:
+    """A trial's result, tree outcome and failing node in one phrase."""
+    where = f" at {t['failed_node']}" if t["failed_node"] and t["result"] != "success" else ""
+    return f"{t['result']} ({t['outcome']}{where})"

@@ -1,4 +1,5 @@
-"""`crux view RUN`: serve the trace viewer for a recorded run on loopback until Ctrl-C."""
+"""`crux view RUN [RUN_B]`: serve the viewer for a recorded run (its replay, or the campaign
+page of an evaluation) or the comparison of two evaluations, on loopback until Ctrl-C."""
 
 from __future__ import annotations
 
@@ -9,19 +10,29 @@ from typing import Annotated
 
 import typer
 
+from crux.viewer.campaign import NotARun, NotComparable, campaign, compare, is_run
 from crux.viewer.server import ViewerServer, resolve_trace
 
 
 def view(
     run: Annotated[Path, typer.Argument(help="run folder (runs/<id>/) or its trace.sqlite")],
+    other: Annotated[
+        Path | None, typer.Argument(help="a second evaluation run folder: compare the two")
+    ] = None,
     port: Annotated[int, typer.Option(min=0, max=65535, help="port; 0 picks a free one")] = 0,
 ) -> None:
-    """Serve the run's trace viewer on 127.0.0.1 and print its URL."""
-    trace = resolve_trace(run)
-    if not trace.is_file():
-        typer.echo(f"{run}: no trace.sqlite there", err=True)
+    """Serve the run's viewer on 127.0.0.1 and print its URL: the campaign of an evaluation,
+    the replay of a single run, or (two evaluations) their comparison."""
+    if other is not None:
+        try:
+            compare(campaign(run), campaign(other))
+        except (NotARun, NotComparable) as e:
+            typer.echo(str(e), err=True)
+            raise typer.Exit(2) from None
+    elif not (is_run(run) or resolve_trace(run).is_file()):
+        typer.echo(f"{run}: no trace.sqlite or evaluation results there", err=True)
         raise typer.Exit(2)
-    server = ViewerServer(trace, port=port)
+    server = ViewerServer(run, port=port, other=other)
     _stop_on_signals(server)
     typer.echo(server.url)
     try:

@@ -2,12 +2,17 @@
 
 Stdlib `ThreadingHTTPServer` bound to 127.0.0.1 only. Replay and live are the same server:
 the page polls `/api/trace?since=TICK` and the trace file is read afresh on each request
-(SQLite WAL lets it read while a run appends). Routes:
+(SQLite WAL lets it read while a run appends). It serves one run, or two to compare (`run`
+0 or 1 in the query picks one; 0 when absent). Routes:
 
-    /                       the page (static/index.html)
-    /static/NAME            its script and style (static/)
-    /api/trace?trial&since  crux.viewer.data.payload as JSON
-    /run/RELPATH            an image in the run folder (wrist frames), nothing outside it
+    /                       the comparison (two runs), the campaign (an evaluation run
+                            folder: static/campaign.html) or the replay (static/index.html)
+    /replay?run&trial&tick&node   the replay of one trial, opened at a tick and node
+    /static/NAME            the pages' scripts and style (static/)
+    /api/trace?run&trial&since  crux.viewer.data.payload as JSON
+    /api/campaign?run       crux.viewer.campaign.campaign as JSON (evaluation folders)
+    /api/compare            crux.viewer.campaign.compare of the two runs as JSON
+    /run/RELPATH?run        an image in the run folder (wrist frames), nothing outside it
 
 A request whose Host is not this server's (127.0.0.1 or localhost, with its port) is answered
 400: a page on another site that rebinds its DNS name to 127.0.0.1 would otherwise read the
@@ -23,6 +28,7 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
 from urllib.parse import parse_qs, urlparse, urlsplit
 
+from crux.viewer.campaign import NotComparable, campaign, compare, is_run
 from crux.viewer.data import payload
 
 STATIC = Path(__file__).with_name("static")
@@ -65,18 +71,28 @@ def resolve_trace(run: Path) -> Path:
 
 
 class ViewerServer(ThreadingHTTPServer):
-    """Serves one trace; `live` tells the page to keep polling for new ticks."""
+    """Serves one run (a trace file or a run folder), or two with `other` (the comparison);
+    `live` tells the page to keep polling for new ticks."""
 
     daemon_threads = True
     # server_close() must not wait on request threads: a browser's kept-alive connection
     # would hold the shutdown until the browser lets go
     block_on_close = False
 
-    def __init__(self, trace: Path, *, port: int = 0, live: bool = False) -> None:
-        self.trace = trace.resolve()
+    def __init__(
+        self, trace: Path, *, port: int = 0, live: bool = False, other: Path | None = None
+    ) -> None:
+        self.traces = [resolve_trace(p).resolve() for p in (trace, *([other] if other else []))]
+        self.trace = self.traces[0]
         self.run_dir = self.trace.parent
         self.live = live
         super().__init__(("127.0.0.1", port), _Handler)
+
+    def page(self) -> str:
+        """What `/` shows: the comparison, the campaign of an evaluation, or the replay."""
+        if len(self.traces) > 1:
+            return "compare.html"
+        return "campaign.html" if is_run(self.run_dir) else "index.html"
 
     @property
     def url(self) -> str:
@@ -110,30 +126,50 @@ class _Handler(BaseHTTPRequestHandler):
             self.send_error(HTTPStatus.BAD_REQUEST, "Host must be 127.0.0.1 or localhost:PORT")
             return
         url = urlparse(self.path)
+        args = parse_qs(url.query)
+        try:
+            run = int_arg(args, "run") or 0
+            if run not in range(len(self.server.traces)):
+                raise QueryError(f"run must be 0 to {len(self.server.traces) - 1}, got {run}")
+        except QueryError as e:  # the message goes in the body: the status line is not escaped
+            self.send_error(HTTPStatus.BAD_REQUEST, "bad query parameter", str(e))
+            return
+        trace = self.server.traces[run]
         if url.path == "/":
+            self._file(STATIC / self.server.page())
+        elif url.path == "/replay":
             self._file(STATIC / "index.html")
         elif url.path.startswith("/static/"):
             self._file(STATIC / url.path.removeprefix("/static/"), root=STATIC)
         elif url.path == "/api/trace":
-            self._json(url.query)
+            self._trace(trace, args)
+        elif url.path == "/api/campaign" and is_run(trace.parent):
+            self._json(campaign(trace.parent))
+        elif url.path == "/api/compare" and len(self.server.traces) > 1:
+            try:
+                self._json(compare(*(campaign(t.parent) for t in self.server.traces)))
+            except NotComparable as e:
+                self.send_error(HTTPStatus.CONFLICT, "runs not comparable", str(e))
         elif url.path.startswith("/run/"):
-            target = self.server.run_dir / url.path.removeprefix("/run/")
+            target = trace.parent / url.path.removeprefix("/run/")
             if target.suffix.lower() in IMAGE_SUFFIXES:
-                self._file(target, root=self.server.run_dir)
+                self._file(target, root=trace.parent)
             else:
                 self.send_error(HTTPStatus.NOT_FOUND)
         else:
             self.send_error(HTTPStatus.NOT_FOUND)
 
-    def _json(self, query: str) -> None:
-        args = parse_qs(query)
+    def _trace(self, trace: Path, args: dict[str, list[str]]) -> None:
         try:
             trial, since = int_arg(args, "trial"), int_arg(args, "since")
-        except QueryError as e:  # the message goes in the body: the status line is not escaped
+        except QueryError as e:
             self.send_error(HTTPStatus.BAD_REQUEST, "bad query parameter", str(e))
             return
-        data = payload(self.server.trace, trial, -1 if since is None else since)
+        data = payload(trace, trial, -1 if since is None else since)
         data["live"] = self.server.live
+        self._json(data)
+
+    def _json(self, data: dict) -> None:
         self._send(json.dumps(data, allow_nan=False, default=str).encode(), TYPES[".json"])
 
     def _file(self, path: Path, root: Path | None = None) -> None:

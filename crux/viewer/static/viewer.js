@@ -1,20 +1,18 @@
 // Crux trace viewer: polls /api/trace, draws the tree coloured by status at the selected tick.
 "use strict";
-const SVG = "http://www.w3.org/2000/svg";
 const FT = [["fx", "#d32f2f"], ["fy", "#388e3c"], ["fz", "#1976d2"],
             ["tx", "#f57c00"], ["ty", "#7b1fa2"], ["tz", "#0097a7"]];
-const BOX_W = 150, BOX_H = 34, GAP_X = 12, GAP_Y = 28;
+const FORCE_FLOOR = 2;  // N: the F/T scale spans at least +-this (not numerical noise at full height)
 const $ = (id) => document.getElementById(id);
-const state = { trial: null, since: -1, live: false, meta: {}, nodes: [], ticks: [], changes: {},
+// /replay?run=R&trial=T&tick=K&node=PATH (links from the campaign page) opens there
+const query = new URLSearchParams(location.search);
+const RUN = query.get("run") || "0";
+const opening = { tick: query.get("tick"), node: query.get("node") };
+const state = { trial: query.has("trial") ? Number(query.get("trial")) : null, since: -1, live: false, meta: {}, nodes: [], ticks: [], changes: {},
                 blackboard: [], frames: [], failures: [], selected: null, layoutKey: "",
                 follow: true };  // follow: keep the scrubber on the newest tick (live)
 
-function el(tag, attrs, parent) {
-  const e = document.createElementNS(SVG, tag);
-  for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, v);
-  if (parent) parent.appendChild(e);
-  return e;
-}
+const el = svgEl;  // tree.js
 
 function html(tag, text, parent, attrs = {}) {
   const e = document.createElement(tag);
@@ -26,7 +24,7 @@ function html(tag, text, parent, attrs = {}) {
 
 async function poll() {
   const trial = state.trial === null ? "" : `&trial=${state.trial}`;
-  const res = await fetch(`/api/trace?since=${state.since}${trial}`, { cache: "no-store" });
+  const res = await fetch(`/api/trace?run=${RUN}&since=${state.since}${trial}`, { cache: "no-store" });
   const data = await res.json();
   state.live = data.live;
   $("live").hidden = !data.live;
@@ -44,6 +42,12 @@ async function poll() {
   fillTrials(data.trials);
   $("title").textContent = `${data.meta.tree || "trace"}${data.meta.task ? " · " + data.meta.task : ""}`;
   slider.max = Math.max(0, state.ticks.length - 1);
+  if (opening.tick !== null) {  // the tick a link asked for, once
+    const at = state.ticks.findIndex((t) => t.tick >= Number(opening.tick));
+    Object.assign(state, { follow: false, selected: opening.node || state.selected });
+    slider.value = at < 0 ? slider.max : at;
+    opening.tick = null;
+  }
   if (state.follow) slider.value = slider.max;
   layout();
   drawMarks();
@@ -74,48 +78,7 @@ function layout() {
   const key = state.nodes.map((n) => n.path).join("|");
   if (key === state.layoutKey) return;
   state.layoutKey = key;
-  const kids = {}, pos = {};
-  for (const n of state.nodes) {
-    const cut = n.path.lastIndexOf("/");
-    if (cut > 0) (kids[n.path.slice(0, cut)] ??= []).push(n.path);
-  }
-  let next = 0;
-  const place = (path, depth) => {  // tidy enough: leaves in reading order, parents centred
-    const children = kids[path] || [];
-    children.forEach((c) => place(c, depth + 1));
-    const x = children.length ? (pos[children[0]].x + pos[children[children.length - 1]].x) / 2
-                              : next++ * (BOX_W + GAP_X);
-    pos[path] = { x, y: depth * (BOX_H + GAP_Y) };
-  };
-  const roots = state.nodes.filter((n) => n.path.indexOf("/") < 0);
-  roots.forEach((r) => place(r.path, 0));
-  const svg = $("tree");
-  svg.replaceChildren();
-  const width = next * (BOX_W + GAP_X), depth = Math.max(...state.nodes.map((n) => n.depth), 0);
-  const height = (depth + 1) * (BOX_H + GAP_Y) + 20;
-  const scale = Math.max(0.6, Math.min(1, $("graph").clientWidth / (width + 20)));  // fit if legible
-  svg.setAttribute("viewBox", `0 0 ${width + 20} ${height}`);
-  svg.setAttribute("width", (width + 20) * scale);
-  svg.setAttribute("height", height * scale);
-  const g = el("g", { transform: "translate(10,10)" }, svg);
-  for (const [parent, children] of Object.entries(kids)) {
-    const p = pos[parent];
-    for (const c of children) {
-      const q = pos[c];
-      el("path", { class: "edge", d: `M${p.x + BOX_W / 2},${p.y + BOX_H} C${p.x + BOX_W / 2},${q.y - GAP_Y / 2} ${q.x + BOX_W / 2},${p.y + BOX_H + GAP_Y / 2} ${q.x + BOX_W / 2},${q.y}` }, g);
-    }
-  }
-  for (const n of state.nodes) {
-    const p = pos[n.path];
-    const node = el("g", { class: "node INVALID", "data-path": n.path, transform: `translate(${p.x},${p.y})` }, g);
-    el("rect", { width: BOX_W, height: BOX_H }, node);
-    const name = el("text", { x: 6, y: 14 }, node);
-    name.textContent = n.path.slice(n.path.lastIndexOf("/") + 1);
-    const type = el("text", { x: 6, y: 28, fill: "#555" }, node);
-    type.textContent = n.type;
-    el("title", {}, node).textContent = n.path;
-    node.addEventListener("click", () => { state.selected = n.path; render(); });
-  }
+  drawTree($("tree"), state.nodes, null, (n) => { state.selected = n.path; render(); });
 }
 
 function drawMarks() {
@@ -134,12 +97,12 @@ function drawMarks() {
   }
 }
 
-function plot(svg, series) {  // series: [[name, colour, values]]; x is the tick index
+function plot(svg, series, floor = 0) {  // series: [[name, colour, values]]; x: tick index
   svg.replaceChildren();
   const w = svg.clientWidth || 400, h = svg.clientHeight || 150, n = state.ticks.length;
   const all = series.flatMap((s) => s[2]).filter((v) => v !== null && Number.isFinite(v));
   if (!all.length || n < 1) return false;
-  let lo = Math.min(...all, 0), hi = Math.max(...all, 0);
+  let lo = Math.min(...all, -floor), hi = Math.max(...all, floor);
   if (hi - lo < 1e-9) { hi += 1; lo -= 1; }
   const X = (i) => 30 + ((w - 40) * i) / Math.max(1, n - 1), Y = (v) => h - 12 - ((h - 20) * (v - lo)) / (hi - lo);
   el("line", { class: "axis", x1: 30, x2: w - 10, y1: Y(0), y2: Y(0) }, svg);
@@ -156,7 +119,7 @@ function plot(svg, series) {  // series: [[name, colour, values]]; x is the tick
 }
 
 function drawPlots() {
-  plot($("plot-ft"), FT.map(([k, c]) => [k, c, state.ticks.map((t) => t[k])]));
+  plot($("plot-ft"), FT.map(([k, c]) => [k, c, state.ticks.map((t) => t[k])]), FORCE_FLOOR);
   const hasQ = state.ticks.some((t) => t.q !== undefined && t.q !== null);
   $("q-caption").textContent = hasQ ? "Q value" : "Q value (none in this trace)";
   plot($("plot-q"), hasQ ? [["q", "#6a1b9a", state.ticks.map((t) => t.q ?? null)]] : []);
@@ -180,7 +143,7 @@ function showWrist(tick) {
   $("wrist").hidden = !frame;
   $("wrist-none").hidden = !!frame;
   if (frame && $("wrist").dataset.file !== frame.file) {
-    $("wrist").src = `/run/${frame.file}`;
+    $("wrist").src = `/run/${frame.file}?run=${RUN}`;
     $("wrist").dataset.file = frame.file;
     $("wrist").alt = `wrist frame at tick ${frame.tick}`;
   }
