@@ -18,7 +18,8 @@ with all problems, or returns a `CompiledTree` whose nodes map back to file and 
 Includes stay inside the project: the folder of the tree file given to `compile_tree`, with
 its subfolders, and for a variant's substitutions also the variant file's folder. A subtree
 `file` that is absolute or resolves (`..`, symlinks) outside it is refused at the include's
-own line, so no file elsewhere is read or quoted.
+own line, so no file elsewhere is read or quoted; so is one whose name does not end in
+`.yaml` / `.yml` (a tree file), so no other file of the project is read and quoted either.
 
 Params typed with a `behaviours.leaf.TaskName` marker (objects, cameras) are checked against
 the task spec when one is given. A param value that is exactly `${params.X}` is reported
@@ -47,11 +48,12 @@ from behaviours.registry import Registry, load_registry
 from crux.constructs import CONSTRUCTS, STRUCTURAL, SubtreeConfig, threshold
 from crux.problems import Problem, Problems, TreeInvalid, did_you_mean, echo
 from crux.references import UNRESOLVED, Scope, resolve
-from crux.variants import Rule, Variant, root_rules, unmatched
+from crux.variants import Rule, Variant, root_rules, unmatched, whole_tree
 from crux.yaml_source import STR, compose_file, items, kind, long_name, to_python
 from skills.task_spec import TaskSpec
 
 HEADER_KEYS = ("tree", "description", "params", "root")
+TREE_SUFFIXES = (".yaml", ".yml")  # an include names a tree file, never any other file
 # Node names become path segments (`main/retry/grasp`) and Graphviz ids: keep them plain.
 NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*\Z")
 PARAM_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")  # ASCII only: no look-alike letters
@@ -128,6 +130,7 @@ def compile_tree(
     )
     if variant is not None:
         unmatched(variant, compiler.paths, compiler.used, compiler.problems)
+        whole_tree(variant, compiler.paths, compiler.refused, compiler.problems)
     compiler.problems.raise_if_any()
     assert root is not None and name is not None  # no problems means a root was built
     label = variant.name if variant is not None else ""
@@ -170,7 +173,7 @@ class _Compiler:
         self.stack: list[tuple[Path, str]] = []  # files being compiled (resolved, shown)
         self.roots: list[Path] = []  # the project: folders an include may resolve into
         self.origins: list[dict[str, Origin]] = []  # per file on the stack: its params' origins
-        self.named: set[tuple[str, int, int, str]] = set()  # task-name problems reported
+        self.named: set[tuple[str, int, int, str]] = set()  # value problems reported (once)
         self.types = [*CONSTRUCTS, *registry.names()]
 
     # -- files -----------------------------------------------------------------------------
@@ -613,10 +616,21 @@ class _Compiler:
             self.problems.at(file, fnode.start_mark, "`file` must be a path (a string)", path)
             return None
         here = self.stack[-1][0]  # the file being compiled
-        real = (here.parent / fnode.value).resolve()
-        outside = self.outside(fnode.value, real)
+        written = here.parent / fnode.value
+        real = written if "\0" in fnode.value else written.resolve()  # NUL: no such path
+        outside = "" if real is written else self.outside(fnode.value, real)
         if outside:
             self.problems.at(file, fnode.start_mark, outside, path, "keep subtrees in the project")
+            return None
+        if real is written or {written.suffix, real.suffix} - set(TREE_SUFFIXES):
+            self.problems.at(
+                file,
+                fnode.start_mark,
+                f"subtree file {echo(fnode.value)} is not a tree file (a tree file's name "
+                f"ends in {' or '.join(TREE_SUFFIXES)})",
+                path,
+                "a subtree is another tree's YAML file; no other file is read",
+            )
             return None
         shown = os.path.normpath(os.path.join(os.path.dirname(file), fnode.value))
         chain = [s for r, s in self.stack]
@@ -779,8 +793,12 @@ class _Compiler:
             key = (at, mark.line, mark.column)
             merged.setdefault(key, (at, mark, [subject]))[2].append(text)
         for at, mark, (subject, *texts) in merged.values():
-            message = f"{subject}: " + "; or ".join(dict.fromkeys(texts))
-            self.problems.at(at, mark, message, path)
+            reason = "; or ".join(dict.fromkeys(texts))
+            seen = (at, mark.line, mark.column, reason)
+            if seen in self.named:  # one value passed to several leaves: one problem
+                continue
+            self.named.add(seen)
+            self.problems.at(at, mark, f"{subject}: {reason}", path)
 
     def origin(self, node: yaml.Node, file: str) -> tuple[str, yaml.Mark, str]:
         """(file, mark, note) of where a param value was written: for a value that is exactly

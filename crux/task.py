@@ -26,7 +26,7 @@ from pydantic import BaseModel, ValidationError
 
 from crux.meshes import mesh_problem
 from crux.problems import Problems, did_you_mean, echo
-from crux.variants import Variant, check_tightens, deep_merge, in_overlay
+from crux.variants import Variant, check_removals, check_tightens, deep_merge, in_overlay
 from crux.yaml_source import compose_file, to_python
 from sim.scene_configs import SCENE_CONFIGS
 from skills.task_spec import TaskSpec
@@ -313,6 +313,8 @@ def load_task(
             data["waypoints"] = to_python(wp_node, lambda s: s.value)
             roots["waypoints"] = (wp_node, wp_shown)
     before = len(problems)
+    if variant is not None:
+        check_removals(variant, own, problems)
     errors, scene_model = _scene_errors(data, node, shown, problems, variant)
     try:
         TaskSpec.model_validate(data)

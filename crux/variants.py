@@ -13,9 +13,10 @@ Patterns match node paths as BehaviorTree.CPP's substitution rules do: `*` is an
 characters within one path segment, `**` any number of whole segments (`main/insert/*`,
 `**/learned_insert`). The first matching rule wins; a rule that matches no node of the tree
 is an error, so a typo cannot silently leave the original skill in place. No pattern may match
-the tree's root (`*`, `**`, its name): a variant replaces nodes inside a tree, never the tree
-itself. A guard's condition stays a leaf: a rule that would put a composite, decorator or
-include there is an error. The overlay may tighten the task's `safety:` envelope, never loosen
+the tree's root (`*`, `**`, `*/**`, its name), and the rules together may not replace every
+child of the root (`*/*`): a variant replaces nodes inside a tree, never the tree itself.
+A guard's condition stays a leaf: a rule that would put a composite, decorator or include
+there is an error. The overlay may tighten the task's `safety:` envelope, never loosen
 it (`check_tightens`; docs/safety.md). File names in the
 overlay are relative to the variant file. Every problem is `file:line:col: message`.
 """
@@ -31,7 +32,7 @@ from typing import Any
 
 import yaml
 
-from crux.problems import Problems, did_you_mean
+from crux.problems import Problems, did_you_mean, echo
 from crux.yaml_source import STR, compose_file, items, kind, to_python
 from skills.safety import SafetyLimits, loosened
 
@@ -80,7 +81,9 @@ def _join(segments: list[str]) -> str:
     out = ""
     for i, segment in enumerate(segments):
         last = i == len(segments) - 1
-        if segment == "**":
+        if segment == "**" and last and i > 0:  # `a/**` is `a` and everything below it
+            out = out.removesuffix("/") + r"(?:/[^/]+)*"
+        elif segment == "**":
             out += r"(?:[^/]+(?:/[^/]+)*)?" if last else r"(?:[^/]+/)*"
         else:
             out += "[^/]*".join(re.escape(p) for p in segment.split("*"))
@@ -157,7 +160,7 @@ def _rules(node: yaml.Node, file: str, problems: Problems) -> list[Rule]:
             problems.at(
                 file,
                 knode.start_mark,
-                f"bad path pattern '{pattern}': segment '{bad[0]}'",
+                f"bad path pattern {echo(pattern)}: segment {echo(bad[0])}",
                 hint="segments are node names with * (within a segment) or ** (any segments)",
             )
             continue
@@ -230,12 +233,32 @@ def root_rules(variant: Variant, root: str, problems: Problems) -> frozenset[str
             problems.at(
                 variant.file,
                 rule.mark,
-                f"substitution '{rule.pattern}' matches the tree's root '{root}': a variant "
+                f"substitution '{rule.pattern}' matches the tree's root {echo(root)}: a variant "
                 "replaces nodes inside the tree, never the whole tree",
                 hint=f"name nodes under the root, e.g. '{root}/...' or '**/NODE'",
             )
             refused.add(rule.pattern)
     return frozenset(refused)
+
+
+def whole_tree(
+    variant: Variant, paths: list[str], refused: frozenset[str], problems: Problems
+) -> None:
+    """A problem when the rules replace every child of the root (`*/*`, or one rule per
+    child): what is left of the tree is its root's type, so that is another tree file."""
+    if not paths or not variant.rules:
+        return
+    children = [p for p in paths if p.count("/") == 1 and p.startswith(paths[0] + "/")]
+    rules = [variant.rule_for(p, refused) for p in children]
+    if children and all(rules):
+        first = next(r for r in variant.rules if r in rules)
+        problems.at(
+            variant.file,
+            first.mark,
+            f"the substitutions replace every child of the tree's root {echo(paths[0])}: a "
+            "variant replaces nodes inside the tree, never the whole tree",
+            hint="substitute the nodes that differ for this product, by name",
+        )
 
 
 def unmatched(variant: Variant, paths: list[str], used: set[str], problems: Problems) -> None:
@@ -256,6 +279,31 @@ def unmatched(variant: Variant, paths: list[str], used: set[str], problems: Prob
             f"substitution '{rule.pattern}' matches no node of this tree",
             hint=hint,
         )
+
+
+def check_removals(
+    variant: Variant, own: dict[str, Any], problems: Problems, at: tuple[str, ...] = ()
+) -> None:
+    """A variant changes the task's sections, never deletes one: `null` where the task file
+    has a mapping (`scene: ~` would leave a task with no cell that validates) is a problem
+    at the variant's null. Fields that take null (`seat_travel: null`) stay writable."""
+    overlay: Any = variant.overlay
+    for part in at:
+        overlay = overlay.get(part) if isinstance(overlay, dict) else None
+    for key, value in overlay.items() if isinstance(overlay, dict) else ():
+        mine = own.get(key)
+        if value is None and isinstance(mine, dict):
+            node = in_overlay(variant, (*at, key), False)
+            where = ".".join((*at, key))
+            problems.at(
+                variant.file,
+                node.start_mark if node is not None else None,
+                f"'{where}': null would delete the task's section: a variant may change "
+                "its values, not remove it",
+                hint="write the keys that differ for this product",
+            )
+        elif isinstance(value, dict) and isinstance(mine, dict):
+            check_removals(variant, mine, problems, (*at, key))
 
 
 def check_tightens(

@@ -10,7 +10,9 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
+
+from skills.user_model import UserModel
 
 Channel = Annotated[float, Field(ge=0.0, le=1.0)]
 RGBA = tuple[Channel, Channel, Channel, Channel]
@@ -22,10 +24,9 @@ DISTRACTOR_RGBA: tuple[RGBA, ...] = (
 )
 
 
-class SceneConfig(BaseModel):
-    """Randomisation region, fixture pose and clutter shared by all scenes (metres, radians)."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
+class SceneConfig(UserModel):
+    """Randomisation region, fixture pose and clutter shared by all scenes (metres, radians);
+    a `UserModel`, since a task's `scene.config` is user-written (no booleans as numbers)."""
 
     region_x: tuple[float, float] = (0.42, 0.52)
     region_y: tuple[float, float] = (-0.18, -0.08)

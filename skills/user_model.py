@@ -6,6 +6,10 @@ every field, nested in tuples, lists, dicts and unions:
 
 - A boolean is never a number. YAML 1.1 reads `yes`, `no`, `on`, `off`, `true`, `false` as
   booleans, and pydantic's lax mode would take True as 1 for an int or a float.
+- A number is never a string: pydantic's lax mode reads `"1e9"` or `!!str 60` as a number, so
+  a quoted value would pass where the user meant text, or typed a value by mistake.
+- A boolean is only `true` or `false` (YAML's booleans): lax mode would take `1`, `"yes"` or
+  `"off"` as one, so `fixture: 1` read as True.
 - Every float is finite (no `.nan`, `.inf`, `1e999`): a field that means "unbounded" says so
   with `Field(allow_inf_nan=True)`. Untyped values (`Any`, `object`) are checked too.
 
@@ -19,20 +23,39 @@ from __future__ import annotations
 import math
 from typing import Annotated, Any
 
+import numpy as np
 from pydantic import AfterValidator, BaseModel, ConfigDict, GetCoreSchemaHandler
 from pydantic_core import CoreSchema, PydanticCustomError, core_schema
 
 MIN_QUAT_NORM = 1e-6  # below this a quaternion is a typo (all zeros), not a rotation
 
 
-def _not_bool(value: Any) -> Any:
+def _number(value: Any) -> Any:
+    """A number as written: neither a boolean nor text (lax mode would convert both)."""
     if isinstance(value, bool):
         raise PydanticCustomError(
             "bool_not_number",
             "Input should be a number, not a boolean (YAML reads yes/no/on/off/true/false "
             "as booleans)",
         )
+    if isinstance(value, str):
+        try:
+            float(value)
+        except ValueError:
+            return value  # not numeric text: pydantic says it is not a number
+        raise PydanticCustomError(
+            "str_not_number", "Input should be a number, not a string: write it unquoted"
+        )
     return value
+
+
+def _boolean(value: Any) -> Any:
+    """Only `true` / `false` (and numpy's bool from code): not 1, 0 or the text "yes"."""
+    if isinstance(value, bool | np.bool_):
+        return value
+    raise PydanticCustomError(
+        "bool_type", "Input should be true or false (a YAML boolean), not a number or a string"
+    )
 
 
 def _finite_data(value: Any) -> Any:
@@ -49,13 +72,14 @@ def _finite_data(value: Any) -> Any:
     return value
 
 
-_GUARDS = {"int": _not_bool, "float": _not_bool, "any": _finite_data}
+_GUARDS = {"int": _number, "float": _number, "bool": _boolean, "any": _finite_data}
 _DATA_KEYS = ("default", "expected", "metadata", "serialization", "config", "cls", "ref")
 
 
 def _guard(schema: Any) -> Any:
-    """`schema` with every int/float schema refusing booleans and every `any` checked for
-    finite floats; idempotent (a nested model's schema may already be guarded)."""
+    """`schema` with every int/float schema refusing booleans and strings, every bool schema
+    taking booleans only and every `any` checked for finite floats; idempotent (a nested
+    model's schema may already be guarded)."""
     if isinstance(schema, list):
         return [_guard(s) for s in schema]
     if isinstance(schema, tuple):
@@ -79,7 +103,8 @@ def _guard(schema: Any) -> Any:
 
 class UserModel(BaseModel):
     """Base of models of user-written data: unknown keys are errors, values immutable,
-    booleans are not numbers, floats are finite (see the module docstring)."""
+    numbers are not booleans or strings, booleans are true/false, floats are finite (see
+    the module docstring)."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 

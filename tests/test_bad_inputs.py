@@ -160,6 +160,9 @@ def test_trees_naming_damaged_policies_fail_at_the_param() -> None:
         entry = EXPECTED["policy_trees"][name]
         assert_entry(shown, Path(shown_name).parent, name, entry)
         assert f"{shown_name}: ok" not in done.stdout
+    # the damaged policy passed to two leaves through the subtree: one problem, not two
+    via = str((folder / "damaged_via_param.yaml").relative_to(ROOT))
+    assert len([line for line in shown if line.startswith(f"{via}:")]) == 1
 
 
 def test_huge_file_and_bad_tree_for_run_exit_2_before_anything_runs(tmp_path: Path) -> None:

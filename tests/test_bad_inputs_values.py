@@ -133,7 +133,8 @@ def test_a_variants_substitution_may_include_from_its_own_folder(tmp_path: Path)
     _write(tmp_path / "variants" / "extra.yaml", "root: succeed\n")
     _write(tmp_path / "elsewhere" / "far.yaml", "root: succeed\n")
     rules = {"ok": "extra.yaml", "far": "../elsewhere/far.yaml"}
-    tree = "root:\n  sequence: {name: main, children: [{succeed: {name: leaf}}]}\n"
+    # two children: a variant replacing every child of the root would replace the tree
+    tree = "root:\n  sequence: {name: main, children: [{succeed: {name: leaf}}, succeed]}\n"
     top = _write(tmp_path / "trees" / "top.yaml", tree)
     for name, include in rules.items():
         text = f'substitute:\n  "main/leaf":\n    subtree: {{file: {include}}}\n'

@@ -111,7 +111,7 @@ def test_the_first_matching_rule_wins(tmp_path: Path) -> None:
         tmp_path,
         """
         substitute:
-          "pick_insert/*": succeed
+          "pick_insert/d*": succeed
           "**/detect": fail
         """,
     )

@@ -4,15 +4,16 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
+
+from skills.user_model import UserModel
 
 StateKey = Literal["ft", "ctrl_error", "ee_velocity", "prev_action"]
 
 
-class TrainConfig(BaseModel):
-    """Hyperparameters of the learner and of the Q-success check; saved in every sidecar."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
+class TrainConfig(UserModel):
+    """Hyperparameters of the learner and of the Q-success check; saved in every sidecar and
+    read back from it (a `UserModel`: a damaged sidecar's `true` is not a width)."""
 
     batch_size: int = Field(512, gt=0)
     critic_lr: float = Field(5e-4, gt=0.0)

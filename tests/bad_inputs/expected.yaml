@@ -83,6 +83,11 @@ trees:
   zero_width_name.yaml: {at: "3:19", message: "found the scalar 'release\\u200b'"}
   lookalike_param.yaml: {at: "3:13", message: "unknown param 'h\\u0435ight' for 'retreat'"}
   lookalike_param_name.yaml: {at: "3:3", message: "param name 'f\\u043erce' is not an identifier"}
+  # strings are not numbers (quoted or !!str); an include names a tree file (.yaml / .yml)
+  str_number_height.yaml: {at: "3:21", message: "param 'height': Input should be a number, not a string"}
+  tag_str_force.yaml: {at: "3:31", message: "param 'force': Input should be a number, not a string"}
+  include_not_yaml.yaml: {at: "3:19", message: "subtree file 'subtrees/pick.txt' is not a tree file"}
+  include_nul.yaml: {at: "3:19", message: "subtree file 'subtrees/pick\\x00.yaml' is not a tree file"}
 tasks:
   syntax_error.yaml: {at: "46:11", message: "YAML syntax error: did not find expected ',' or ']' (a flow sequence opened at 44:12)"}
   empty.yaml: {at: "1:1", message: "file is empty"}
@@ -144,6 +149,13 @@ tasks:
   tag_int_empty.yaml: {at: "40:14", message: "!!int '' is not an integer"}
   huge_key.yaml: {at: "45:5", message: "(16000 characters) is too long"}
   zero_width_key.yaml: {at: "46:3", message: "unknown key 'push_down.dura\\u200btion'"}
+  # booleans are true/false only; scene.config under the same number rules; no quoted numbers
+  bool_fixture_int.yaml: {at: "10:12", message: "'scene.fixture': Input should be true or false (a YAML boolean)"}
+  bool_fixture_str.yaml: {at: "10:12", message: "'scene.fixture': Input should be true or false"}
+  scene_bool_density.yaml: {at: "9:25", message: "'scene.config.peg_density': Input should be a number, not a boolean"}
+  scene_str_clearance.yaml: {at: "9:23", message: "'scene.config.clearance': Input should be a number, not a string"}
+  safety_str_max_force.yaml: {at: "49:14", message: "'safety.max_force': Input should be a number, not a string"}
+  safety_tag_str_watchdog.yaml: {at: "49:21", message: "'safety.watchdog_periods': Input should be a number, not a string"}
 variants:
   syntax_error.yaml: {at: "4:1", message: "YAML syntax error: did not find expected ',' or '}' (a flow mapping opened at 3:12)"}
   python_tag.yaml: {at: "2:7", message: "tag '!!python/object/apply:os.system' is not allowed"}
@@ -182,6 +194,15 @@ variants:
   include_dotdot_substitute.yaml: {at: "4:21", message: "is outside the project"}
   zero_width_pattern.yaml: {at: "3:3", message: "bad path pattern '**/pre\\u200bgrasp'"}
   huge_pattern.yaml: {at: "3:5", message: "(16003 characters) is too long"}
+  # booleans; scene.config; the whole tree by its children or `*/**`; deleting a section; echoed patterns
+  bool_fixture_overlay.yaml: {at: "3:20", message: "'scene.fixture': Input should be true or false"}
+  scene_bool_overlay.yaml: {at: "3:30", message: "'scene.config.peg_side': Input should be a number, not a boolean"}
+  substitute_root_children.yaml: {at: "3:3", message: "the substitutions replace every child of the tree's root 'mppe'"}
+  substitute_root_star_globstar.yaml: {at: "3:3", message: "substitution '*/**' matches the tree's root 'mppe'"}
+  delete_scene.yaml: {at: "3:10", message: "'scene': null would delete the task's section"}
+  delete_workspace.yaml: {at: "3:23", message: "'safety.workspace': null would delete the task's section"}
+  ansi_pattern.yaml: {at: "3:3", message: "bad path pattern '\\x1b[31m**/grasp'"}
+  bell_pattern.yaml: {at: "3:3", message: "bad path pattern '**/gr\\x07asp'"}
 # Trees naming damaged policies (tests/bad_inputs/policies/), checked from the repository root
 # (policy paths are relative to the working directory) with --task peg_in_hole.
 policy_trees:

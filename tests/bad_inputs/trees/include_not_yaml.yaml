@@ -1,0 +1,3 @@
+tree: include_not_yaml
+root:
+  subtree: {file: subtrees/pick.txt}

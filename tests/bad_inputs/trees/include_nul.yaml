@@ -1,0 +1,3 @@
+tree: include_nul
+root:
+  subtree: {file: "subtrees/pick\0.yaml"}

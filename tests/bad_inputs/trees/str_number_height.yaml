@@ -1,0 +1,3 @@
+tree: str_height
+root:
+  retreat: {height: "0.05"}

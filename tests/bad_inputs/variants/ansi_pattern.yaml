@@ -1,0 +1,3 @@
+variant: ansi_pattern
+substitute:
+  "\e[31m**/grasp": succeed

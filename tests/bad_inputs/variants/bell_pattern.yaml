@@ -1,0 +1,3 @@
+variant: bell_pattern
+substitute:
+  "**/gr\aasp": succeed

@@ -1,0 +1,3 @@
+variant: fixture_number
+task:
+  scene: {fixture: 1}

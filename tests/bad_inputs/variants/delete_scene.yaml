@@ -1,0 +1,3 @@
+variant: no_scene
+task:
+  scene: ~

@@ -1,0 +1,3 @@
+variant: no_workspace
+task:
+  safety: {workspace: null}

@@ -1,0 +1,3 @@
+variant: scene_bool
+task:
+  scene: {config: {peg_side: on}}

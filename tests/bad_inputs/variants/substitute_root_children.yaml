@@ -1,0 +1,3 @@
+variant: every_child
+substitute:
+  "*/*": succeed

@@ -1,0 +1,3 @@
+variant: star_globstar
+substitute:
+  "*/**": succeed
