@@ -215,9 +215,29 @@ def _check_files(
         )
     robot = data.get("robot")
     description = robot.get("description") if isinstance(robot, dict) else None
-    if isinstance(description, str) and not Path(description).is_file():
-        at = _entry(node, "robot") or node
-        problems.at(shown, at.start_mark, f"no robot description {description}")
+    if isinstance(description, str) and (why := _mjcf_problem(Path(description))):
+        at = _entry(node, "robot", "description") or _entry(node, "robot") or node
+        problems.at(shown, at.start_mark, f"robot description {echo(description)}: {why}",
+                    hint="name the arm's MJCF file (e.g. ../../sim/assets/fr3.xml)")  # fmt: skip
+
+
+MJCF_MAX_BYTES = 16 << 20  # the FR3's MJCF is ~20 kB; meshes live in their own files
+
+
+def _mjcf_problem(path: Path) -> str | None:
+    """Why `path` is not an MJCF file of the arm (cheap: suffix, size, root element), or
+    None. Its content is never echoed."""
+    if not path.is_file():
+        return "no such file"
+    if path.suffix.lower() != ".xml":
+        return "not an MJCF file (.xml)"
+    if path.stat().st_size > MJCF_MAX_BYTES:
+        return f"larger than {MJCF_MAX_BYTES >> 20} MiB"
+    with path.open("rb") as f:
+        head = f.read(64 << 10)  # past a long licence comment
+    if b"<mujoco" not in head:
+        return "not MJCF: no <mujoco> element at its start"
+    return None
 
 
 def _scene_errors(

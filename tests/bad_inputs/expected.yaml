@@ -106,7 +106,9 @@ tasks:
   negative_radius.yaml: {at: "18:50", message: "'objects.peg.search.radius': Input should be greater than 0"}
   unknown_pick_object.yaml: {at: "2:1", message: "demonstration.pick_object 'pegg' is not one of the objects"}
   missing_mesh.yaml: {at: "22:11", message: "object 'hole': no mesh file"}
-  missing_robot.yaml: {at: "5:3", message: "no robot description"}
+  missing_robot.yaml: {at: "5:16", message: "fr4.xml': no such file (name the arm's MJCF file"}
+  robot_not_mjcf.yaml: {at: "5:16", message: "robot description '/etc/passwd': not an MJCF file (.xml)"}
+  robot_xml_not_mjcf.yaml: {at: "5:16", message: "not MJCF: no <mujoco> element at its start"}
   safety_inf_stiffness.yaml: {at: "49:19", message: "'safety.max_stiffness.0': Input should be a finite number"}
   safety_nan_stiffness.yaml: {at: "49:27", message: "'safety.max_stiffness.1': Input should be a finite number"}
   safety_huge_workspace.yaml: {at: "49:21", message: "'safety.workspace.min.0': Input should be greater than or equal to -0.855"}
