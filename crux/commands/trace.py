@@ -75,7 +75,7 @@ def diff(
     out.print(f"B: {run_b} ({d['b']['tree']})", markup=False)
     n, ok = d["common_seeds"], d["success"]
     out.print(f"{n} common seed(s): success A {ok['a']}/{n}, B {ok['b']}/{n}", markup=False)
-    table = Table(title="trials failed at each node (failing node, common seeds or not)")
+    table = Table(title="trials failed at each node (all trials of each run)")
     for column in ("node", "A", "B", "change"):
         table.add_column(column, justify="left" if column == "node" else "right", no_wrap=True)
     for node in d["nodes"]:
