@@ -135,6 +135,8 @@ tasks:
   mesh_wrong_extension.yaml: {at: "23:11", message: "'empty.yaml' is not a mesh file"}
   mesh_garbage_ply.yaml: {at: "23:11", message: "'garbage.ply' is not a valid PLY mesh"}
   mesh_short_obj.yaml: {at: "17:11", message: "'two_vertices.obj' is not a valid OBJ mesh"}
+  mesh_nan_vertex.yaml: {at: "17:11", message: "'nan_vertex.stl' is not a valid STL mesh: a vertex coordinate that is not a finite number"}
+  mesh_dangling_face.yaml: {at: "17:11", message: "'dangling_face.obj' is not a valid OBJ mesh: a face names vertex 4, the file has 3"}
   several_problems.yaml: {at: "10:12", message: "unknown key 'scene.config.brick_mas'", also: ["10:42", "17:11", "23:11", "41:14", "47:3"]}
   # issue 20: booleans, non-finite floats, zero quaternions, bad core tags, long and invisible keys
   bool_true_max_steps.yaml: {at: "40:14", message: "'critical_segment.max_steps': Input should be a number, not a boolean"}
