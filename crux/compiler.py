@@ -56,6 +56,7 @@ HEADER_KEYS = ("tree", "description", "params", "root")
 TREE_SUFFIXES = (".yaml", ".yml")  # an include names a tree file, never any other file
 # Node names become path segments (`main/retry/grasp`) and Graphviz ids: keep them plain.
 NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*\Z")
+NAME_USE = {"name": "it is part of node paths", "tree": "it names the tree in traces and pages"}
 PARAM_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")  # ASCII only: no look-alike letters
 PARAM_KEYS = ("default", "description")
 PARAM_REF = re.compile(r"^\$\{\s*params\.([A-Za-z_][A-Za-z0-9_]*)\s*\}$")
@@ -272,6 +273,7 @@ class _Compiler:
                     self.problems.at(file, vnode.start_mark, f"`{key}` must be a non-empty string")
                 elif key == "tree":
                     name = vnode.value
+                    self.check_name(vnode, file, "", what="tree")
         spec: dict[str, tuple[yaml.Node, yaml.Node | None]] = {}
         if "params" in fields:
             spec = self.param_spec(fields["params"][1], file)
@@ -481,15 +483,16 @@ class _Compiler:
         )
         return None
 
-    def check_name(self, node: yaml.Node, file: str, path: str) -> None:
+    def check_name(self, node: yaml.Node, file: str, path: str, what: str = "name") -> None:
+        """A node's `name` (or the file's `tree:` name): short, and safe in paths and pages."""
         too_long = long_name(node.value) if isinstance(node, yaml.ScalarNode) else None
         if too_long is not None:
-            self.problems.at(file, node.start_mark, f"`name` {too_long}", path)
+            self.problems.at(file, node.start_mark, f"`{what}` {too_long}", path)
         elif not _valid_name(node):
             self.problems.at(
                 file,
                 node.start_mark,
-                "`name` must be letters, digits, '_', '-' or '.' (it is part of node paths); "
+                f"`{what}` must be letters, digits, '_', '-' or '.' ({NAME_USE[what]}); "
                 f"found {kind(node)}",
                 path,
             )

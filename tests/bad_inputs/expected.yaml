@@ -23,6 +23,8 @@ trees:
   unknown_top_key.yaml: {at: "2:1", message: "unknown top-level key 'roots' (did you mean 'root'?)"}
   unknown_node.yaml: {at: "5:9", message: "unknown node type 'relase'"}
   unknown_param.yaml: {at: "3:27", message: "unknown param 'hieght' for 'retreat'"}
+  tree_name_escape.yaml: {at: "2:7", message: "`tree` must be letters, digits, '_', '-' or '.' (it names the tree in traces and pages); found the scalar 'pick\\x1b[2Jinsert'"}
+  tree_name_path.yaml: {at: "2:7", message: "found the scalar 'my tree/v2'"}
   wrong_type_attempts.yaml: {at: "4:15", message: "param 'attempts': Input should be a valid integer"}
   wrong_type_height.yaml: {at: "3:21", message: "param 'height': Input should be a valid number"}
   huge_force.yaml: {at: "3:22", message: "param 'force': Input should be less than or equal to 70"}
