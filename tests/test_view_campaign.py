@@ -252,3 +252,32 @@ def test_comparison_page_links_into_both_replays(runs: dict[str, Path], serve, p
     page.locator("#flipped tbody tr").first.locator("a").first.click()  # A's, seed 1 = trial 1
     expect(page.locator("#trial")).to_have_value("1")
     expect(page.locator("#detail-path")).to_have_text("job/stop")
+
+
+def test_campaign_page_pages_a_long_table(runs: dict[str, Path], serve, page: Page) -> None:
+    """250 trials (run d's rows repeated): 100 rows at a time, a filter or sort back to the
+    first page."""
+    big = Path(str(runs["d"]) + "-250")
+    doc = json.loads((runs["d"] / "results.json").read_text())
+    rows = [dict(doc["rows"][i % 2], index=i, seed=i) for i in range(250)]
+    big.mkdir()
+    (big / "results.json").write_text(json.dumps({**doc, "trials": 250, "rows": rows}))
+    page.goto(serve(big).url)
+    body = page.locator("#trials tbody tr")
+    expect(page.locator("#shown")).to_have_text("250 of 250 trials")
+    expect(body).to_have_count(100)
+    expect(page.locator("#rows")).to_have_text("rows 1–100")
+    expect(page.locator("#prev")).to_be_disabled()
+    page.locator("#next").click()
+    page.locator("#next").click()
+    expect(page.locator("#rows")).to_have_text("rows 201–250")
+    expect(body).to_have_count(50)
+    expect(body.first.locator("td").first).to_have_text("200")
+    expect(page.locator("#next")).to_be_disabled()
+    page.locator('#trials th[data-key="seed"]').click()  # descending, from the first page
+    expect(body.first.locator("td").first).to_have_text("249")
+    expect(page.locator("#rows")).to_have_text("rows 1–100")
+    page.locator("#filter").fill("24")  # 24, 124, 224, 240-249
+    expect(page.locator("#shown")).to_have_text("13 of 250 trials")
+    expect(body).to_have_count(13)
+    expect(page.locator("#next")).to_be_hidden()

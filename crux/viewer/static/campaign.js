@@ -2,7 +2,8 @@
 // (/api/compare). Everything from the runs is set as text (node names and reasons are data).
 "use strict";
 const $ = (id) => document.getElementById(id);
-const page = { trials: [], sort: { key: "seed", dir: 1 } };
+const PAGE_ROWS = 100;  // rows drawn at once: 1000 rows took 0.6 s to sort and redraw
+const page = { trials: [], sort: { key: "seed", dir: 1 }, first: 0 };
 
 function html(tag, text, parent, attrs = {}) {
   const e = document.createElement(tag);
@@ -30,9 +31,10 @@ function drawTable() {
     .filter((t) => !text || [t.seed, t.outcome, t.failed_node, t.failure_reason]
       .some((v) => v !== null && String(v).toLowerCase().includes(text)))
     .sort((a, b) => dir * ((a[key] ?? "") < (b[key] ?? "") ? -1 : (a[key] ?? "") > (b[key] ?? "") ? 1 : 0));
+  page.first = Math.max(0, Math.min(page.first, (Math.ceil(shown.length / PAGE_ROWS) - 1) * PAGE_ROWS));
   const body = $("trials").tBodies[0];
   body.replaceChildren();
-  for (const t of shown) {
+  for (const t of shown.slice(page.first, page.first + PAGE_ROWS)) {
     const url = replayUrl(0, t);
     const tr = html("tr", null, body, { "data-index": t.index, class: url ? "link" : "" });
     html("td", t.seed, tr);
@@ -45,6 +47,11 @@ function drawTable() {
     if (url) tr.addEventListener("click", () => { location.href = url; });
   }
   $("shown").textContent = `${shown.length} of ${page.trials.length} trials`;
+  const last = Math.min(shown.length, page.first + PAGE_ROWS);
+  $("rows").textContent = shown.length > PAGE_ROWS ? `rows ${page.first + 1}–${last}` : "";
+  $("prev").hidden = $("next").hidden = shown.length <= PAGE_ROWS;
+  $("prev").disabled = page.first === 0;
+  $("next").disabled = last >= shown.length;
   for (const th of $("trials").tHead.rows[0].cells)
     th.dataset.sorted = th.dataset.key === key ? (dir > 0 ? "up" : "down") : "";
 }
@@ -84,11 +91,15 @@ async function campaignPage() {
   for (const th of $("trials").tHead.rows[0].cells) {
     th.addEventListener("click", () => {
       page.sort = { key: th.dataset.key, dir: page.sort.key === th.dataset.key ? -page.sort.dir : 1 };
+      page.first = 0;
       drawTable();
     });
   }
-  $("filter").addEventListener("input", drawTable);
-  $("result-filter").addEventListener("change", drawTable);
+  const refilter = () => { page.first = 0; drawTable(); };
+  $("filter").addEventListener("input", refilter);
+  $("result-filter").addEventListener("change", refilter);
+  $("prev").addEventListener("click", () => { page.first -= PAGE_ROWS; drawTable(); });
+  $("next").addEventListener("click", () => { page.first += PAGE_ROWS; drawTable(); });
   drawTable();
   const n = Math.max(1, data.trials.length);
   drawTree($("tree"), data.nodes, (node) => node.failures || node.failed_in
