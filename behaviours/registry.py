@@ -31,10 +31,12 @@ PROJECT_MODULES: tuple[str, ...] = (
 RESERVED: frozenset[str] = frozenset(
     {
         "sequence",
+        "sequence_with_memory",
         "reactive_sequence",
         "fallback",
         "reactive_fallback",
         "parallel",
+        "parallel_all",
         "reactive_parallel",
         "retry",
         "timeout",

@@ -577,8 +577,8 @@ class _Compiler:
             if not ok:  # not compiled: its own problems would only bury this one
                 kid_nodes, names = kid_nodes[1:], names[1:]
         kids = [self.node(k, file, scope, path, n) for k, n in zip(kid_nodes, names, strict=True)]
-        if config is not None and typ.endswith("parallel") and kid_nodes:
-            for key in ("success", "failure"):
+        if config is not None and "parallel" in typ and kid_nodes:
+            for key in [k for k in ("success", "failure") if k in type(config).model_fields]:
                 value = threshold(getattr(config, key), len(kid_nodes))
                 if not 1 <= value <= len(kid_nodes):
                     self.problems.at(

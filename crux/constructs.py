@@ -18,7 +18,8 @@ from pydantic import ConfigDict, Field, JsonValue
 from behaviours.collection import Record
 from behaviours.context import RunContext
 from behaviours.decorators import Guard, Subtree, Timeout
-from behaviours.parallel import Parallel
+from behaviours.parallel import Decide, Parallel, ParallelAll
+from behaviours.sequence import SequenceWithMemory
 from skills.user_model import UserModel
 
 Shape = Literal["children", "child", "guard", "subtree"]
@@ -44,6 +45,17 @@ Threshold = Literal["all", "one"] | int
 class ParallelConfig(ConstructConfig):
     success: Threshold = Field(default="all", description="children that must succeed")
     failure: Threshold = Field(default="one", description="children whose failure fails it")
+    decide: Decide = Field(
+        default="each_child",
+        description="each_child: check the thresholds after each child and stop there "
+        "(BT.CPP); after_all: tick every unfinished child, then check success first",
+    )
+
+
+class ParallelAllConfig(ConstructConfig):
+    failure: Threshold = Field(
+        default=1, description="failed children (of all, once all finished) that fail it"
+    )
 
 
 class RetryConfig(ConstructConfig):
@@ -85,11 +97,16 @@ def threshold(value: str | int, n: int) -> int:
 def _parallel(synchronise: bool) -> Builder:
     def build(name: str, cfg: ParallelConfig, kids: list[Behaviour], _ctx: RunContext) -> Behaviour:
         n = len(kids)
-        return Parallel(
-            name, kids, threshold(cfg.success, n), threshold(cfg.failure, n), synchronise
-        )
+        success, failure = threshold(cfg.success, n), threshold(cfg.failure, n)
+        return Parallel(name, kids, success, failure, synchronise, cfg.decide)
 
     return build
+
+
+def _parallel_all(
+    name: str, cfg: ParallelAllConfig, kids: list[Behaviour], _ctx: RunContext
+) -> Behaviour:
+    return ParallelAll(name, kids, threshold(cfg.failure, len(kids)))
 
 
 CONSTRUCTS: dict[str, Construct] = {
@@ -99,8 +116,17 @@ CONSTRUCTS: dict[str, Construct] = {
             "sequence",
             "children",
             NoConfig,
-            "Children in order until one fails; resumes at the RUNNING child (memory).",
+            "Children in order until one fails; resumes at the RUNNING child, restarts "
+            "from the first after a failure or halt (BT.CPP's Sequence).",
             lambda n, _c, k, _x: py_trees.composites.Sequence(n, memory=True, children=k),
+        ),
+        Construct(
+            "sequence_with_memory",
+            "children",
+            NoConfig,
+            "Children in order until one fails; after a failure or halt resumes at that "
+            "child (BT.CPP's SequenceWithMemory).",
+            lambda n, _c, k, _x: SequenceWithMemory(n, k),
         ),
         Construct(
             "reactive_sequence",
@@ -127,8 +153,17 @@ CONSTRUCTS: dict[str, Construct] = {
             "parallel",
             "children",
             ParallelConfig,
-            "All children every tick; finished children keep their result until it ends.",
+            "Unfinished children in order every tick; finishes at the child that meets a "
+            "threshold (BT.CPP's Parallel).",
             _parallel(synchronise=True),
+        ),
+        Construct(
+            "parallel_all",
+            "children",
+            ParallelAllConfig,
+            "Unfinished children every tick until all finished; fails if `failure` of them "
+            "failed (BT.CPP's ParallelAll).",
+            _parallel_all,
         ),
         Construct(
             "reactive_parallel",

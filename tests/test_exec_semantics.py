@@ -212,7 +212,7 @@ def test_parallel_fails_once_success_is_unreachable(tmp_path: Path) -> None:
     result = Runner(t, rate=10).run()
     assert result.outcome == Outcome.FAILURE
     assert result.ticks == 1
-    assert t.find("parallel/running").halts == 1
+    assert t.find("parallel/running").starts == 0  # decided at the first child, as BT.CPP
 
 
 def test_repeat_and_inverter(tmp_path: Path) -> None:

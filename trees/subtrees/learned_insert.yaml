@@ -18,6 +18,7 @@ root:
           name: insert_until_q
           success: one
           failure: one
+          decide: after_all  # a Q success in the tick the policy gives up still counts
           children:
             - learned_insert:
                 name: policy
