@@ -138,6 +138,7 @@ class Runner:
         self.ticks = 0
         self.failure: Failure | None = None
         self._interrupted = False
+        self.paused_s = 0.0  # wall time the tree spent paused (crux.debugger): not paced
         self.envelope = envelope_of(robot)
         self._boards: dict[str, py_trees.blackboard.Client] = {}
         self._stats = {  # keyed by node: identity hashing, cheaper than the uuid per tick
@@ -149,6 +150,10 @@ class Runner:
     def interrupt(self) -> None:
         """Ask the run to stop before the next tick (safe to call from a signal handler)."""
         self._interrupted = True
+
+    @property
+    def interrupted(self) -> bool:
+        return self._interrupted
 
     def clock(self) -> float:
         robot = self.context.robot
@@ -237,7 +242,8 @@ class Runner:
                 if stop is not None or status in (Status.SUCCESS, Status.FAILURE):
                     break
                 if self.realtime:
-                    time.sleep(max(0.0, start + self.ticks / self.rate - time.monotonic()))
+                    due = start + self.paused_s + self.ticks / self.rate
+                    time.sleep(max(0.0, due - time.monotonic()))
         finally:
             if status not in (Status.SUCCESS, Status.FAILURE):
                 halted = self.halt()  # also on exceptions: leave the robot holding still

@@ -250,6 +250,11 @@ class TraceWriter:
             (self.trial, tick, FRAME_CAMERA, name),
         )
 
+    def flush(self) -> None:
+        """Commit now (a paused run: readers see every tick so far)."""
+        self._db.commit()
+        self._committed = time.monotonic()
+
     def close(self) -> None:
         self._db.commit()
         self._db.close()

@@ -23,6 +23,7 @@ from crux.commands.loading import (
     load,
     require_rendering,
 )
+from crux.debugger import Debugger
 from crux.evaluation.campaign import new_run_dir
 from crux.runner import Outcome, Runner, RunResult
 from crux.task import make_sim_robot
@@ -49,6 +50,10 @@ def run(
     seed: Annotated[int, typer.Option(help="seed of the simulated scene (tasks with a scene)")] = 0,
     runs: Annotated[Path, typer.Option(help="trace into RUNS/<time>-<tree>/trace.sqlite")] = RUNS,
     live: Annotated[bool, typer.Option(help="serve the trace viewer while the tree runs")] = False,
+    breaks: Annotated[
+        list[str] | None,
+        typer.Option("--break", help="--live: pause before this node ticks (repeatable)"),
+    ] = None,
 ) -> None:
     """Run a tree (in the simulated cell when the task has a `scene`); progress on stdout,
     leaf logs on stderr, stats at the end."""
@@ -77,7 +82,18 @@ def run(
 
     runner = Runner(compiled, rate=rate, max_ticks=max_ticks, realtime=realtime)
     scene_seed = seed if compiled.context.robot is not None else None
+    if breaks and not live:
+        raise typer.BadParameter(
+            "breakpoints are set and stepped in the --live page", param_hint="--break"
+        )
+    try:
+        debugger = Debugger(runner, breaks or []) if live else None
+    except ValueError as e:
+        raise typer.BadParameter(str(e), param_hint="--break") from None
     tracer, viewer = _trace(out, runner, tree, task, scene_seed, runs, live)
+    if debugger is not None and viewer is not None:
+        debugger.on_pause = tracer.flush
+        viewer.debugger = debugger
 
     def on_tick(r: Runner) -> None:
         tracer.record(r)

@@ -13,10 +13,15 @@ the page polls `/api/trace?since=TICK` and the trace file is read afresh on each
     /api/campaign?run       crux.viewer.campaign.campaign as JSON (evaluation folders)
     /api/compare            crux.viewer.campaign.compare of the two runs as JSON
     /run/RELPATH?run        an image in the run folder (wrist frames), nothing outside it
+    /api/debug              GET: crux.debugger.Debugger.state (a live run with one); POST
+                            {"action": "step"|"continue"|"add"|"remove", "path"}: its command
 
 A request whose Host is not this server's (127.0.0.1 or localhost, with its port) is answered
 400: a page on another site that rebinds its DNS name to 127.0.0.1 would otherwise read the
-trace. Query parameters are checked (integers within SQLite's range), also 400.
+trace. Query parameters are checked (integers within SQLite's range), also 400. A POST must
+also be same-origin: `Content-Type: application/json` (which a cross-site form cannot send
+without a preflight, and OPTIONS is not served), and `Origin` / `Sec-Fetch-Site`, when sent,
+this server's; otherwise 403.
 """
 
 from __future__ import annotations
@@ -26,10 +31,14 @@ import threading
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
+from typing import TYPE_CHECKING
 from urllib.parse import parse_qs, urlparse, urlsplit
 
 from crux.viewer.campaign import NotComparable, campaign, compare, is_run
 from crux.viewer.data import payload
+
+if TYPE_CHECKING:  # crux view reads traces without the runner and compiler
+    from crux.debugger import Debugger
 
 STATIC = Path(__file__).with_name("static")
 TYPES = {
@@ -44,6 +53,7 @@ TYPES = {
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")
 HOST_NAMES = ("127.0.0.1", "localhost")
 SQLITE_INTS = range(-(2**63), 2**63)  # what a query parameter can bind to
+MAX_BODY = 4096  # bytes of a POST body
 
 
 class QueryError(ValueError):
@@ -72,7 +82,8 @@ def resolve_trace(run: Path) -> Path:
 
 class ViewerServer(ThreadingHTTPServer):
     """Serves one run (a trace file or a run folder), or two with `other` (the comparison);
-    `live` tells the page to keep polling for new ticks."""
+    `live` tells the page to keep polling for new ticks; `debugger` (a live run's) answers
+    /api/debug."""
 
     daemon_threads = True
     # server_close() must not wait on request threads: a browser's kept-alive connection
@@ -86,6 +97,7 @@ class ViewerServer(ThreadingHTTPServer):
         self.trace = self.traces[0]
         self.run_dir = self.trace.parent
         self.live = live
+        self.debugger: Debugger | None = None
         super().__init__(("127.0.0.1", port), _Handler)
 
     def page(self) -> str:
@@ -121,6 +133,35 @@ class _Handler(BaseHTTPRequestHandler):
             return False
         return host.hostname in HOST_NAMES and port == self.server.server_address[1]
 
+    def do_POST(self) -> None:  # noqa: N802 (stdlib name)
+        if not self._host_is_ours():
+            self.send_error(HTTPStatus.BAD_REQUEST, "Host must be 127.0.0.1 or localhost:PORT")
+            return
+        port = self.server.server_address[1]
+        origins = {f"http://{name}:{port}" for name in HOST_NAMES}
+        origin, site = self.headers.get("Origin"), self.headers.get("Sec-Fetch-Site")
+        json_body = self.headers.get_content_type() == "application/json"
+        if not json_body or origin not in (None, *origins) or site not in (None, "same-origin"):
+            self.send_error(HTTPStatus.FORBIDDEN, "same-origin JSON requests only")
+            return
+        debugger = self.server.debugger
+        if urlparse(self.path).path != "/api/debug" or debugger is None:
+            self.send_error(HTTPStatus.NOT_FOUND)
+            return
+        try:
+            size = int(self.headers.get("Content-Length", "0"))
+            if not 0 < size <= MAX_BODY:
+                raise ValueError(f"a body of 1 to {MAX_BODY} bytes, got {size}")
+            body = json.loads(self.rfile.read(size))
+            if not isinstance(body, dict):
+                raise ValueError("the body must be a JSON object")
+            path = body.get("path")
+            self._json(
+                debugger.command(str(body.get("action")), path if isinstance(path, str) else None)
+            )
+        except ValueError as e:  # JSONDecodeError is one
+            self.send_error(HTTPStatus.BAD_REQUEST, "bad debug command", str(e))
+
     def do_GET(self) -> None:  # noqa: N802 (stdlib name)
         if not self._host_is_ours():
             self.send_error(HTTPStatus.BAD_REQUEST, "Host must be 127.0.0.1 or localhost:PORT")
@@ -150,6 +191,8 @@ class _Handler(BaseHTTPRequestHandler):
                 self._json(compare(*(campaign(t.parent) for t in self.server.traces)))
             except NotComparable as e:
                 self.send_error(HTTPStatus.CONFLICT, "runs not comparable", str(e))
+        elif url.path == "/api/debug" and self.server.debugger is not None:
+            self._json(self.server.debugger.state())
         elif url.path.startswith("/run/"):
             target = trace.parent / url.path.removeprefix("/run/")
             if target.suffix.lower() in IMAGE_SUFFIXES:

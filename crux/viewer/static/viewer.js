@@ -10,7 +10,7 @@ const RUN = query.get("run") || "0";
 const opening = { tick: query.get("tick"), node: query.get("node") };
 const state = { trial: query.has("trial") ? Number(query.get("trial")) : null, since: -1, live: false, meta: {}, nodes: [], ticks: [], changes: {},
                 blackboard: [], frames: [], failures: [], selected: null, layoutKey: "",
-                follow: true };  // follow: keep the scrubber on the newest tick (live)
+                follow: true, debug: null };  // debug: /api/debug of a live run with breakpoints  // follow: keep the scrubber on the newest tick (live)
 
 const el = svgEl;  // tree.js
 
@@ -49,10 +49,31 @@ async function poll() {
     opening.tick = null;
   }
   if (state.follow) slider.value = slider.max;
+  if (data.live) await pollDebug();
   layout();
   drawMarks();
   drawPlots();
   render();
+}
+
+async function pollDebug() {
+  const res = await fetch("/api/debug", { cache: "no-store" });
+  if (res.ok) state.debug = await res.json();
+}
+
+// step, continue, add or remove (a breakpoint at path): the run's debugger answers its state
+async function debug(action, path) {
+  const res = await fetch("/api/debug", { method: "POST", headers: { "Content-Type": "application/json" },
+                                         body: JSON.stringify({ action, path }) });
+  if (res.ok) { state.debug = await res.json(); render(); }
+}
+
+function showDebug() {
+  const d = state.debug;
+  $("debug").hidden = !d;
+  if (!d) return;
+  $("paused").textContent = d.paused_at === null ? "running" : `paused before ${d.paused_at} in tick ${d.tick}`;
+  $("step").disabled = $("continue").disabled = d.paused_at === null;
 }
 
 function fillTrials(trials) {
@@ -156,9 +177,12 @@ function render() {
     : "no ticks yet";
   for (const g of document.querySelectorAll("#tree .node")) {
     const s = statusAt(g.dataset.path, tick).new;
-    g.setAttribute("class", `node ${s}${g.dataset.path === state.selected ? " selected" : ""}`);
+    const mark = state.debug && state.debug.breakpoints.includes(g.dataset.path) ? " breakpoint" : "";
+    const here = state.debug && state.debug.paused_at === g.dataset.path ? " paused-here" : "";
+    g.setAttribute("class", `node ${s}${g.dataset.path === state.selected ? " selected" : ""}${mark}${here}`);
     g.dataset.status = s;
   }
+  showDebug();
   moveCursors();
   showWrist(tick);
   details(tick);
@@ -170,6 +194,11 @@ function details(tick) {
   if (!node) return;
   box.replaceChildren();
   html("h3", node.path, box, { id: "detail-path" });
+  if (state.debug) {
+    const set = state.debug.breakpoints.includes(node.path);
+    html("button", set ? "remove breakpoint" : "add breakpoint", box, { id: "toggle-break", type: "button" })
+      .addEventListener("click", () => debug(set ? "remove" : "add", node.path));
+  }
   const now = statusAt(node.path, tick);
   const table = html("table", null, box);
   const row = (k, v, id) => { const tr = html("tr", null, table); html("th", k, tr); return html("td", v, tr, id ? { id } : {}); };
@@ -203,6 +232,8 @@ $("trial").addEventListener("change", (e) => {
   Object.assign(state, { trial: Number(e.target.value), since: -1, follow: true, ticks: [], changes: {}, blackboard: [], frames: [], layoutKey: "" });
   poll();
 });
+$("step").addEventListener("click", () => debug("step"));
+$("continue").addEventListener("click", () => debug("continue"));
 window.addEventListener("resize", () => { drawPlots(); moveCursors(); });
 
 async function loop() {
