@@ -448,3 +448,88 @@ def test_reactive_sequence_condition_turns_false(tmp_path: Path, registry: Regis
     assert runner.tick() == Status.FAILURE
     assert running(t, "root/action_1").halts == 1
     assert scripted(t, "root/conditions/c2").ticks == 1
+
+
+def test_fallback_does_not_recheck_a_failed_condition(tmp_path: Path, registry: Registry) -> None:
+    """gtest_fallback.cpp: SimpleFallbackTest.ConditionChangeWhileRunning."""
+    t, runner = build(
+        tmp_path,
+        registry,
+        """
+        root:
+          fallback:
+            - scripted: {name: condition, results: [failure]}
+            - running: {name: action, ticks: 3}
+        """,
+    )
+    assert runner.tick() == Status.RUNNING
+    scripted(t, "fallback/condition").results = ["success"]
+    assert runner.tick() == Status.RUNNING
+    assert scripted(t, "fallback/condition").ticks == 1
+
+
+def test_reactive_fallback_condition_2_to_true(tmp_path: Path, registry: Registry) -> None:
+    """gtest_fallback.cpp: ReactiveFallbackTest.Condition2ToTrue: both conditions are
+    re-ticked, the second succeeds, the RUNNING action is halted."""
+    t, runner = build(
+        tmp_path,
+        registry,
+        """
+        root:
+          reactive_fallback:
+            - scripted: {name: condition_1, results: [failure]}
+            - scripted: {name: condition_2, results: [failure]}
+            - running: {name: action_1, ticks: 5}
+        """,
+    )
+    assert runner.tick() == Status.RUNNING
+    scripted(t, "reactive_fallback/condition_2").results = ["success"]
+    assert runner.tick() == Status.SUCCESS
+    assert running(t, "reactive_fallback/action_1").halts == 1
+    assert scripted(t, "reactive_fallback/condition_1").ticks == 2
+
+
+def test_complex_fallback_action_1_failed(tmp_path: Path, registry: Registry) -> None:
+    """gtest_fallback.cpp: ComplexFallbackWithMemoryTest.Action1Failed: after action_1
+    fails, action_2 runs and the failed conditions are not ticked again. One difference, in
+    introspection only: py_trees' resuming fallback shows the children it passed as INVALID
+    where BT.CPP keeps FAILURE (fallback_conditions, action_1) until the fallback ends."""
+    t, runner = build(
+        tmp_path,
+        registry,
+        """
+        root:
+          fallback:
+            name: root
+            children:
+              - fallback:
+                  name: conditions
+                  children:
+                    - scripted: {name: c1, results: [failure]}
+                    - scripted: {name: c2, results: [failure]}
+              - fallback:
+                  name: actions
+                  children:
+                    - running: {name: a1, ticks: 2, then: failure}
+                    - running: {name: a2, ticks: 5}
+        """,
+    )
+    assert [runner.tick() for _ in range(3)] == [Status.RUNNING] * 3
+    assert t.find("root/conditions").status == Status.INVALID  # BT.CPP: FAILURE
+    assert running(t, "root/actions/a1").starts == 1
+    assert t.find("root/actions/a2").status == Status.RUNNING
+    assert scripted(t, "root/conditions/c1").ticks == 1
+    assert scripted(t, "root/conditions/c2").ticks == 1
+
+
+def test_retry_spends_one_tick_per_attempt(tmp_path: Path, registry: Registry) -> None:
+    """retry_node.cpp: RetryNode::tick re-ticks a child that failed at once within the same
+    tick, so BT.CPP finishes three immediate failures in one tick. Crux's deliberate
+    difference (docs/trees.md): one tick per attempt; the attempts agree."""
+    t, runner = build(
+        tmp_path,
+        registry,
+        "root: {retry: {attempts: 3, child: {scripted: {name: bad, results: [failure]}}}}",
+    )
+    assert ticks_until_done(runner) == (Status.FAILURE, 3)
+    assert scripted(t, "retry/bad").ticks == 3

@@ -133,6 +133,27 @@ def test_wrong_child_counts(tmp_path: Path) -> None:
     assert len(found) == 6
 
 
+def test_bt_cpp_constructs_check_children_and_config(tmp_path: Path) -> None:
+    """sequence_with_memory, parallel_all and parallel's `decide` are validated like the rest."""
+    text = textwrap.dedent(
+        """\
+        root:
+          sequence_with_memory:
+            - sequence_with_memory: {children: []}
+            - parallel_all: {failure: 3, children: [succeed, fail]}
+            - parallel_all: {success: 1, children: [succeed]}
+            - parallel: {decide: later, children: [succeed]}
+        """
+    )
+    found = problems(tmp_path, text)
+    messages = {(p.line, p.col): p.message for p in found}
+    assert messages[at(text, "[]")] == "'sequence_with_memory' needs at least one child"
+    assert messages[at(text, "3")] == "`failure` threshold 3 is outside 1..2 (the children)"
+    assert messages[at(text, "success")].startswith("unknown param 'success' for 'parallel_all'")
+    assert messages[at(text, "later")].startswith("param 'decide': Input should be 'each_child'")
+    assert len(found) == 4
+
+
 def test_guard_condition_must_be_a_leaf(tmp_path: Path) -> None:
     text = "root:\n  guard:\n    condition: {sequence: [succeed]}\n    child: succeed\n"
     p = only(problems(tmp_path, text))
