@@ -28,6 +28,10 @@ from pydantic import AfterValidator, BaseModel, ConfigDict, GetCoreSchemaHandler
 from pydantic_core import CoreSchema, PydanticCustomError, core_schema
 
 MIN_QUAT_NORM = 1e-6  # below this a quaternion is a typo (all zeros), not a rotation
+# a quaternion whose norm is this close to 1 is a unit one written to a few decimals (the
+# demonstrations' waypoints: 6); renormalising it would move every target by ~1e-7 and, through
+# contact, change the forces and errors of a replayed trial
+UNIT_TOLERANCE = 1e-5
 
 
 def _number(value: Any) -> Any:
@@ -122,9 +126,12 @@ def _direction(q: tuple[float, float, float, float]) -> tuple[float, float, floa
             f"quaternion {list(q)} has no direction (norm {norm:.3g}): write a unit "
             "quaternion (w, x, y, z), e.g. [1, 0, 0, 0] for no rotation"
         )
+    if abs(norm - 1.0) <= UNIT_TOLERANCE:
+        return q  # unit as written (to 6 decimals): kept bit for bit, so trials replay the same
     w, x, y, z = (c / norm for c in q)
     return (w, x, y, z)
 
 
 Quaternion = Annotated[tuple[float, float, float, float], AfterValidator(_direction)]
-"""A rotation (w, x, y, z) as a user writes it: finite, not all zeros, returned normalised."""
+"""A rotation (w, x, y, z) as a user writes it: finite, not all zeros, returned normalised
+(left as written when it is a unit quaternion to within rounding)."""

@@ -92,6 +92,8 @@ def test_lax_numbers_stay_and_unbounded_is_opt_in() -> None:
 
 def test_quaternions_are_normalised_or_refused() -> None:
     assert Waypoint(frame="base", p=(0, 0, 0), q=(2, 0, 0, 0)).q == (1.0, 0.0, 0.0, 0.0)
+    written = (0.000617, 1.0, -6.5e-05, -0.000223)  # a demonstration's waypoint, 6 decimals
+    assert Waypoint(frame="base", p=(0, 0, 0), q=written).q == written  # kept bit for bit
     with pytest.raises(ValidationError, match="has no direction"):
         Waypoint(frame="base", p=(0, 0, 0), q=(0, 0, 0, 1e-9))
 
