@@ -18,15 +18,13 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from playwright.sync_api import Browser, Page, expect, sync_playwright
+from playwright.sync_api import Page, expect
 
 from crux.trace import read_table
 from crux.viewer.server import ViewerServer
 
 ROOT = Path(__file__).resolve().parents[1]
 CRUX = str(Path(sys.executable).with_name("crux"))
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run"]
 REASON = "gripper <b>empty</b>"  # markup in a reason: the page must show it as text
 TREE_A = f"""\
 tree: job_a
@@ -74,22 +72,6 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
         assert done.returncode == 0, done.stderr
         made[name] = out
     return made
-
-
-@pytest.fixture(scope="module")
-def browser() -> Iterator[Browser]:
-    with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True)
-        yield b
-        b.close()
-
-
-@pytest.fixture()
-def page(browser: Browser) -> Iterator[Page]:
-    context = browser.new_context(viewport={"width": 1500, "height": 900})
-    pg = context.new_page()
-    yield pg
-    context.close()
 
 
 @pytest.fixture()

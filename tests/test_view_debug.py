@@ -10,14 +10,11 @@ import subprocess
 import sys
 import urllib.error
 import urllib.request
-from collections.abc import Iterator
 from pathlib import Path
 
-import pytest
-from playwright.sync_api import Page, expect, sync_playwright
+from playwright.sync_api import Page, expect
 
 CRUX = str(Path(sys.executable).with_name("crux"))
-CHROMIUM = "/usr/bin/chromium"
 TREE = """\
 tree: debug_job
 root:
@@ -32,16 +29,6 @@ root:
             - running: {name: push_down, ticks: 35}
 """
 LAST_TICK = 15 + 10 + 35
-
-
-@pytest.fixture()
-def page() -> Iterator[Page]:
-    with sync_playwright() as p:
-        browser = p.chromium.launch(
-            executable_path=CHROMIUM, args=["--no-sandbox", "--disable-gpu"], headless=True
-        )
-        yield browser.new_page(viewport={"width": 1500, "height": 900})
-        browser.close()
 
 
 def post(url: str, body: bytes, headers: dict[str, str]) -> int:

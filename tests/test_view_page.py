@@ -10,28 +10,16 @@ import os
 import re
 import subprocess
 import sys
-from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from playwright.sync_api import Browser, Page, expect, sync_playwright
+from playwright.sync_api import Page, expect
 
 from crux.trace import read_table
 from crux.viewer.server import ViewerServer
 
 ROOT = Path(__file__).resolve().parents[1]
 CRUX = [str(Path(sys.executable).with_name("crux"))]  # the installed entry point
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
 DEMO_FAILING = "pick_insert/insert/seat_and_confirm/seat/learned_insert/insert_policy"
 LIVE_TREE = """\
 tree: live_job
@@ -47,22 +35,6 @@ root:
             - running: {name: push_down, ticks: 35}
 """
 LAST_TICK = 15 + 10 + 35  # push_down's 35 RUNNING ticks start in the tick insert_policy fails
-
-
-@pytest.fixture(scope="module")
-def browser() -> Iterator[Browser]:
-    with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True)
-        yield b
-        b.close()
-
-
-@pytest.fixture()
-def page(browser: Browser) -> Iterator[Page]:
-    context = browser.new_context(viewport={"width": 1500, "height": 900})
-    pg = context.new_page()
-    yield pg
-    context.close()
 
 
 def crux_env() -> dict[str, str]:
