@@ -185,7 +185,7 @@ def _check_files(
     problems: Problems,
     variant: Variant | None,
 ) -> None:
-    """Meshes exist, lie inside the task's `folder` and are meshes; the robot file exists.
+    """Meshes exist, lie inside the task's `folder` and are meshes; the robot file is MJCF.
     Runs on the raw mapping, so it reports even when the spec has other problems."""
     objects = data.get("objects")
     for name, obj in objects.items() if isinstance(objects, dict) else ():

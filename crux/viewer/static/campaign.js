@@ -5,14 +5,6 @@ const $ = (id) => document.getElementById(id);
 const PAGE_ROWS = 100;  // rows drawn at once: 1000 rows took 0.6 s to sort and redraw
 const page = { trials: [], sort: { key: "seed", dir: 1 }, first: 0 };
 
-function html(tag, text, parent, attrs = {}) {
-  const e = document.createElement(tag);
-  if (text !== undefined && text !== null) e.textContent = String(text);
-  for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, v);
-  if (parent) parent.appendChild(e);
-  return e;
-}
-
 // the replay of one trial at its failure; null when the run has no trace of it
 function replayUrl(run, t) {
   if (t.replay_tick === null) return null;

@@ -1,9 +1,19 @@
-// Crux viewer: the tree drawn as an indented outline, one row per node in reading order.
-// Rows keep text at full size whatever the tree's size (a wide top-down layout shrank it to
-// unreadable or pushed the root off-screen), and the drawing fits the pane's width on load.
+// Crux viewer: the element helpers every page uses, and the tree drawn as an indented outline,
+// one row per node in reading order. Rows keep text at full size whatever the tree's size (a
+// wide top-down layout shrank it or pushed the root off-screen); the drawing fits the pane on load.
 "use strict";
 const SVG_NS = "http://www.w3.org/2000/svg";
 const ROW_H = 30, INDENT = 22, BOX_H = 24, BOX_W = 300;
+
+// an HTML element whose content is `text` set as text, never as markup (names and reasons
+// in a trace are user data)
+function html(tag, text, parent, attrs = {}) {
+  const e = document.createElement(tag);
+  if (text !== undefined && text !== null) e.textContent = String(text);
+  for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, v);
+  if (parent) parent.appendChild(e);
+  return e;
+}
 
 function svgEl(tag, attrs, parent) {
   const e = document.createElementNS(SVG_NS, tag);

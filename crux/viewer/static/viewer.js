@@ -14,14 +14,6 @@ const state = { trial: query.has("trial") ? Number(query.get("trial")) : null, s
 
 const el = svgEl;  // tree.js
 
-function html(tag, text, parent, attrs = {}) {
-  const e = document.createElement(tag);
-  if (text !== undefined && text !== null) e.textContent = String(text);
-  for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, v);
-  if (parent) parent.appendChild(e);
-  return e;
-}
-
 async function poll() {
   const trial = state.trial === null ? "" : `&trial=${state.trial}`;
   const res = await fetch(`/api/trace?run=${RUN}&since=${state.since}${trial}`, { cache: "no-store" });
