@@ -4,11 +4,11 @@ Two steps, because a sampling profiler sees C calls (mj_step, rendering, torch) 
 tracing one distorts: `run` is the workload, sampled by py-spy (installed by hand, not a
 project dependency); `breakdown` sorts py-spy's raw stacks into the issue's categories.
 
-    py-spy record -r 250 -f raw -o /tmp/lego.txt -- \
+    py-spy record -r 250 -f raw -o lego.txt -- \
         .venv/bin/python bench/profile_eval.py run eval trees/lego_stack.yaml lego_stack
-    py-spy record -r 250 -f raw -o /tmp/collect.txt -- \
+    py-spy record -r 250 -f raw -o collect.txt -- \
         .venv/bin/python bench/profile_eval.py run collect trees/lego_stack_collect.yaml lego_stack
-    .venv/bin/python bench/profile_eval.py breakdown /tmp/lego.txt
+    .venv/bin/python bench/profile_eval.py breakdown lego.txt
 
 `run` does one warm-up trial (or episode) first, as a worker has done by its second trial
 (imports, first GL context, first mesh model), then the measured one (seed 0, the 6 mm
