@@ -3,8 +3,10 @@
 Every trial runs under the task's safety envelope (`safety:`); faults are injected as the
 task's `faults:` section says, or as `--faults SPEC.yaml` says instead (docs/safety.md).
 
-Exit codes: 0 all trials ran (whatever their outcome) and the success rate is at least
-`--fail-under`; 1 a trial raised an error or the rate is below `--fail-under`; 2 the tree,
+Exit codes: 0 all trials ran (whatever their outcome), the success rate is at least
+`--fail-under` and the silent-failure rate (tree SUCCESS that ground truth denies) at most
+`--max-silent`; 1 a trial raised an error, the rate is below `--fail-under` or the silent rate
+above `--max-silent` (the whole run folder is written first); 2 the tree,
 task or an option is invalid, `--resume` finds trials of other settings, or nothing can render
 here (no display, no EGL; nothing ran). Without a display it renders with EGL by itself.
 """
@@ -89,6 +91,13 @@ def eval_command(
     fail_under: Annotated[
         float, typer.Option(min=0.0, max=100.0, help="exit 1 below this success %")
     ] = 0.0,
+    max_silent: Annotated[
+        float | None,
+        typer.Option(
+            help="exit 1 when the silent-failure rate (tree SUCCESS, ground truth denies; a "
+            "fraction 0..1) exceeds this",
+        ),
+    ] = None,
 ) -> None:
     """Evaluate TREE on TASK: per trial success, partial success, peak force, cycle time and
     the node that failed; writes report.md, results.json and plots to the run folder."""
@@ -102,6 +111,11 @@ def eval_command(
         raise typer.BadParameter("gaussian or uniform", param_hint="--noise-dist")
     if noise_axes not in ("all", "planar"):
         raise typer.BadParameter("all or planar", param_hint="--noise-axes")
+    if max_silent is not None and not 0.0 <= max_silent <= 1.0:  # NaN too
+        raise typer.BadParameter(
+            f"{max_silent:g} is not a fraction 0..1 (0.01 allows 1 % of trials)",
+            param_hint="--max-silent",
+        )
     noise_model = parse_noise(noise, noise_dist, noise_axes)
     params = parse_params(param)
     overrides: dict[str, Any] = (
@@ -179,5 +193,13 @@ def eval_command(
         f"{s['errors']} error(s) -> {run_dir}/report.md"
     )
     rate = 100.0 * (s["success_rate"] or 0.0)
-    if s["errors"] or rate < fail_under:
+    silent = s["silent_failure_rate"] or 0.0
+    too_silent = max_silent is not None and silent > max_silent
+    if too_silent:
+        typer.echo(
+            f"silent failures: {s['silent_failure']}/{s['trials']} = {silent:.4g} exceeds "
+            f"--max-silent {max_silent:g} (tree SUCCESS that ground truth denies)",
+            err=True,
+        )
+    if s["errors"] or rate < fail_under or too_silent:
         raise typer.Exit(1)

@@ -87,12 +87,20 @@ def failure_cause(row: dict[str, Any]) -> str | None:
     return row["failure_reason"] or row["outcome"]
 
 
+def silent_failure(row: dict[str, Any]) -> bool:
+    """The tree reported SUCCESS and ground truth denies it: the miss a deployment would ship
+    (a partial, on the goal but not seated, is one too)."""
+    return row["outcome"] == "success" and not row["success"]
+
+
 def summarise(rows: list[dict[str, Any]], faults: list[str] | None = None) -> dict[str, Any]:
-    """Success and partial-success rates (with intervals), force, time, failure causes,
-    safety stops per limit, unsafe trials, and per fault type (`faults`: the configured
-    types) the injected / recovered / aborted safely / unsafe counts."""
+    """Success and partial-success rates (with intervals), silent failures (with interval),
+    force, time, failure causes, safety stops per limit, unsafe trials, and per fault type
+    (`faults`: the configured types) the injected / recovered / aborted safely / unsafe
+    counts."""
     n = len(rows)
     ok = sum(r["success"] for r in rows)
+    silent = sum(silent_failure(r) for r in rows)
     part = sum(r["partial"] for r in rows)
     either = sum(r["success"] or r["partial"] for r in rows)
     causes = Counter(cause for r in rows if (cause := failure_cause(r)))
@@ -105,6 +113,9 @@ def summarise(rows: list[dict[str, Any]], faults: list[str] | None = None) -> di
         "partial_rate": round(part / n, 4) if n else None,
         # the paper's "(partial success)" figure: success or partial
         "success_or_partial_rate": round(either / n, 4) if n else None,
+        "silent_failure": silent,
+        "silent_failure_rate": round(silent / n, 4) if n else None,
+        "silent_failure_ci95": [round(v, 4) for v in wilson(silent, n)],
         "tree_outcomes": dict(Counter(r["outcome"] for r in rows)),
         "errors": sum(r["outcome"] == "error" for r in rows),
         "max_force_n": _stats([r["max_force_n"] for r in rows if r["outcome"] != "error"]),
@@ -195,6 +206,7 @@ def write_report(doc: dict[str, Any], plots: list[str], run_dir: Path) -> Path:
         f"(95 % CI {_pct(lo)}-{_pct(hi)}) |",
         f"| partial success | {s['partial']}/{s['trials']} = {_pct(s['partial_rate'])} |",
         f"| success or partial | {_pct(s['success_or_partial_rate'])} |",
+        f"| silent failure (tree SUCCESS, ground truth denies) | {_silent(s)} |",
         f"| tree outcomes | {s['tree_outcomes']} |",
         f"| peak force, N (mean / median / max) | {_triple(s['max_force_n'])} |",
         f"| peak torque, Nm (mean / median / max) | {_triple(s['max_torque_nm'])} |",
@@ -242,16 +254,16 @@ def write_report(doc: dict[str, Any], plots: list[str], run_dir: Path) -> Path:
 
 def write_rows(rows: list[dict[str, Any]], run_dir: Path) -> Path:
     """`trials.csv`: one line per trial, every field of its row (lists and mappings as
-    JSON), for a spreadsheet or pandas when report.md lists only the misses."""
+    JSON) and `silent_failure` (see `silent_failure`), for a spreadsheet or pandas when
+    report.md lists only the misses."""
     path = run_dir / "trials.csv"
-    fields = list(rows[0]) if rows else ["index"]
+    fields = [*rows[0], "silent_failure"] if rows else ["index"]
     with path.open("w", newline="") as out:
         writer = csv.DictWriter(out, fieldnames=fields, extrasaction="ignore")
         writer.writeheader()
         for row in rows:
-            writer.writerow(
-                {k: json.dumps(v) if isinstance(v, list | dict) else v for k, v in row.items()}
-            )
+            cells = {k: json.dumps(v) if isinstance(v, list | dict) else v for k, v in row.items()}
+            writer.writerow(cells | {"silent_failure": silent_failure(row)})
     return path
 
 
@@ -291,6 +303,14 @@ def _safety_lines(doc: dict[str, Any]) -> list[str]:
             "denies; unsafe: a limit exceeded without a stop (true readings).",
         ]
     return lines
+
+
+def _silent(s: dict[str, Any]) -> str:
+    """Count, rate to 0.1 % (a gate such as --max-silent 0.005 needs the decimal), interval."""
+    lo, hi = s["silent_failure_ci95"]
+    rate = s["silent_failure_rate"]
+    pct = "-" if rate is None else f"{100 * rate:.1f} %"
+    return f"{s['silent_failure']}/{s['trials']} = {pct} (95 % CI {_pct(lo)}-{_pct(hi)})"
 
 
 def _num(v: float | None) -> str:
