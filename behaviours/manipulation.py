@@ -170,7 +170,7 @@ class ReleaseLeaf(MoveLeaf):
 
 class GuardedConfig(LeafConfig):
     direction: tuple[float, float, float] = Field((0.0, 0.0, -1.0), description="base frame")
-    speed: float = Field(0.02, gt=0.0, le=0.1, description="m/s (notes: 2 cm/s)")
+    speed: float = Field(0.02, gt=0.0, le=0.1, description="m/s")
     force_threshold: float = Field(3.0, gt=0.0, le=100.0, description="N: contact")
     max_travel: float = Field(0.03, gt=0.0, le=1.0, description="m before giving up")
 

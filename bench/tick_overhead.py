@@ -4,7 +4,8 @@ and load + validate time at 100 and 1000 nodes. One run; prints a table and the 
     .venv/bin/python bench/tick_overhead.py   (or `make bench`)
 
 Targets (issue 2): ticking adds at most 10 % over bare py_trees; load + validate takes at
-most 20 ms per 100 nodes (py_trees' XML parser: 36 ms for 100, measured in the notes).
+most 20 ms per 100 nodes (py_trees 2.6's XML parser
+took 36 ms for 100 on this machine kind; not measured here).
 The tick tree visits every node on every tick: reactive composites (no memory) re-tick
 from the first child, and the last leaf stays RUNNING.
 """

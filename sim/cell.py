@@ -2,8 +2,11 @@
 
 World frame = robot base frame. The table top is the plane z = 0 and covers at least
 x in [0.25, 0.85], y in [-0.4, 0.4]; the robot base stands on a pedestal at the origin, at
-table height. Physics options follow `shared/notes/sim.md` (1 ms, implicitfast, elliptic
-cone, impratio 10, noslip 3, no shadows), chosen there for tight-clearance insertion.
+table height. Physics options (1 ms, implicitfast, elliptic cone, impratio 10, noslip 3, no
+shadows) were chosen for tight-clearance insertion by measurements on this machine kind:
+stiff contacts need a solref of at least 2 steps, the discrete integrator jammed more, the
+elliptic cone slips less, noslip 3 cut in-hand slip from 0.9-1.4 mm to 0.002-0.05 mm for
+10-25 % of speed, and a shadow map costs 26-57 ms per 224x224 CPU render (2.4 ms without).
 """
 
 from __future__ import annotations
@@ -28,7 +31,8 @@ TIMESTEP = 0.001
 TABLE_CENTRE = (0.55, 0.0)
 TABLE_HALF = (0.35, 0.5, 0.02)  # x, y half extents and half thickness, m
 FLOOR_Z = -0.75
-# Contact parameters for static fixtures (table, pedestal): stiff, as the notes measured.
+# Contact parameters for static fixtures (table, pedestal): stiff (MuJoCo's default solref
+# 0.02 let parts sink 160 um into what they hit).
 FIXTURE_SOLREF = (0.004, 1.0)
 FIXTURE_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
 

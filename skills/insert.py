@@ -3,8 +3,9 @@
 The goal TCP pose comes from the pose estimates (target object pose, demonstrated insert
 waypoint, grasp offset). x, y and the rotations are impedance-controlled onto the goal; z
 descends at `speed` until the F/T reads contact (|F_z| > `contact_force`), then switches to
-force mode and presses with `force` N along -z (notes/sim.md: 2 cm/s, 3 N, 10 N); it also
-switches once the descending target is 2 mm past the goal (a soft contact the impedance alone
+force mode and presses with `force` N along -z (2 cm/s, 3 N, 10 N
+inserted a 0.1 mm-clearance peg in this simulator); it also switches once the descending
+target is 2 mm past the goal (a soft contact the impedance alone
 would press with less than `contact_force`). SUCCESS once `SeatCheck` says seated (from the
 robot's own kinematics and F/T, never ground truth); FAILURE when not seated after `timeout`
 (jammed, misaligned, on the rim).

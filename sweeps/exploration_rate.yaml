@@ -1,5 +1,5 @@
-# The paper's MuJoCo ablation of the exploration rate (PAPER.md, paper.tex "Data Collection
-# Ablations"): trained-policy success vs the probability p of a random action in pi_explore,
+# The paper's MuJoCo ablation of the exploration rate (its "Data Collection Ablations"):
+# trained-policy success vs the probability p of a random action in pi_explore,
 # 3 seeds, results on 1000 policy rollouts. The paper finds low success for p <= 0.3 and for
 # p = 1, high for 0.6 <= p <= 0.85.
 # Run: MUJOCO_GL=egl crux sweep sweeps/exploration_rate.yaml --workers 2   (or --ray ADDRESS)
@@ -25,7 +25,8 @@ eval:
   tree: trees/lego_stack.yaml
   trials: 1000  # the paper: 3 seeds, results on 1000 policy rollouts
   # The paper quotes pose uncertainty in mm only. 6 deg of rotation noise on top makes a
-  # third of our picks fail before the insert (bench/RESULTS.md, issue 6), which would
+  # third of our picks fail before the insert (17 of 50 Lego trials with either tree at
+  # 30a76c7; MP & PE: 39 of 100 in bench/RESULTS.md's 6-D noise table), which would
   # measure the pick, not the policy: 2 deg here.
   noise_mm: 6
   noise_dist: uniform  # per axis within +-noise: a bounded uncertainty, as the collection's disc

@@ -1,4 +1,4 @@
-# The paper's MuJoCo ablation of pose uncertainty (PAPER.md): how many collected rollouts the
+# The paper's MuJoCo ablation of pose uncertainty: how many collected rollouts the
 # learned insert needs to reach 90 % success at 6 mm and at 12 mm of pose-estimation error
 # (the paper: 400 and 700; our goal is fewer). 3 seeds, 1000 policy rollouts per cell.
 # Datasets along the episodes axis grow from the next smaller one (crux/sweep/grid.py), so

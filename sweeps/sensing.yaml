@@ -1,4 +1,4 @@
-# The paper's MuJoCo sensing ablation (PAPER.md): wrist F/T only, wrist camera only, both
+# The paper's MuJoCo sensing ablation: wrist F/T only, wrist camera only, both
 # (the paper: both reach 100 % in simulation). 3 seeds, results on 1000 policy rollouts.
 # ft: the state alone (F/T, controller error, TCP twist, previous action); camera: the wrist
 # crop through the CNN plus the state without F/T (the controller error and twist stay: they

@@ -101,7 +101,7 @@ def test_a_prior_that_leads_nowhere_falls_back_to_the_full_search(
 def test_an_upside_down_prior_is_not_kept(
     scene: ps.FineViewScene, estimator: ClassicalPoseEstimator
 ) -> None:
-    """A coarse view can take a brick for upside down (notes: the stud flip); the fine view
+    """A coarse view can take a brick for upside down (a 180 degree stud flip); the fine view
     must not keep that just because it was the prior: it sinks the studs into the table."""
     obj = scene.target
     view = scene.random_view(44)

@@ -51,7 +51,7 @@ def test_segmenter_is_a_segmenter() -> None:
 
 @pytest.mark.parametrize("seed", [3, 11, 27])
 def test_masks_match_mujoco_segmentation(scene: ps.FineViewScene, seed: int) -> None:
-    """The notes measured IoU 0.97-0.99 against the segmentation render; allow 0.95."""
+    """Development renders measured IoU 0.97-0.99 against the segmentation render; allow 0.95."""
     view = scene.random_view(seed)
     seg = ColourSegmenter()
     brick = seg.segment(view.frame.rgb, "red lego brick")

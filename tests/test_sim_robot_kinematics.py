@@ -9,7 +9,7 @@ import pytest
 from sim.cell import FR3_XML
 from sim.kinematics import Fr3Kinematics
 
-# Modified DH of the Panda/FR3 (notes/sim.md), flange 0.107 m, TCP 0.1034 m beyond it
+# Modified DH of the Panda/FR3 (the two share it), flange 0.107 m, TCP 0.1034 m beyond it
 DH_A = [0, 0, 0, 0.0825, -0.0825, 0, 0.088]
 DH_D = [0.333, 0, 0.316, 0, 0.384, 0, 0]
 DH_ALPHA = [0, -np.pi / 2, np.pi / 2, np.pi / 2, -np.pi / 2, np.pi / 2, np.pi / 2]

@@ -46,7 +46,7 @@ def test_round_hole_is_a_ring_of_boxes_tangent_to_the_bore() -> None:
     with pytest.raises(ValueError, match="no chamfer"):
         make_scene("peg_in_hole", peg_shape="round", chamfer=0.001)
     with pytest.raises(ValueError):
-        make_scene("peg_in_hole", peg_shape="round", hole_segments=12)  # notes: >= 24
+        make_scene("peg_in_hole", peg_shape="round", hole_segments=12)  # at least 24
 
 
 def test_a_2x2_seated_off_centre_is_not_the_goal() -> None:

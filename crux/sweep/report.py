@@ -27,7 +27,7 @@ from crux.sweep.grid import STAGES, Plan
 from crux.sweep.runners import Outcome
 
 TARGET = 0.9  # the pose-uncertainty ablation: rollouts needed for 90 % success
-# The paper's MuJoCo findings (PAPER.md), drawn on the plots for comparison.
+# The paper's MuJoCo findings (its "Data Collection Ablations"), drawn on the plots for comparison.
 PAPER_HIGH_P = (0.6, 0.85)  # high trained-policy success for p in this range
 PAPER_ROLLOUTS_90 = {6.0: 400, 12.0: 700}  # pose uncertainty mm -> rollouts for 90 %
 UNIT = {"collect": "episodes", "train": "steps", "eval": "trials"}

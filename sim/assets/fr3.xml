@@ -13,8 +13,8 @@ joint friction. Kept in its own file so that
 pinocchio.buildModelFromMJCF loads exactly the robot the simulator runs.
 
 Collision classes: robot geoms have contype 2, conaffinity 1, so the robot never collides
-with itself but does with everything of contype 1 (table, objects). Finger pads follow the
-notes: box, condim 4, friction 1.1, solref 0.003, priority 1.
+with itself but does with everything of contype 1 (table, objects). Finger pads: box,
+condim 4, friction 1.1, solref 0.003, priority 1.
 -->
 <mujoco model="fr3">
   <compiler angle="radian" autolimits="true"/>

@@ -28,7 +28,10 @@ import trimesh
 from sim.scene_configs import SceneConfig  # the config models live apart: no MuJoCo there
 from skills.robot import Pose
 
-# Contact parameters for tight-clearance parts (notes/sim.md): stiff, hard, no margin.
+# Contact parameters for tight-clearance parts: stiff, hard, no margin. MuJoCo's default
+# solref 0.02 gave 160 um of impact penetration and 40-140 um of vibration at 20 um clearance;
+# these give 4-18 um peak, <= 1 um at rest. Since MuJoCo 3.9 a margin inflates the geometry
+# and eats the clearance.
 PART_SOLREF = (0.002, 1.0)
 PART_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
 

@@ -31,7 +31,7 @@ def add_part_geom(
     density: float = 1000.0,
     group: int = 0,
 ) -> mujoco.MjsGeom:
-    """A geom with the notes' part contact settings (solref 0.002 1, margin = gap = 0)."""
+    """A geom with the tight-clearance part contact settings (solref 0.002 1, margin = gap = 0)."""
     geom = body.add_geom(
         name=name,
         type=kind,

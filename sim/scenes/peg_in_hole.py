@@ -4,8 +4,8 @@ The hole is a frame of four boxes on a bottom plate (box-box contacts are analyt
 fast); the clearance per side is configurable (0.1 mm default) and an optional 45 degree
 chamfer is built from four boxes turned 45 degrees about the rim edges. The round variant
 (`peg_shape: round`) is a cylinder peg in a ring of `hole_segments` (>= 24) boxes whose inner
-faces are tangent to the bore, so the clearance holds at every face (notes/sim.md: round
-holes from boxes keep box contacts analytic); no chamfer on that one.
+faces are tangent to the bore, so the clearance holds at every face (box-box contacts are
+analytic, 14-25 us per step; cylinders or meshes cost 30-70 us); no chamfer on that one.
 """
 
 from __future__ import annotations

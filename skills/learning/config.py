@@ -1,4 +1,4 @@
-"""One config for offline SAC + REDQ + LayerNorm, with the paper's defaults (PAPER.md table)."""
+"""One config for offline SAC + REDQ + LayerNorm; the defaults are the paper's table."""
 
 from __future__ import annotations
 

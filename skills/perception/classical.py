@@ -1,6 +1,6 @@
 """The `classical` adapter: weight-free pose estimation from one RGB-D frame, mask and mesh.
 
-Pipeline (notes/perception.md, measured on MuJoCo renders): back-project the masked depth;
+Pipeline (measured on MuJoCo renders, `bench/perception_speed.py`): back-project the masked depth;
 without a prior, start ICP from every table-top resting orientation of the mesh at 24 yaws
 and keep the few best; refine those with depth plus the mask outline; choose by depth
 residual, rendered-silhouette IoU and whether the pose sinks into the level surface seen

@@ -1,7 +1,7 @@
 """Colour-prompt segmentation: a weight-free Segmenter (HSV threshold + connected components).
 
 Task objects in the cell are saturated plastic on a grey or wooden table, so hue and
-saturation separate them; the notes measured mask IoU 0.97-0.99 against MuJoCo's segmentation
+saturation separate them: masks reach IoU 0.97-0.99 against MuJoCo's segmentation
 render. A prompt names a colour ("red lego brick") or gives one explicitly: `rgb(200, 30, 30)`
 (or 0-1 floats as in MJCF, `rgb(0.8, 0.1, 0.1)`), `#c81e1e`, or `hsv(h0-h1, s0-s1, v0-v1)` in
 OpenCV units (H 0-179, S and V 0-255; h0 > h1 wraps round red).

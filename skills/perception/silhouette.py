@@ -1,7 +1,7 @@
 """Silhouette check: the mesh's outline at a pose, rasterised in the camera, against the mask.
 
 Depth residuals alone let ICP settle on flipped poses or slide by millimetres along flat
-faces (notes); the outline tells those apart.
+faces; the outline tells those apart.
 """
 
 from __future__ import annotations

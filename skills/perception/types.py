@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 from skills.robot import Pose, RGBDFrame
 
 MIN_SILHOUETTE_IOU = 0.9
-"""Below this silhouette IoU a pose is flagged as not accepted (notes: flips and slides)."""
+"""Below this silhouette IoU a pose is flagged as not accepted (flips, slides)."""
 
 
 @dataclass(frozen=True)
