@@ -1,12 +1,19 @@
-"""Fixtures shared by the viewer tests: Debian's headless chromium through Playwright (never a
-browser of Playwright's own), with the flags that keep it off the closed network."""
+"""Set-up shared by every test: headless MuJoCo rendering, and for the viewer tests Debian's
+headless chromium through Playwright (never a browser of Playwright's own), with the flags that
+keep it off the closed network.
+
+pytest imports this file before any test module, so MUJOCO_GL is set before anything imports
+mujoco (it picks its GL backend on import); the test modules need no set-up of their own."""
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterator
 
 import pytest
 from playwright.sync_api import Browser, Page, sync_playwright
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # none of the imports above loads mujoco
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = [

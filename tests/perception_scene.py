@@ -8,12 +8,9 @@ mesh geoms, so the body frame, not the geom frame, is the mesh's own frame.
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 
-os.environ.setdefault("MUJOCO_GL", "egl")  # headless; mujoco reads it on import
-
-import mujoco  # noqa: E402
+import mujoco
 import numpy as np
 import trimesh
 from numpy.typing import NDArray

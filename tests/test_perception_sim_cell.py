@@ -7,19 +7,15 @@ truth (read here, by the test, never by the adapter).
 
 from __future__ import annotations
 
-import os
+import numpy as np
+import pytest
 
-os.environ.setdefault("MUJOCO_GL", "egl")
-
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-
-from sim.scenes import make_scene  # noqa: E402
-from sim.sim_robot import SimRobot  # noqa: E402
-from skills.perception.classical import ClassicalPoseEstimator  # noqa: E402
-from skills.perception.colour_segmentation import ColourSegmenter  # noqa: E402
-from skills.perception.mesh_model import build_mesh_model  # noqa: E402
-from skills.robot import CartesianCommand, Pose  # noqa: E402
+from sim.scenes import make_scene
+from sim.sim_robot import SimRobot
+from skills.perception.classical import ClassicalPoseEstimator
+from skills.perception.colour_segmentation import ColourSegmenter
+from skills.perception.mesh_model import build_mesh_model
+from skills.robot import CartesianCommand, Pose
 
 
 @pytest.mark.parametrize(

@@ -4,16 +4,12 @@ nothing is recorded, the robot holds, and the next episode's `reset_scene` re-ar
 
 from __future__ import annotations
 
-import os
+from pathlib import Path
 
-os.environ.setdefault("MUJOCO_GL", "egl")
+import numpy as np
 
-from pathlib import Path  # noqa: E402
-
-import numpy as np  # noqa: E402
-
-from crux.collect import CollectSpec, EpisodeRunner  # noqa: E402
-from skills.safety import envelope_of  # noqa: E402
+from crux.collect import CollectSpec, EpisodeRunner
+from skills.safety import envelope_of
 
 ROOT = Path(__file__).resolve().parents[1]
 TASK = str(ROOT / "tasks" / "peg_in_hole" / "task.yaml")  # safety.max_force: 60 N

@@ -3,19 +3,15 @@ after a stop, the watchdog; and the pure checks on hand-made states."""
 
 from __future__ import annotations
 
-import os
+from collections.abc import Iterator
 
-os.environ.setdefault("MUJOCO_GL", "egl")
+import numpy as np
+import pytest
 
-from collections.abc import Iterator  # noqa: E402
-
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-
-from sim.controller import ARM_JOINTS  # noqa: E402
-from sim.sim_robot import SimRobot  # noqa: E402
-from skills.robot import CartesianCommand, Pose, RobotState  # noqa: E402
-from skills.safety import SafeRobot, SafetyLimits, check_state, envelope_of  # noqa: E402
+from sim.controller import ARM_JOINTS
+from sim.sim_robot import SimRobot
+from skills.robot import CartesianCommand, Pose, RobotState
+from skills.safety import SafeRobot, SafetyLimits, check_state, envelope_of
 
 HOLD_TICKS = 15  # one second at 15 Hz
 

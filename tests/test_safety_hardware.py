@@ -4,23 +4,19 @@ Jacobian, no spec value switches a check off, and a variant may only tighten its
 
 from __future__ import annotations
 
-import os
+from pathlib import Path
+from typing import Any
 
-os.environ.setdefault("MUJOCO_GL", "egl")
+import mujoco
+import numpy as np
+import pytest
+import yaml
+from pydantic import ValidationError
 
-from pathlib import Path  # noqa: E402
-from typing import Any  # noqa: E402
-
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-import yaml  # noqa: E402
-from pydantic import ValidationError  # noqa: E402
-
-from sim.controller import ARM_JOINTS  # noqa: E402
-from sim.sim_robot import SimRobot  # noqa: E402
-from skills import hardware as hw  # noqa: E402
-from skills.safety import SafetyLimits, loosened  # noqa: E402
+from sim.controller import ARM_JOINTS
+from sim.sim_robot import SimRobot
+from skills import hardware as hw
+from skills.safety import SafetyLimits, loosened
 
 ROOT = Path(__file__).resolve().parents[1]
 INF, NAN = float("inf"), float("nan")

@@ -3,16 +3,12 @@ bit) while it leaves geoms out: the wrist camera near the parts and the overview
 
 from __future__ import annotations
 
-import os
+import numpy as np
+import pytest
 
-os.environ.setdefault("MUJOCO_GL", "egl")
-
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-
-from sim.scenes import make_scene  # noqa: E402
-from sim.sim_robot import SimRobot  # noqa: E402
-from skills.robot import CartesianCommand, Pose  # noqa: E402
+from sim.scenes import make_scene
+from sim.sim_robot import SimRobot
+from skills.robot import CartesianCommand, Pose
 
 DOWN = np.array([0.0, 1.0, 0.0, 0.0])
 
