@@ -46,7 +46,7 @@ class Outcome(StrEnum):
     SAFETY_STOP = "safety_stop"  # the safety envelope stopped the robot: halted
 
 
-DEFAULT_RATE = 15.0  # Hz, the policy rate (DESIGN.md: Time)
+DEFAULT_RATE = 15.0  # Hz, the policy rate (the paper's): one control period per tick
 EXIT_CODES = {
     Outcome.SUCCESS: 0,
     Outcome.FAILURE: 1,

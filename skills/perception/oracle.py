@@ -1,8 +1,9 @@
 """The `oracle` adapter: simulator ground truth plus a stated noise model.
 
-This is the ONLY perception adapter allowed to read ground truth (DESIGN.md: "the only
-door"). Benchmarks use it to fix the pose uncertainty a pipeline runs under, so every
-estimate it returns says, in `PoseEstimate.reason`, which noise it was drawn from.
+This is the ONLY perception adapter allowed to read ground truth (skills never read it; this
+adapter, named in the task spec, is the one door). Benchmarks use it to fix the pose
+uncertainty a pipeline runs under, so every estimate it returns says, in
+`PoseEstimate.reason`, which noise it was drawn from.
 
 - `segment(rgb, prompt)`: the object's visible pixels from MuJoCo's segmentation render of
   the camera that took `rgb` (the camera whose colour render at that size matches it). The
