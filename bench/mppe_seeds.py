@@ -19,7 +19,8 @@ from behaviours.context import RunContext  # noqa: E402
 from crux.compiler import compile_tree  # noqa: E402
 from crux.problems import Problems  # noqa: E402
 from crux.runner import Outcome, Runner  # noqa: E402
-from crux.task import load_task, make_sim_robot  # noqa: E402
+from crux.sim_cell import make_sim_robot  # noqa: E402
+from crux.task import load_task  # noqa: E402
 from sim.sim_robot import SimRobot  # noqa: E402
 
 

@@ -25,7 +25,8 @@ from behaviours.context import RunContext
 from crux.compiler import compile_tree
 from crux.problems import Problems
 from crux.runner import Runner
-from crux.task import load_task, make_sim_robot
+from crux.sim_cell import make_sim_robot
+from crux.task import load_task
 from crux.trace import TraceWriter
 
 ROOT = Path(__file__).resolve().parents[1]

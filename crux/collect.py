@@ -2,7 +2,7 @@
 
 Each worker owns one simulated cell (fixture mode: the pick part at its fixture pose) under
 the task's safety envelope, built where `crux run` and `crux eval` build theirs
-(`crux.task.build_cell`), and the compiled tree; an episode is one run of the tree with a
+(`crux.sim_cell.build_cell`), and the compiled tree; an episode is one run of the tree with a
 fresh blackboard and the episode's seed (which seeds the scene reset, ds_grasp and
 pi_explore). The `reset_scene` leaf calls the worker's reset: the cell back to the fixture
 state with its envelope re-armed, and the fixture poses (known by construction of the
@@ -33,7 +33,8 @@ from crux.compiler import compile_tree
 from crux.evaluation.trial import settle_heap
 from crux.problems import Problems, TreeInvalid
 from crux.runner import Runner
-from crux.task import build_cell, load_task
+from crux.sim_cell import build_cell
+from crux.task import load_task
 from crux.variants import deep_merge
 from crux.workers import pool
 from skills.learning.dataset import DatasetWriter, Episode

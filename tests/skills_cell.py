@@ -11,7 +11,8 @@ from pathlib import Path  # noqa: E402
 from typing import Any  # noqa: E402
 
 from crux.problems import Problems  # noqa: E402
-from crux.task import build_cell, load_task, parse_task  # noqa: E402
+from crux.sim_cell import build_cell  # noqa: E402
+from crux.task import load_task, parse_task  # noqa: E402
 from sim.sim_robot import SimRobot  # noqa: E402
 from skills.reach import ReachabilityChecker  # noqa: E402
 from skills.skill import Result, Skill  # noqa: E402

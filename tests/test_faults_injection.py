@@ -15,7 +15,8 @@ import pytest  # noqa: E402
 from skills_cell import task  # noqa: E402
 
 from crux.evaluation.trial import merge  # noqa: E402
-from crux.task import Cell, build_cell, parse_task  # noqa: E402
+from crux.sim_cell import SimCell, build_cell  # noqa: E402
+from crux.task import parse_task  # noqa: E402
 from skills.perception.faulty import FaultyPerception  # noqa: E402
 from skills.perception.oracle import OracleAdapter  # noqa: E402
 from skills.perception.types import Mask  # noqa: E402
@@ -27,26 +28,26 @@ NOW = {"phase": "start", "delay": [0.0, 0.0]}
 
 
 @pytest.fixture
-def cells() -> Iterator[list[Cell]]:
-    made: list[Cell] = []
+def cells() -> Iterator[list[SimCell]]:
+    made: list[SimCell] = []
     yield made
     for cell in made:
         cell.sim.close()
 
 
-def _cell(cells: list[Cell], *faults: dict[str, Any], seed: int = 0) -> Cell:
+def _cell(cells: list[SimCell], *faults: dict[str, Any], seed: int = 0) -> SimCell:
     data, _ = task("lego_stack")
     cell = build_cell(merge(data, {"faults": list(faults)}), seed, fault_seed=seed)
     cells.append(cell)
     return cell
 
 
-def _kinds(cell: Cell) -> list[str]:
+def _kinds(cell: SimCell) -> list[str]:
     assert cell.injector is not None
     return [e.kind for e in cell.injector.events]
 
 
-def test_an_ft_spike_adds_its_force_for_its_duration(cells: list[Cell]) -> None:
+def test_an_ft_spike_adds_its_force_for_its_duration(cells: list[SimCell]) -> None:
     cell = _cell(cells, {"type": "ft_spike", "force": 120.0, "duration": 0.2, **NOW})
     cell.robot.step()
     seen, true = cell.robot.state().wrench, cell.sim.state().wrench
@@ -58,14 +59,14 @@ def test_an_ft_spike_adds_its_force_for_its_duration(cells: list[Cell]) -> None:
     assert _kinds(cell) == ["ft_spike"]
 
 
-def test_a_spike_over_the_limit_is_a_safety_stop(cells: list[Cell]) -> None:
+def test_a_spike_over_the_limit_is_a_safety_stop(cells: list[SimCell]) -> None:
     cell = _cell(cells, {"type": "ft_spike", "force": 500.0, **NOW})
     cell.robot.step()
     stop = envelope_of(cell.robot).stop
     assert stop is not None and stop.limit == "force" and stop.value == pytest.approx(500, abs=1)
 
 
-def test_bias_drift_grows_at_its_rate_and_a_tare_removes_it(cells: list[Cell]) -> None:
+def test_bias_drift_grows_at_its_rate_and_a_tare_removes_it(cells: list[SimCell]) -> None:
     cell = _cell(cells, {"type": "ft_bias_drift", "rate": 10.0, **NOW})
     for _ in range(16):  # fires after the first period, then 1 s of drift
         cell.robot.step()
@@ -76,7 +77,7 @@ def test_bias_drift_grows_at_its_rate_and_a_tare_removes_it(cells: list[Cell]) -
     assert gap < 1e-9
 
 
-def test_a_nan_dropout_stops_the_robot_on_the_sensor(cells: list[Cell]) -> None:
+def test_a_nan_dropout_stops_the_robot_on_the_sensor(cells: list[SimCell]) -> None:
     cell = _cell(cells, {"type": "ft_dropout", "mode": "nan", **NOW})
     cell.robot.step()
     assert np.isnan(cell.robot.state().wrench).all()
@@ -84,7 +85,7 @@ def test_a_nan_dropout_stops_the_robot_on_the_sensor(cells: list[Cell]) -> None:
     assert stop is not None and stop.limit == "sensor_not_finite"
 
 
-def test_a_stale_dropout_repeats_one_reading_while_the_truth_changes(cells: list[Cell]) -> None:
+def test_a_stale_dropout_repeats_one_reading_while_the_truth_changes(cells: list[SimCell]) -> None:
     cell = _cell(cells, {"type": "ft_dropout", "mode": "stale", "duration": 1.0, **NOW})
     cell.robot.step()
     s = cell.robot.state()
@@ -100,7 +101,7 @@ def test_a_stale_dropout_repeats_one_reading_while_the_truth_changes(cells: list
 
 
 def test_camera_dropouts_deliver_empty_frames_that_perception_finds_nothing_in(
-    cells: list[Cell],
+    cells: list[SimCell],
 ) -> None:
     cell = _cell(cells, {"type": "camera_dropout", "probability": 1.0, "count": 1})
     empty, full = cell.robot.capture("wrist"), cell.robot.capture("wrist")
@@ -118,7 +119,7 @@ def test_camera_dropouts_deliver_empty_frames_that_perception_finds_nothing_in(
 
 @pytest.mark.parametrize("mode", ["no_mask", "rejected"])
 def test_perception_dropouts_drop_the_mask_or_reject_the_estimate(
-    cells: list[Cell], mode: str
+    cells: list[SimCell], mode: str
 ) -> None:
     cell = _cell(cells)
     fault = {"type": "perception_dropout", "mode": mode, "probability": 1.0, "count": 1}
@@ -143,7 +144,7 @@ def test_perception_dropouts_drop_the_mask_or_reject_the_estimate(
     assert [k for k, _ in log] == ["perception_dropout"]
 
 
-def test_a_perception_outlier_moves_the_estimate_far(cells: list[Cell]) -> None:
+def test_a_perception_outlier_moves_the_estimate_far(cells: list[SimCell]) -> None:
     cell = _cell(cells)
     spec = parse_task(merge(task("lego_stack")[0], {"faults": [
         {"type": "perception_outlier", "probability": 1.0, "count": 3,
@@ -162,13 +163,13 @@ def test_a_perception_outlier_moves_the_estimate_far(cells: list[Cell]) -> None:
         oracle.close()
 
 
-def _in_hand(cell: Cell) -> Pose:
+def _in_hand(cell: SimCell) -> Pose:
     sim = cell.sim
     hand = sim.data.body("hand")
     return Pose(hand.xpos.copy(), hand.xquat.copy()).inv() @ sim.ground_truth.object_pose("brick")
 
 
-def test_a_slip_moves_the_held_part_in_the_fingers(cells: list[Cell]) -> None:
+def test_a_slip_moves_the_held_part_in_the_fingers(cells: list[SimCell]) -> None:
     cell = _cell(cells, {"type": "slip", "delay": [0.0, 0.0], "offset_mm": [4.0, 4.0]})
     data, spec = task("lego_stack")
     robot, sim = cell.robot, cell.sim
@@ -193,7 +194,7 @@ def test_a_slip_moves_the_held_part_in_the_fingers(cells: list[Cell]) -> None:
     assert 2e-3 < moved < 6e-3  # a 4 mm jump; the pads' grip keeps it near there
 
 
-def test_a_target_push_moves_the_target(cells: list[Cell]) -> None:
+def test_a_target_push_moves_the_target(cells: list[SimCell]) -> None:
     cell = _cell(cells, {"type": "target_push", **NOW, "offset_mm": [3.0, 3.0]})
     truth = cell.sim.ground_truth
     start = truth.object_pose("base_brick")
@@ -212,7 +213,9 @@ def test_a_target_push_moves_the_target(cells: list[Cell]) -> None:
         ("far_target", "command_workspace"),
     ],
 )
-def test_a_bad_action_is_refused_by_the_envelope(cells: list[Cell], mode: str, limit: str) -> None:
+def test_a_bad_action_is_refused_by_the_envelope(
+    cells: list[SimCell], mode: str, limit: str
+) -> None:
     cell = _cell(cells, {"type": "bad_action", "mode": mode, **NOW})
     robot = cell.robot
     robot.step()

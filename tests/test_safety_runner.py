@@ -16,7 +16,7 @@ from behaviours.context import RunContext  # noqa: E402
 from crux.compiler import compile_tree  # noqa: E402
 from crux.evaluation.trial import merge  # noqa: E402
 from crux.runner import SAFETY_PATH, Outcome, Runner  # noqa: E402
-from crux.task import build_cell  # noqa: E402
+from crux.sim_cell import build_cell  # noqa: E402
 from crux.trace import TraceWriter, read_table  # noqa: E402
 
 TREE = """\

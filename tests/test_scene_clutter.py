@@ -20,7 +20,8 @@ from typer.testing import CliRunner  # noqa: E402
 
 from crux.cli import app  # noqa: E402
 from crux.problems import Problems  # noqa: E402
-from crux.task import build_cell, load_task, parse_task  # noqa: E402
+from crux.sim_cell import build_cell  # noqa: E402
+from crux.task import load_task, parse_task  # noqa: E402
 from crux.variants import load_variant  # noqa: E402
 from sim.scenes import make_scene  # noqa: E402
 from sim.scenes.base import MAT_THICKNESS  # noqa: E402

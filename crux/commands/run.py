@@ -26,7 +26,7 @@ from crux.commands.loading import (
 from crux.debugger import Debugger
 from crux.evaluation.campaign import new_run_dir
 from crux.runner import Outcome, Runner, RunResult
-from crux.task import make_sim_robot
+from crux.sim_cell import make_sim_robot
 from crux.trace import TraceWriter
 from crux.viewer.server import ViewerServer
 

@@ -31,7 +31,8 @@ from crux.compiler import compile_tree
 from crux.evaluation.faults import Audit
 from crux.problems import Problems, TreeInvalid
 from crux.runner import Runner
-from crux.task import build_cell, load_task, parse_task, task_path
+from crux.sim_cell import build_cell
+from crux.task import load_task, parse_task, task_path
 from crux.variants import Variant, load_variant
 from skills.safety import RobotEvent, envelope_of
 

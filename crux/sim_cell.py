@@ -1,0 +1,59 @@
+"""The simulated cell a run commands, built in one place for `crux run`, `crux eval` and
+`crux collect`: the task's scene in a SimRobot, under the task's safety envelope, with an
+evaluation's faults around it when asked for. Apart from `crux.task`, which reads and
+validates task files and builds nothing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+from crux.task import parse_task
+
+if TYPE_CHECKING:
+    from sim.faults import FaultInjector
+    from sim.sim_robot import SimRobot
+    from skills.robot import Robot
+
+
+@dataclass(frozen=True)
+class SimCell:
+    """A simulated cell as runs see it: `robot` is what the tree commands (the envelope,
+    with the faults around it), `sim` the bare simulator (ground truth, the true readings)."""
+
+    sim: SimRobot
+    robot: Robot
+    injector: FaultInjector | None
+
+
+def build_cell(data: dict[str, Any], seed: int | None, fault_seed: int | None = None) -> SimCell:
+    """The task's scene in a SimRobot under the task's safety envelope; with `fault_seed`,
+    the task's `faults` injected (drawn from that seed)."""
+    from sim.controller import ARM_JOINTS
+    from sim.scenes import make_scene  # the simulator only when a run needs it
+    from sim.sim_robot import SimRobot
+    from skills.safety import SafeRobot
+
+    spec = parse_task(data)
+    if spec.scene is None:
+        raise ValueError(f"task '{spec.task}' has no simulated scene")
+    scene = make_scene(spec.scene.name, **spec.scene.config)
+    sim = SimRobot(scene, seed=seed, fixture=spec.scene.fixture)
+    joint_range = sim.model.jnt_range[[sim.model.joint(j).id for j in ARM_JOINTS]]
+    injector = None
+    robot: Robot = sim
+    if fault_seed is not None and spec.faults:
+        from sim.faults import FaultInjector
+
+        injector = FaultInjector(sim, spec.faults, fault_seed)
+        robot = injector.below
+    robot = SafeRobot(robot, spec.safety, joint_range)
+    if injector is not None:
+        robot = injector.above(robot)
+    return SimCell(sim, robot, injector)
+
+
+def make_sim_robot(data: dict[str, Any], seed: int | None) -> Robot:
+    """The task's simulated cell under its safety envelope (tasks with a `scene` only)."""
+    return build_cell(data, seed).robot
