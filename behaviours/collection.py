@@ -5,16 +5,15 @@ blackboard), `draw_grasp_offset` (ds_grasp), `perturb_estimate` (the target's po
 estimator with that error would report it; the fixture truth stays beside it for the goal), the
 demonstration replayed by the MP & PE leaves (`approach_offset` shifts the grasp by ds_grasp),
 then `record: {child: explore_insert}`.
-`crux collect` runs it once per episode. The run's shared resources (`context.resources`)
-carry what the collector provides: `reset_scene` (a callable returning the fixture poses by
-object name; the sim resets the cell, hardware would reverse the demonstration), `rng` (the
-episode's generator) and `episodes` (the list `record` appends finished episodes to).
+`crux collect` runs it once per episode. The run context's fields carry what the collector
+provides: `reset_scene` (a callable returning the fixture poses by object name; the sim
+resets the cell, hardware would reverse the demonstration), `rng` (the episode's generator)
+and `episodes` (the list `record` appends finished episodes to).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
-from typing import Any
+from collections.abc import Iterator
 
 import numpy as np
 import py_trees
@@ -50,10 +49,9 @@ def fixture_key(name: str) -> str:
 
 def episode_rng(context: RunContext) -> np.random.Generator:
     """The episode's generator (set by the collector; a fixed seed when run by hand)."""
-    rng = context.resources.get("rng")
-    if rng is None:
-        rng = context.resources["rng"] = np.random.default_rng(0)
-    return rng
+    if context.rng is None:
+        context.rng = np.random.default_rng(0)
+    return context.rng
 
 
 @leaf("reset_scene")
@@ -61,7 +59,7 @@ class ResetScene(SkillLeaf[NoParams]):
     """Back to the fixture state and write the fixture poses as the objects' poses."""
 
     def update(self) -> Status:
-        reset: Callable[[], dict[str, Pose]] | None = self.context.resources.get("reset_scene")
+        reset = self.context.reset_scene
         if reset is None:
             return self.fail("no scene reset in this run (run the tree with `crux collect`)")
         for name, pose in reset().items():
@@ -261,11 +259,10 @@ class Record(py_trees.decorators.Decorator):
         yield from self.decorated.tick()
         status = self.decorated.status
         if status in (Status.SUCCESS, Status.FAILURE):
-            sink: list[Any] = self.context.resources.setdefault("episodes", [])
             for node in recordables(self.decorated):
                 episode = node.episode()
                 if episode is not None:
-                    sink.append(episode)
+                    self.context.episodes.append(episode)
             self.stop(status)
         self.status = status
         yield self

@@ -80,7 +80,9 @@ class LearnedInsert(ExploreInsert):
 
     def make(self) -> Skill:
         path = self.config.policy
-        policy = self._resource(f"policy:{path}", lambda: Policy(Path(path)))
+        policy = self.context.policies.get(path)
+        if policy is None:
+            policy = self.context.policies[path] = Policy(Path(path))
         return PolicyInsert(self.robot, policy)
 
     def crop(self) -> dict[str, float | None]:

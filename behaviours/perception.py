@@ -12,7 +12,7 @@ from behaviours.registry import leaf
 from behaviours.skill_leaf import SkillLeaf, pose_key, score_key
 from skills.detect import Detect
 from skills.motion import CartesianMove
-from skills.perception.adapters import make_perception
+from skills.perception.registry import make_perception
 
 
 class DetectConfig(LeafConfig):
@@ -38,13 +38,16 @@ class DetectLeaf(SkillLeaf[DetectConfig]):
             self._error = f"no object '{self.config.object}' in the task spec"
             return
         self._error = ""
+        context = self.context
         if self.skill is None:
-            seg, est = self._resource(
-                "perception", lambda: make_perception(spec, self.robot, spec.perception.seed)
-            )
+            if context.perception is None:
+                context.perception = make_perception(spec, self.robot, spec.perception.seed)
+            seg, est = context.perception
             mover = CartesianMove(self.robot, self.checker)
             self.skill = Detect(self.robot, mover, seg, est, self.config.camera)
-        mesh = self._resource(f"mesh:{obj.mesh}", lambda: trimesh.load_mesh(obj.mesh))
+        mesh = context.meshes.get(obj.mesh)
+        if mesh is None:
+            mesh = context.meshes[obj.mesh] = trimesh.load_mesh(obj.mesh)
         c = self.config
         self.skill.start(
             obj.prompt,

@@ -1,8 +1,8 @@
 """The base of robot leaves: run one skill, map its result to a status, share run resources.
 
 A robot leaf builds its skill on first use from the run context (robot, typed task spec, the
-IK checker and the perception pair, each built once per run and kept in
-`context.resources`), starts it in `initialise`, ticks it in `update` and halts it in `halt`
+IK checker and the perception pair, each built once per run and kept in the context's
+fields), starts it in `initialise`, ticks it in `update` and halts it in `halt`
 (the robot holds its pose). Object poses and grasp offsets live on the blackboard:
 `/objects/<name>/pose`, `/objects/<name>/score`, `/grasp/<name>/offset`.
 """
@@ -10,7 +10,7 @@ IK checker and the perception pair, each built once per run and kept in
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TYPE_CHECKING, TypeVar
+from typing import TYPE_CHECKING
 
 import numpy as np
 from py_trees.common import Status
@@ -23,8 +23,6 @@ from skills.task_spec import TaskSpec, Waypoint
 
 if TYPE_CHECKING:  # mink loads in 0.4 s: `crux validate` never needs it
     from skills.reach import ReachabilityChecker
-
-T = TypeVar("T")
 
 
 def pose_key(name: str) -> str:
@@ -52,20 +50,18 @@ class SkillLeaf(Leaf[C]):
 
     @property
     def spec(self) -> TaskSpec:
-        return self._resource("spec", lambda: TaskSpec.model_validate(self.context.task))
+        if self.context.spec is None:
+            self.context.spec = TaskSpec.model_validate(self.context.task)
+        return self.context.spec
 
     @property
     def checker(self) -> ReachabilityChecker:
-        from skills.reach import ReachabilityChecker
+        if self.context.ik is None:
+            from skills.reach import ReachabilityChecker
 
-        robot = self.spec.robot
-        return self._resource("ik", lambda: ReachabilityChecker(robot.description, robot.tcp_site))
-
-    def _resource(self, key: str, build: Callable[[], T]) -> T:
-        found = self.context.resources.get(key)
-        if found is None:
-            found = self.context.resources[key] = build()
-        return found
+            robot = self.spec.robot
+            self.context.ik = ReachabilityChecker(robot.description, robot.tcp_site)
+        return self.context.ik
 
     def object_pose(self, name: str) -> Pose | None:
         try:

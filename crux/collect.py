@@ -73,7 +73,7 @@ class EpisodeRunner:
         cell = build_cell(task, seed=0)
         self.sim, self.robot = cell.sim, cell.robot
         self.objects = list(task["objects"])
-        self.context = RunContext(robot=self.robot, task=task)
+        self.context = RunContext(robot=self.robot, task=task, reset_scene=self._reset)
         self.tree = compile_tree(
             spec.tree, task=task, task_file=spec.task, params=spec.params, context=self.context
         )
@@ -89,14 +89,14 @@ class EpisodeRunner:
         settle_heap()  # the last episode's garbage collected, the survivors frozen
         started, cpu = time.perf_counter(), time.process_time()
         self._seed = seed
-        resources = self.context.resources
-        resources.update(rng=np.random.default_rng(seed), reset_scene=self._reset, episodes=[])
+        context = self.context
+        context.rng, context.episodes = np.random.default_rng(seed), []
         try:
             result = Runner(self.tree, max_ticks=self.max_ticks).run()
         except Exception as err:  # one broken episode must not end the collection
             last = traceback.format_exception_only(err)[-1].strip()
             return EpisodeResult(seed, None, f"error: {last}", time.perf_counter() - started)
-        recorded: list[Episode] = resources["episodes"]
+        recorded = context.episodes
         wall = time.perf_counter() - started
         if result.safety is not None:  # what it recorded ran into a limit: not a datapoint
             assert result.failure is not None  # a safety stop always names itself

@@ -14,8 +14,10 @@ from __future__ import annotations
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import ConfigDict, Field, model_validator
+from pydantic import BeforeValidator, ConfigDict, Field, model_validator
+from pydantic_core import PydanticCustomError
 
+from skills.perception.registry import ADAPTERS, unknown_adapter
 from skills.robot import Pose
 from skills.safety import SafetyLimits
 from skills.user_model import Quaternion, UserModel
@@ -64,8 +66,20 @@ class NoiseSpec(Strict):
     axes: Literal["all", "planar"] = Field("all", description="planar: x, y and yaw only")
 
 
+def _known_adapter(name: object) -> object:
+    """An adapter of the perception registry, before the str check (which would answer a
+    number with "not a string" rather than with the names)."""
+    if name in ADAPTERS:
+        return name
+    raise PydanticCustomError("literal_error", unknown_adapter(name))
+
+
 class PerceptionSpec(Strict):
-    adapter: Literal["classical", "oracle", "service"] = "classical"
+    adapter: Annotated[str, BeforeValidator(_known_adapter)] = Field(
+        "classical",
+        json_schema_extra={"enum": list(ADAPTERS)},
+        description="who segments and estimates poses (skills/perception/registry.py)",
+    )
     url: str | None = Field(None, description="service adapter: base URL of the server")
     noise: NoiseSpec = Field(default_factory=NoiseSpec)
     seed: int = Field(0, ge=0, description="seeds the oracle's noise (eval sets it per trial)")

@@ -15,8 +15,9 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import imageio.v3 as iio
 import pytest
 
+from behaviours.context import RunContext
 from crux.evaluation.campaign import TRIALS_FILE, Evaluation, ResumeError, evaluate
-from crux.evaluation.trial import TrialSpec, close_resources, run_trial, trial_task
+from crux.evaluation.trial import TrialSpec, run_trial, trial_task
 from crux.trace import read_table
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -106,9 +107,9 @@ def test_run_resources_are_closed_once_each() -> None:
         def close(self) -> None:
             closed.append(self.name)
 
-    oracle = Closable("oracle")
-    close_resources({"perception": (oracle, oracle), "ik": object(), "client": Closable("http")})
-    assert sorted(closed) == ["http", "oracle"]
+    oracle, ik = Closable("oracle"), Closable("ik")
+    RunContext(perception=(oracle, oracle), ik=ik).close()  # type: ignore[arg-type]
+    assert sorted(closed) == ["ik", "oracle"]
 
 
 def test_a_crashing_trial_is_an_error_row(tree: str) -> None:

@@ -9,7 +9,7 @@ from skills_cell import checker, robot, run, task
 from sim.sim_robot import SimRobot
 from skills.detect import Detect
 from skills.motion import CartesianMove
-from skills.perception.adapters import make_perception
+from skills.perception.registry import make_perception
 from skills.robot import Pose
 from skills.skill import Result
 

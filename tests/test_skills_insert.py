@@ -12,7 +12,7 @@ from skills.detect import Detect
 from skills.grasp import Grasp
 from skills.insert import PlannedInsert
 from skills.motion import CartesianMove
-from skills.perception.adapters import make_perception
+from skills.perception.registry import make_perception
 from skills.push_down import PushDown
 from skills.robot import Pose
 

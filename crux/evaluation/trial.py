@@ -128,19 +128,6 @@ def trial_task(spec: TrialSpec) -> dict[str, Any]:
     return merge(merge(task, spec.overrides), perception)
 
 
-def close_resources(resources: dict[str, Any]) -> None:
-    """Close what the leaves built for this run (the oracle's renderers among them) now:
-    left to the garbage collector, a GL context can be freed while another one renders, at
-    a moment that depends on what the worker ran before."""
-    seen: set[int] = set()
-    for value in resources.values():
-        for obj in value if isinstance(value, tuple | list) else (value,):
-            close = getattr(obj, "close", None)
-            if callable(close) and id(obj) not in seen:
-                seen.add(id(obj))
-                close()
-
-
 def settle_heap() -> None:
     """Collect the garbage of the run that just ended and freeze what survives (modules,
     caches). A worker holds ~270k objects after its first trial and every full collection
@@ -176,15 +163,15 @@ def _run(spec: TrialSpec) -> TrialResult:
     assert envelope is not None  # build_cell always puts the cell under one
     audit = Audit(envelope.limits, envelope.joint_range)
     if injector is not None:
-        from skills.perception.adapters import make_perception
         from skills.perception.faulty import FaultyPerception
+        from skills.perception.registry import make_perception
 
         parsed = parse_task(task)
         seg, est = make_perception(parsed, robot, parsed.perception.seed)
         faulty = FaultyPerception(
             seg, est, injector.perception, injector.perception_seed, injector.log
         )
-        context.resources["perception"] = (faulty, faulty)
+        context.perception = (faulty, faulty)
     injected: list[RobotEvent] = []
     compiled = compile_tree(spec.tree, task=task, task_file=spec.task, params=spec.params,
                             context=context, variant=trial_variant(spec))  # fmt: skip
@@ -234,7 +221,7 @@ def _run(spec: TrialSpec) -> TrialResult:
     finally:
         for close in closers:
             close()
-        close_resources(context.resources)
+        context.close()
         sim.close()
     failure = result.failure
     return TrialResult(

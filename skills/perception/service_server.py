@@ -1,9 +1,8 @@
 """The perception service: a Segmenter and a PoseEstimator served as JSON over HTTP.
 
 Perception usually runs on a GPU host (FoundationPose is CUDA-only); the robot side talks to
-it through `skills.perception.service.PerceptionClient`. Backends: `classical` (colour +
-registration), `sam3` (SAM3 masks from a local model folder, classical registration) and
-`foundationpose` (colour masks, FoundationPose when importable). Endpoints:
+it through `skills.perception.service.PerceptionClient`. Which backends it serves, and how
+each is built, is `skills.perception.registry`'s table. Endpoints:
 
 - `GET /health` -> {"status": "ok", "backend", "segmenter", "estimator"}
 - `POST /segment` {"rgb": png, "prompt": str} -> {"masks": [mask, ...]} best first
@@ -36,6 +35,7 @@ from pathlib import Path
 from typing import Any
 
 from skills.perception import wire
+from skills.perception.registry import serve_backend
 from skills.perception.types import PoseEstimator, Segmenter
 
 MAX_PROMPT_CHARS = 1000
@@ -52,39 +52,6 @@ class Limits:
     max_body_bytes: int = 64 * 1024 * 1024
     request_timeout_s: float = 30.0  # request line, headers and body together
     max_connections: int = 8
-
-
-def _classical(model_dir: Path | None) -> tuple[Segmenter, PoseEstimator]:
-    from skills.perception.classical import classical_backend
-
-    return classical_backend()
-
-
-def _foundationpose(model_dir: Path | None) -> tuple[Segmenter, PoseEstimator]:
-    from skills.perception.colour_segmentation import ColourSegmenter
-    from skills.perception.foundationpose import FoundationPoseEstimator
-
-    return ColourSegmenter(), FoundationPoseEstimator()
-
-
-def _sam3(model_dir: Path | None) -> tuple[Segmenter, PoseEstimator]:
-    """SAM3 masks from the prompt, poses by the classical registration (CPU)."""
-    from skills.perception.classical import ClassicalPoseEstimator
-    from skills.perception.sam3 import Sam3Segmenter
-
-    if model_dir is None:
-        raise RuntimeError("the sam3 backend needs --model DIR (a local SAM3 model folder)")
-    try:
-        return Sam3Segmenter(model_dir), ClassicalPoseEstimator()
-    except (ImportError, OSError, ValueError) as e:
-        raise RuntimeError(str(e)) from e
-
-
-BACKENDS: dict[str, Callable[[Path | None], tuple[Segmenter, PoseEstimator]]] = {
-    "classical": _classical,
-    "foundationpose": _foundationpose,
-    "sam3": _sam3,
-}
 
 
 class RequestError(Exception):
@@ -385,9 +352,7 @@ def make_server(
     """A server for a named backend; port 0 picks a free port (see `.url`); `model_dir` is
     the local model folder of a backend with weights (sam3); `token` the bearer token that
     every request must carry (required beyond loopback)."""
-    if backend not in BACKENDS:
-        raise ValueError(f"unknown backend {backend!r}; choose one of {sorted(BACKENDS)}")
-    segmenter, estimator = BACKENDS[backend](model_dir)
+    segmenter, estimator = serve_backend(backend, model_dir)
     service = PerceptionService(backend, segmenter, estimator)
     return PerceptionHTTPServer(service, host, port, token=token, limits=limits)
 
