@@ -10,7 +10,7 @@ import numpy as np
 import yaml
 from skills_cell import ROOT, task
 
-from crux.commands.demo import record
+from crux.demo import record
 from crux.problems import Problems
 from crux.task import load_task, parse_task
 from skills.robot import Pose
