@@ -1,7 +1,12 @@
-"""The node registry: YAML leaf names -> leaf classes with their pydantic configs.
+"""The node registry, the one table of node types a tree can name: the language's
+constructs (`behaviours.constructs`) and the leaves, each with its pydantic config.
 
-Leaves register with the `@leaf("name")` decorator. The project's own leaf modules are listed
-in `PROJECT_MODULES`; other distributions add leaves through the entry-point group
+A name is taken by being registered: a `Registry` starts with the constructs, and a leaf
+cannot take a construct's name. A construct declares its child slots (`Children`, `Child`)
+and its config; its config checks what depends on the children (`child_problems`).
+
+Leaves register with the `@leaf("name")` decorator. The project's own leaf modules are
+listed in `PROJECT_MODULES`; other distributions add leaves through the entry-point group
 `crux.behaviours`, whose value is either a module (importing it runs its `@leaf` decorators)
 or a callable taking the `Registry` (it calls `registry.add`). Nothing is ever imported by a
 name written in a tree file: a tree can only name what is registered here.
@@ -14,9 +19,14 @@ import inspect
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from importlib.metadata import entry_points
-from typing import TypeVar
+from typing import Any, TypeVar
 
+from py_trees.behaviour import Behaviour
+from pydantic import ConfigDict
+
+from behaviours.context import RunContext
 from behaviours.leaf import Leaf, LeafConfig
+from skills.user_model import UserModel
 
 ENTRY_POINT_GROUP = "crux.behaviours"
 # Modules of this repository that define leaves; later issues append theirs.
@@ -27,26 +37,70 @@ PROJECT_MODULES: tuple[str, ...] = (
     "behaviours.manipulation",
     "behaviours.perception",
 )
-# Words the tree language uses for composites, decorators and includes; never leaf names.
-RESERVED: frozenset[str] = frozenset(
-    {
-        "sequence",
-        "sequence_with_memory",
-        "reactive_sequence",
-        "fallback",
-        "reactive_fallback",
-        "parallel",
-        "parallel_all",
-        "reactive_parallel",
-        "retry",
-        "timeout",
-        "repeat",
-        "inverter",
-        "guard",
-        "record",
-        "subtree",
-    }
-)
+
+
+@dataclass(frozen=True)
+class Children:
+    """`key: [NODE, ...]` with `least` to `most` (None: any number) nodes."""
+
+    key: str = "children"
+    least: int = 1
+    most: int | None = None
+
+    def count_problem(self, typ: str, n: int) -> str | None:
+        """What is wrong with `n` nodes in this slot of a `typ` node (None: nothing)."""
+        if n < self.least:
+            if self.least == 1:
+                return f"'{typ}' needs at least one child"
+            return f"'{typ}' needs at least {self.least} children, found {n}"
+        if self.most is not None and n > self.most:
+            return f"'{typ}' takes at most {self.most} children, found {n}"
+        return None
+
+
+@dataclass(frozen=True)
+class Child:
+    """`key: NODE`, exactly one node; with `leaf`, a leaf only (a condition decides in one
+    tick: a composite, decorator or include there is a problem)."""
+
+    key: str = "child"
+    leaf: bool = False
+
+
+Slot = Children | Child
+
+
+class ConstructConfig(UserModel):
+    """A construct's params (children and `name` are structure, not params)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    def child_problems(self, children: int) -> list[tuple[str, str]]:
+        """(param, message) for each param that does not fit `children` children."""
+        return []
+
+
+Builder = Callable[[str, Any, list[Behaviour], RunContext], Behaviour]
+
+
+@dataclass(frozen=True)
+class Construct:
+    """One node type of the language. Its children are built in slot order and passed to
+    `build` in that order (a guard gets [condition, child])."""
+
+    name: str
+    slots: tuple[Slot, ...]
+    config: type[ConstructConfig]
+    summary: str
+    build: Builder
+    include: bool = False  # `file` + `params`: another tree file, compiled in as its child
+
+    @property
+    def list_slot(self) -> Children | None:
+        """The slot that `{name: [NODE, ...]}` (a list instead of a mapping) fills, if any."""
+        if len(self.slots) == 1 and isinstance(self.slots[0], Children):
+            return self.slots[0]
+        return None
 
 
 class RegistryError(Exception):
@@ -72,40 +126,66 @@ class LeafSpec:
         return doc.splitlines()[0] if doc else ""
 
 
+def _check_leaf(name: str, cls: type[Leaf]) -> None:
+    """A leaf class fit to register under `name` (a construct's name is checked by `add`)."""
+    if not name.isidentifier():
+        raise RegistryError(f"'{name}' cannot name a leaf (reserved or not an identifier)")
+    if not (isinstance(cls, type) and issubclass(cls, Leaf)):
+        raise RegistryError(f"leaf '{name}': {cls!r} is not a behaviours.leaf.Leaf subclass")
+    config = cls.Config
+    if not (isinstance(config, type) and issubclass(config, LeafConfig)):
+        raise RegistryError(f"leaf '{name}': Config must subclass behaviours.leaf.LeafConfig")
+    if config.model_config.get("extra") != "forbid":
+        raise RegistryError(f"leaf '{name}': Config must forbid extra keys")
+    if "name" in config.model_fields:
+        raise RegistryError(f"leaf '{name}': 'name' is reserved for the node name")
+
+
 class Registry:
-    """Leaf types by YAML name."""
+    """Node types by YAML name: the constructs (in their table's order), then the leaves."""
 
     def __init__(self) -> None:
-        self._specs: dict[str, LeafSpec] = {}
+        # Imported here: the constructs' behaviours (behaviours.collection) import `leaf`.
+        from behaviours.constructs import CONSTRUCTS
+
+        self._specs: dict[str, Construct | LeafSpec] = {c.name: c for c in CONSTRUCTS}
 
     def add(self, name: str, cls: type[Leaf], origin: str = "") -> None:
-        """Register `cls` under `name`; re-registering the same class is a no-op."""
-        if not name.isidentifier() or name in RESERVED:
-            raise RegistryError(f"'{name}' cannot name a leaf (reserved or not an identifier)")
-        if not (isinstance(cls, type) and issubclass(cls, Leaf)):
-            raise RegistryError(f"leaf '{name}': {cls!r} is not a behaviours.leaf.Leaf subclass")
-        config = cls.Config
-        if not (isinstance(config, type) and issubclass(config, LeafConfig)):
-            raise RegistryError(f"leaf '{name}': Config must subclass behaviours.leaf.LeafConfig")
-        if config.model_config.get("extra") != "forbid":
-            raise RegistryError(f"leaf '{name}': Config must forbid extra keys")
-        if "name" in config.model_fields:
-            raise RegistryError(f"leaf '{name}': 'name' is reserved for the node name")
+        """Register leaf `cls` under `name`; re-registering the same class is a no-op."""
+        _check_leaf(name, cls)
         known = self._specs.get(name)
+        if isinstance(known, Construct):
+            raise RegistryError(f"'{name}' cannot name a leaf (reserved or not an identifier)")
         if known is not None and known.cls is not cls:
             raise RegistryError(
                 f"leaf '{name}' from {origin or cls.__module__} clashes with {known.origin}"
             )
         self._specs[name] = LeafSpec(name, cls, origin or cls.__module__)
 
-    def get(self, name: str) -> LeafSpec | None:
+    def get(self, name: str) -> Construct | LeafSpec | None:
         return self._specs.get(name)
 
+    def leaf(self, name: str) -> LeafSpec | None:
+        """The leaf registered as `name` (None for a construct or an unknown name)."""
+        spec = self._specs.get(name)
+        return spec if isinstance(spec, LeafSpec) else None
+
+    def construct(self, name: object) -> Construct | None:
+        """The construct `name` (None for a leaf, an unknown name or a non-string)."""
+        spec = self._specs.get(name) if isinstance(name, str) else None
+        return spec if isinstance(spec, Construct) else None
+
     def names(self) -> list[str]:
+        """Every node type, constructs and leaves, sorted."""
         return sorted(self._specs)
 
-    def __iter__(self) -> Iterator[LeafSpec]:
-        return iter(sorted(self._specs.values(), key=lambda s: s.name))
+    def constructs(self) -> list[Construct]:
+        return [s for s in self._specs.values() if isinstance(s, Construct)]
+
+    def __iter__(self) -> Iterator[Construct | LeafSpec]:
+        """The constructs in their table's order, then the leaves by name."""
+        leaves = sorted((s for s in self._specs.values() if isinstance(s, LeafSpec)), key=_name)
+        return iter([*self.constructs(), *leaves])
 
     def __contains__(self, name: object) -> bool:
         return name in self._specs
@@ -121,7 +201,7 @@ def leaf(name: str) -> Callable[[L], L]:
     """Class decorator: make `cls` available in trees as `name`."""
 
     def register(cls: L) -> L:
-        Registry().add(name, cls)  # validates eagerly, so a bad leaf fails at import
+        _check_leaf(name, cls)  # eagerly, so a bad leaf fails at import
         known = _DECLARED.get(name)
         if known is not None and known is not cls:
             raise RegistryError(f"leaf '{name}' declared twice: {known} and {cls}")
@@ -143,10 +223,14 @@ def load_registry(plugins: bool = True) -> Registry:
             target = ep.load()
             if inspect.ismodule(target):  # its @leaf decorators ran on import
                 for name, cls in _DECLARED.items():
-                    if name not in registry:
+                    if registry.leaf(name) is None:  # a construct's name: `add` refuses it
                         registry.add(name, cls, origin=f"entry point {ep.value}")
             elif callable(target):
                 target(registry)
             else:
                 raise RegistryError(f"entry point {ep.value} is neither a module nor a callable")
     return registry
+
+
+def _name(spec: LeafSpec) -> str:
+    return spec.name

@@ -36,16 +36,16 @@ from collections import Counter
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any, get_args
+from typing import Any, TypeVar, get_args
 
 import yaml
 from py_trees.behaviour import Behaviour
 from pydantic import BaseModel, ValidationError
 
+from behaviours.constructs import SubtreeConfig
 from behaviours.context import RunContext
 from behaviours.leaf import Leaf, TaskName
-from behaviours.registry import Registry, load_registry
-from crux.constructs import CONSTRUCTS, STRUCTURAL, SubtreeConfig, threshold
+from behaviours.registry import Children, Construct, Registry, load_registry
 from crux.problems import Problem, Problems, TreeInvalid, did_you_mean, echo
 from crux.references import UNRESOLVED, Scope, resolve
 from crux.variants import Rule, Variant, root_rules, unmatched, whole_tree
@@ -61,6 +61,7 @@ PARAM_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")  # ASCII only: no look-alik
 PARAM_KEYS = ("default", "description")
 PARAM_REF = re.compile(r"^\$\{\s*params\.([A-Za-z_][A-Za-z0-9_]*)\s*\}$")
 Origin = tuple[str, yaml.Mark]  # where a tree param's value was written: file, mark
+MISSPELT = {"children": "child", "child": "children"}  # a slot's key -> its usual mistake
 
 
 @dataclass(frozen=True)
@@ -148,6 +149,7 @@ def validate_tree(file: str | Path, **kwargs: Any) -> list[Problem]:
 
 
 Entry = tuple[yaml.Node | None, yaml.Node]  # (key node, value node) of one field
+M = TypeVar("M", bound=BaseModel)
 
 
 class _Compiler:
@@ -175,7 +177,9 @@ class _Compiler:
         self.roots: list[Path] = []  # the project: folders an include may resolve into
         self.origins: list[dict[str, Origin]] = []  # per file on the stack: its params' origins
         self.named: set[tuple[str, int, int, str]] = set()  # value problems reported (once)
-        self.types = [*CONSTRUCTS, *registry.names()]
+        self.types = registry.names()
+        self.slot_keys = {s.key for c in registry.constructs() for s in c.slots}
+        self.includes = {c.name for c in registry.constructs() if c.include}
 
     # -- files -----------------------------------------------------------------------------
     def tree_file(
@@ -328,7 +332,7 @@ class _Compiler:
     # -- nodes -----------------------------------------------------------------------------
     def child_names(self, kids: list[yaml.Node], file: str, parent: str) -> list[str]:
         """Names of sibling nodes: explicit `name`, else the type (numbered when repeated)."""
-        peeks = [_peek(k) for k in kids]
+        peeks = [_peek(k, self.includes) for k in kids]
         defaults = Counter(base for explicit, _m, base in peeks if explicit is None)
         counters: Counter[str] = Counter()
         names = []
@@ -387,8 +391,8 @@ class _Compiler:
                 hint,
             )
             return None
-        construct = CONSTRUCTS.get(typ)
-        spec = self.registry.get(typ)
+        construct = self.registry.construct(typ)
+        spec = self.registry.leaf(typ)
         if construct is None and spec is None:
             self.problems.at(
                 file,
@@ -399,15 +403,15 @@ class _Compiler:
             )
             self.salvage(value, file, scope, path)
             return None
-        fields = self.fields(
-            value, file, typ, construct is not None and construct.shape == "children", path
-        )
+        list_slot = construct.list_slot if construct is not None else None
+        list_key = list_slot.key if list_slot is not None else None
+        fields = self.fields(value, file, typ, list_key, path)
         if fields is None:
             return None
         if "name" in fields:
             self.check_name(fields.pop("name")[1], file, path)
         if construct is not None:
-            return self.construct(typ, name, path, fields, file, scope, key_node)
+            return self.construct(construct, name, path, fields, file, scope, key_node)
         assert spec is not None
         config = self.config(spec.config, fields, file, scope, path, key_node, typ, ())
         if config is None:
@@ -427,14 +431,14 @@ class _Compiler:
             return None
         return self.variant.rule_for(path, self.refused)
 
-    def guard_condition(self, node: yaml.Node, file: str, at: str, path: str) -> bool:
-        """A guard's condition (at path `at`) is a leaf, as written and as a variant's
-        substitution would replace it: a composite, decorator or include is a problem there."""
+    def leaf_slot(self, typ: str, key: str, node: yaml.Node, file: str, at: str, path: str) -> bool:
+        """A leaf-only slot's node (a guard's condition, at path `at`) is a leaf, as written and
+        as a variant's substitution would replace it: a construct is a problem there."""
         rule = self.rule_at(at)
         if rule is not None and self.variant is not None:
             node, file = rule.node, self.variant.file
-        typ = _type_of(node)
-        if typ not in CONSTRUCTS:
+        found = _type_of(node)
+        if self.registry.construct(found) is None:
             return True
         if rule is not None:
             self.used.add(rule.pattern)  # it matched; the problem is what it puts there
@@ -442,7 +446,7 @@ class _Compiler:
         self.problems.at(
             file,
             node.start_mark,
-            f"a guard's condition must be a leaf, found '{typ}'{by}",
+            f"a {typ}'s {key} must be a leaf, found '{found}'{by}",
             path,
             "use a condition leaf such as check",
         )
@@ -470,12 +474,13 @@ class _Compiler:
         return behaviour
 
     def fields(
-        self, value: yaml.Node | None, file: str, typ: str, takes_children: bool, path: str
+        self, value: yaml.Node | None, file: str, typ: str, list_key: str | None, path: str
     ) -> dict[str, Entry] | None:
+        """The node's keys; a list is the `list_key` slot's nodes (`{sequence: [...]}`)."""
         if value is None or _is_null(value):
             return {}
-        if isinstance(value, yaml.SequenceNode) and takes_children:
-            return {"children": (None, value)}
+        if isinstance(value, yaml.SequenceNode) and list_key is not None:
+            return {list_key: (None, value)}
         if isinstance(value, yaml.MappingNode):
             return {key: (knode, vnode) for key, knode, vnode in items(value)}
         self.problems.at(
@@ -504,14 +509,14 @@ class _Compiler:
             kids = list(value.value)
         elif isinstance(value, yaml.MappingNode):
             for key, _k, v in items(value):
-                if key in ("children", "child", "condition"):
+                if key in self.slot_keys:
                     kids += v.value if isinstance(v, yaml.SequenceNode) else [v]
         for kid, n in zip(kids, self.child_names(kids, file, path), strict=True):
             self.node(kid, file, scope, path, n)
 
     def construct(
         self,
-        typ: str,
+        c: Construct,
         name: str,
         path: str,
         fields: dict[str, Entry],
@@ -519,83 +524,85 @@ class _Compiler:
         scope: Scope,
         key_node: yaml.Node,
     ) -> Behaviour | None:
-        c = CONSTRUCTS[typ]
-        if c.shape == "subtree":
-            return self.subtree(name, path, fields, file, scope, key_node)
-        structural = STRUCTURAL[c.shape]
+        """Build construct `c`: its params, then the nodes of its slots in order."""
+        typ = c.name
+        if c.include:
+            return self.subtree(c, name, path, fields, file, scope, key_node)
+        structural = tuple(slot.key for slot in c.slots)
         params = {k: v for k, v in fields.items() if k not in structural}
-        for wrong, right in (("child", "children"), ("children", "child")):
-            if wrong in params and right in structural:
+        for slot in c.slots:
+            wrong = MISSPELT.get(slot.key)
+            if wrong is not None and wrong in params:
                 knode = params.pop(wrong)[0]
-                what = "a list of nodes" if right == "children" else "exactly one node"
+                what = "a list of nodes" if isinstance(slot, Children) else "exactly one node"
                 self.problems.at(
                     file,
                     knode.start_mark if knode else None,
-                    f"'{typ}' takes `{right}` ({what}), not `{wrong}`",
+                    f"'{typ}' takes `{slot.key}` ({what}), not `{wrong}`",
                     path,
-                    f"rename `{wrong}` to `{right}`",
+                    f"rename `{wrong}` to `{slot.key}`",
                 )
         config = self.config(c.config, params, file, scope, path, key_node, typ, structural)
         kid_nodes: list[yaml.Node] = []
+        leaf_only: list[str] = []  # per child: its slot's key when only a leaf fits there
         ok = True
-        if c.shape == "children":
-            entry = fields.get("children")
-            if entry is None:
-                self.problems.at(file, key_node.start_mark, f"'{typ}' needs `children`", path)
-                ok = False
-            elif not isinstance(entry[1], yaml.SequenceNode):
-                msg = f"`children` must be a list of nodes, found {kind(entry[1])}"
-                self.problems.at(file, entry[1].start_mark, msg, path)
-                ok = False
-            elif not entry[1].value:
-                msg = f"'{typ}' needs at least one child"
-                self.problems.at(file, entry[1].start_mark, msg, path)
-                ok = False
-            else:
-                kid_nodes = list(entry[1].value)
-        else:
-            for key in structural:
-                entry = fields.get(key)
+        for slot in c.slots:
+            entry = fields.get(slot.key)
+            if isinstance(slot, Children):
                 if entry is None:
-                    self.problems.at(file, key_node.start_mark, f"'{typ}' needs a `{key}`", path)
+                    self.problems.at(file, key_node.start_mark, f"'{typ}' needs `{slot.key}`", path)
                     ok = False
-                elif isinstance(entry[1], yaml.SequenceNode):
-                    n = len(entry[1].value)
-                    self.problems.at(
-                        file,
-                        entry[1].start_mark,
-                        f"`{key}` is one node, found a list of {n}",
-                        path,
-                        "wrap the nodes in a sequence",
-                    )
+                elif not isinstance(entry[1], yaml.SequenceNode):
+                    msg = f"`{slot.key}` must be a list of nodes, found {kind(entry[1])}"
+                    self.problems.at(file, entry[1].start_mark, msg, path)
+                    ok = False
+                elif (count := slot.count_problem(typ, len(entry[1].value))) is not None:
+                    self.problems.at(file, entry[1].start_mark, count, path)
                     ok = False
                 else:
-                    kid_nodes.append(entry[1])
+                    kid_nodes += entry[1].value
+                    leaf_only += [""] * len(entry[1].value)
+            elif entry is None:
+                self.problems.at(file, key_node.start_mark, f"'{typ}' needs a `{slot.key}`", path)
+                ok = False
+            elif isinstance(entry[1], yaml.SequenceNode):
+                n = len(entry[1].value)
+                self.problems.at(
+                    file,
+                    entry[1].start_mark,
+                    f"`{slot.key}` is one node, found a list of {n}",
+                    path,
+                    "wrap the nodes in a sequence",
+                )
+                ok = False
+            else:
+                kid_nodes.append(entry[1])
+                leaf_only.append(slot.key if slot.leaf else "")
         names = self.child_names(kid_nodes, file, path)
-        if c.shape == "guard" and ok:
-            ok = self.guard_condition(kid_nodes[0], file, f"{path}/{names[0]}", path)
-            if not ok:  # not compiled: its own problems would only bury this one
-                kid_nodes, names = kid_nodes[1:], names[1:]
+        if ok:  # a child that is not a leaf where one must be is not compiled: its own
+            keep = [  # problems would only bury this one
+                i
+                for i, key in enumerate(leaf_only)
+                if not key
+                or self.leaf_slot(typ, key, kid_nodes[i], file, f"{path}/{names[i]}", path)
+            ]
+            ok = len(keep) == len(kid_nodes)
+            kid_nodes, names = [kid_nodes[i] for i in keep], [names[i] for i in keep]
         kids = [self.node(k, file, scope, path, n) for k, n in zip(kid_nodes, names, strict=True)]
-        if config is not None and "parallel" in typ and kid_nodes:
-            for key in [k for k in ("success", "failure") if k in type(config).model_fields]:
-                value = threshold(getattr(config, key), len(kid_nodes))
-                if not 1 <= value <= len(kid_nodes):
-                    self.problems.at(
-                        file,
-                        _field_mark(fields, key, key_node),
-                        f"`{key}` threshold {value} is outside 1..{len(kid_nodes)} (the children)",
-                        path,
-                    )
-                    ok = False
-        if not ok or config is None or any(k is None for k in kids):
+        if config is not None and kid_nodes:
+            for key, message in config.child_problems(len(kid_nodes)):
+                self.problems.at(file, _field_mark(fields, key, key_node), message, path)
+                ok = False
+        built = [k for k in kids if k is not None]
+        if not ok or config is None or len(built) < len(kids):
             return None
-        behaviour = c.build(name, config, kids, self.context)  # type: ignore[arg-type]
+        behaviour = c.build(name, config, built, self.context)
         self.record(behaviour, path, typ, file, key_node, config)
         return behaviour
 
     def subtree(
         self,
+        c: Construct,
         name: str,
         path: str,
         fields: dict[str, Entry],
@@ -673,8 +680,8 @@ class _Compiler:
         )
         if child is None or config is None:
             return None
-        behaviour = CONSTRUCTS["subtree"].build(name, config, [child], self.context)
-        self.record(behaviour, path, "subtree", file, key_node, config)
+        behaviour = c.build(name, config, [child], self.context)
+        self.record(behaviour, path, c.name, file, key_node, config)
         return behaviour
 
     def outside(self, text: str, real: Path) -> str:
@@ -723,7 +730,7 @@ class _Compiler:
 
     def config(
         self,
-        model: type[BaseModel],
+        model: type[M],
         fields: dict[str, Entry],
         file: str,
         scope: Scope,
@@ -731,7 +738,7 @@ class _Compiler:
         owner: yaml.Node,
         typ: str,
         structural: tuple[str, ...],
-    ) -> BaseModel | None:
+    ) -> M | None:
         """Validate a node's params with its pydantic model; each error at its own line."""
         data: dict[str, Any] = {}
         failed: set[str] = set()
@@ -944,8 +951,9 @@ def _type_of(node: yaml.Node) -> str | None:
     return None
 
 
-def _peek(node: yaml.Node) -> tuple[str | None, yaml.Mark, str]:
-    """(explicit name, mark, default name) of a node, without validating it."""
+def _peek(node: yaml.Node, includes: set[str]) -> tuple[str | None, yaml.Mark, str]:
+    """(explicit name, mark, default name) of a node, without validating it; an include
+    (a type in `includes`) is named after its file."""
     if isinstance(node, yaml.ScalarNode):
         plain = node.tag == STR and NAME.match(node.value)
         return None, node.start_mark, node.value if plain else "node"
@@ -957,7 +965,7 @@ def _peek(node: yaml.Node) -> tuple[str | None, yaml.Mark, str]:
         for k, v in value.value:
             if k.value == "name" and _valid_name(v):
                 return v.value, v.start_mark, base
-            if base == "subtree" and k.value == "file" and isinstance(v, yaml.ScalarNode):
+            if base in includes and k.value == "file" and isinstance(v, yaml.ScalarNode):
                 base = re.sub(r"[^A-Za-z0-9_.-]", "_", Path(v.value).stem) or base
     return None, key.start_mark, base
 

@@ -1,5 +1,5 @@
-"""JSON Schemas of tree files, task specs and variant files, generated from the constructs,
-the leaf registry and the task-spec model.
+"""JSON Schemas of tree files, task specs and variant files, generated from the node
+registry (constructs and leaves) and the task-spec model.
 
 Editors with a YAML language server use them to complete node types and params and to flag
 unknown keys. Every param also accepts a `${...}` reference string, since references are
@@ -15,8 +15,7 @@ from typing import Any
 from pydantic import BaseModel
 from pydantic.json_schema import models_json_schema
 
-from behaviours.registry import Registry
-from crux.constructs import CONSTRUCTS
+from behaviours.registry import Children, Construct, Registry
 from crux.variants import VARIANT_KEYS
 from skills.task_spec import TaskSpec
 
@@ -30,8 +29,8 @@ NODE = {"$ref": "#/$defs/node"}
 
 def tree_schema(registry: Registry) -> dict[str, Any]:
     """The schema of one tree file."""
-    models: dict[str, type[BaseModel]] = {n: c.config for n, c in CONSTRUCTS.items()}
-    summaries = {n: c.summary for n, c in CONSTRUCTS.items()}
+    models: dict[str, type[BaseModel]] = {}
+    summaries = {}
     for spec in registry:
         models[spec.name] = spec.config
         summaries[spec.name] = spec.summary
@@ -45,7 +44,8 @@ def tree_schema(registry: Registry) -> dict[str, Any]:
             definition["properties"][name] = {"anyOf": [prop, REFERENCE]}
     variants = []
     for name, model in models.items():
-        body = _node_body(name, refs[(model, "validation")]["$ref"], defs)
+        construct = registry.construct(name)
+        body = _node_body(construct, refs[(model, "validation")]["$ref"], defs)
         defs[f"node.{name}"] = {
             "type": "object",
             "description": summaries[name],
@@ -54,7 +54,7 @@ def tree_schema(registry: Registry) -> dict[str, Any]:
             "additionalProperties": False,
         }
         variants.append({"$ref": f"#/$defs/node.{name}"})
-        if CONSTRUCTS.get(name) is None and not _required(defs, model):
+        if construct is None and not _required(defs, model):
             variants.append({"const": name, "description": summaries[name]})
     defs["node"] = {"anyOf": variants}
     return {
@@ -90,34 +90,35 @@ def _required(defs: dict[str, Any], model: type[BaseModel]) -> bool:
     return bool(defs.get(model.__name__, {}).get("required"))
 
 
-def _node_body(name: str, ref: str, defs: dict[str, Any]) -> dict[str, Any]:
-    """The value under a node's type key: its params plus name and structural keys."""
+def _node_body(construct: Construct | None, ref: str, defs: dict[str, Any]) -> dict[str, Any]:
+    """The value under a node's type key: its params plus name and, for a construct, its
+    slots (`construct` is None for a leaf)."""
     params = defs[ref.rsplit("/", 1)[1]]
     properties = dict(params.get("properties", {}))
     properties["name"] = {"type": "string", "minLength": 1, "pattern": "^[^/]+$"}
     required = list(params.get("required", []))
-    shape = CONSTRUCTS[name].shape if name in CONSTRUCTS else "leaf"
-    if shape == "children":
-        properties["children"] = {"type": "array", "items": NODE, "minItems": 1}
-        required.append("children")
-    elif shape == "child":
-        properties["child"] = NODE
-        required.append("child")
-    elif shape == "guard":
-        properties["condition"] = NODE
-        properties["child"] = NODE
-        required += ["condition", "child"]
+    for slot in construct.slots if construct is not None else ():
+        properties[slot.key] = _slot_schema(slot) if isinstance(slot, Children) else NODE
+        required.append(slot.key)
     body: dict[str, Any] = {
         "type": "object",
         "properties": properties,
         "required": required,
         "additionalProperties": False,
     }
-    if shape == "children":
-        return {"anyOf": [body, {"type": "array", "items": NODE, "minItems": 1}]}
+    list_slot = construct.list_slot if construct is not None else None
+    if list_slot is not None:
+        return {"anyOf": [body, _slot_schema(list_slot)]}
     if not required:
         return {"anyOf": [body, {"type": "null"}]}
     return body
+
+
+def _slot_schema(slot: Children) -> dict[str, Any]:
+    schema: dict[str, Any] = {"type": "array", "items": NODE, "minItems": slot.least}
+    if slot.most is not None:
+        schema["maxItems"] = slot.most
+    return schema
 
 
 def task_schema() -> dict[str, Any]:

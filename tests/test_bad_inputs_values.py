@@ -19,7 +19,6 @@ from pydantic import BaseModel, Field, ValidationError
 
 from behaviours.registry import load_registry
 from crux.compiler import validate_tree
-from crux.constructs import CONSTRUCTS
 from crux.problems import MAX_ECHO, MAX_SHOWN, Problems, echo
 from crux.variants import load_variant
 from skills.task_spec import TaskSpec, Waypoint
@@ -48,9 +47,7 @@ def _models(model: type[BaseModel]) -> set[type[BaseModel]]:
 def test_every_user_facing_model_derives_from_user_model() -> None:
     """Leaf and construct configs and the task spec (with the safety envelope) all get the
     rules: a model added later on plain BaseModel fails here."""
-    roots: list[type[BaseModel]] = [TaskSpec, *(c.config for c in CONSTRUCTS.values())]
-    registry = load_registry()
-    roots += [registry.get(name).config for name in registry.names()]  # type: ignore[union-attr]
+    roots: list[type[BaseModel]] = [TaskSpec, *(spec.config for spec in load_registry())]
     plain = sorted(
         m.__name__ for root in roots for m in _models(root) if not issubclass(m, UserModel)
     )

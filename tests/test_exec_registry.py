@@ -13,14 +13,21 @@ import pytest
 from pydantic import BaseModel, ConfigDict
 
 from behaviours.leaf import Leaf, LeafConfig
-from behaviours.registry import RESERVED, Registry, RegistryError, load_registry
-from crux.constructs import CONSTRUCTS
+from behaviours.constructs import CONSTRUCTS
+from behaviours.registry import Construct, LeafSpec, Registry, RegistryError, load_registry
 
 CRUX = str(Path(sys.executable).parent / "crux")
 
 
-def test_reserved_words_are_exactly_the_language_constructs() -> None:
-    assert set(CONSTRUCTS) == RESERVED
+def test_constructs_and_leaves_are_one_table() -> None:
+    """A registry starts with every construct, in the table's order; leaves follow by name."""
+    registry = load_registry(plugins=False)
+    specs = list(registry)
+    assert specs[: len(CONSTRUCTS)] == list(CONSTRUCTS)
+    assert all(isinstance(s, LeafSpec) for s in specs[len(CONSTRUCTS) :])
+    assert registry.names() == sorted(s.name for s in specs)
+    assert isinstance(registry.get("guard"), Construct) and registry.leaf("guard") is None
+    assert registry.construct("wait") is None and registry.leaf("wait") is not None
 
 
 def test_project_leaves_are_registered_with_their_configs() -> None:
