@@ -39,7 +39,7 @@ Threshold = Literal["all", "one"] | int
 class _Thresholds(ConstructConfig):
     def child_problems(self, children: int) -> list[tuple[str, str]]:
         """A threshold must count 1 to `children` children."""
-        found = []
+        found: list[tuple[str, str]] = []
         for key in [k for k in ("success", "failure") if k in type(self).model_fields]:
             value = threshold(getattr(self, key), children)
             if not 1 <= value <= children:
