@@ -14,6 +14,7 @@ and `episodes` (the list `record` appends finished episodes to).
 from __future__ import annotations
 
 from collections.abc import Iterator
+from typing import ClassVar
 
 import numpy as np
 import py_trees
@@ -32,6 +33,7 @@ from behaviours.skill_leaf import (
     pose_key,
     score_key,
 )
+from skills.critical_segment import CriticalSegment, MaxSteps
 from skills.explore import Explore, ExploreConfig, Segment
 from skills.learning.dataset import Episode
 from skills.robot import Pose
@@ -146,29 +148,37 @@ class ExploreInsertConfig(LeafConfig):
     target: ObjectName = Field(description="the object inserted into")
     held: ObjectName = Field(description="the grasped object")
     waypoint: Waypoint = Field(description="held object's pose in the target frame, inserted")
-    safe_centre: tuple[float, float, float] = Field(
-        description="held object's position at the sphere centre, target frame (m)"
+    segment: CriticalSegment = Field(
+        description='the task\'s critical segment, whole: "${task.critical_segment}"'
     )
-    safe_radius: float = Field(gt=0.0, le=0.5, description="m")
-    epsilon: float = Field(gt=0.0, le=0.01, description="m of the TCP to its goal: success")
     p: float = Field(0.8, ge=0.0, le=1.0, description="probability of a random action")
-    velocity: float = Field(0.01, gt=0.0, le=0.2, description="greedy speed, m/s")
-    translation_bound: float = Field(0.002, gt=0.0, le=0.05, description="m per step at |a|=1")
-    rotation_bound: float = Field(0.02, gt=0.0, le=0.5, description="rad per step at |a|=1")
-    max_steps: int = Field(150, gt=0, le=10_000, description="truncation")
-    success_reward: float = Field(10.0, gt=0.0)
-    force_threshold: float = Field(3.0, gt=0.0, le=100.0, description="N: contact")
-    insert_force: float = Field(15.0, gt=0.0, le=70.0, description="N pressed at a_z = -1")
-    press_speed: float | None = Field(
-        None,
-        gt=0.0,
-        le=0.5,
-        description="m/s a pressed part sinks at most (None: the controller's)",
+    max_steps: MaxSteps | None = Field(
+        None, description="truncation, ticks; None: the segment's max_steps"
     )
+    damp_press: bool = Field(
+        True,
+        description="press damped to the segment's press_speed; false: the controller's "
+        "damping (the peg's collection tree: the shipped policy's data predates the damping)",
+    )
+    success_reward: float = Field(10.0, gt=0.0)
     crop_px: int = Field(64, ge=8, le=448, description="side of the stored wrist crop, px")
     crop_radius: float | None = Field(
-        None, gt=0.0, le=0.2, description="m about the target the crop shows; None: safe_radius"
+        None, gt=0.0, le=0.2, description="m about the target the crop shows; None: safe radius"
     )
+    renamed_params: ClassVar[dict[str, str]] = {
+        old: f"segment.{new} (pass the block whole: segment: ${{task.critical_segment}})"
+        for old, new in (
+            ("safe_centre", "safe_sphere.centre"),
+            ("safe_radius", "safe_sphere.radius"),
+            ("epsilon", "success_epsilon"),
+            ("velocity", "velocity"),
+            ("translation_bound", "action_bounds.translation"),
+            ("rotation_bound", "action_bounds.rotation"),
+            ("force_threshold", "force_threshold"),
+            ("insert_force", "insert_force"),
+            ("press_speed", "press_speed"),
+        )
+    }
 
     @model_validator(mode="after")
     def _frame(self) -> ExploreInsertConfig:
@@ -194,36 +204,34 @@ class ExploreInsert(MoveLeaf):
         goal = self.held_goal(c.target, c.held, c.waypoint.pose, frame=truth)
         if isinstance(goal, str):
             return goal
-        safe = self.held_goal(c.target, c.held, Pose(np.array(c.safe_centre), c.waypoint.q))
+        sphere = c.segment.safe_sphere
+        safe = self.held_goal(c.target, c.held, Pose(np.array(sphere.centre), c.waypoint.q))
         assert not isinstance(safe, str)  # same target and held object as the goal
         frame = self.object_pose(c.target)
         assert frame is not None
         inside = float(np.linalg.norm(goal.p - safe.p))
-        if inside > c.safe_radius:
+        if inside > sphere.radius:
             return (
                 f"the goal is {inside * 1e3:.1f} mm from the safe-sphere centre, outside its "
-                f"{c.safe_radius * 1e3:.1f} mm radius: exploration could never reach it"
+                f"{sphere.radius * 1e3:.1f} mm radius: exploration could never reach it"
             )
         try:
             ds = np.asarray(self.read(ds_key(c.held)), float)
         except KeyError:
             ds = np.zeros(3)
-        period = self.robot.period
+        changed: dict[str, object] = {}
+        if c.max_steps is not None:
+            changed["max_steps"] = c.max_steps
+        if not c.damp_press:
+            changed["press_speed"] = None
         config = ExploreConfig(
+            segment=c.segment.model_copy(update=changed),
+            period=self.robot.period,
             p=c.p,
-            velocity=c.velocity,
-            max_speed=c.translation_bound / period,
-            max_yaw_rate=c.rotation_bound / period,
-            safe_radius=c.safe_radius,
-            epsilon=c.epsilon,
             success_reward=c.success_reward,
-            max_steps=c.max_steps,
-            contact_force=c.force_threshold,
-            press_force=c.insert_force,
-            press_speed=c.press_speed,
             **self.crop(),
         )
-        segment = Segment(goal, safe.p, frame.apply(np.array(c.safe_centre)), ds)
+        segment = Segment(goal, safe.p, frame.apply(np.array(sphere.centre)), ds)
         self.skill.start(segment, config, episode_rng(self.context))  # type: ignore[union-attr]
         return ""
 

@@ -62,9 +62,13 @@ CameraName = Annotated[
 
 
 class LeafConfig(UserModel):
-    """Base of leaf configs: unknown keys are errors, values are immutable once loaded."""
+    """Base of leaf configs: unknown keys are errors, values are immutable once loaded.
+
+    `renamed_params` maps a param a leaf no longer takes to what to write instead: the
+    compiler says so at the old name's line, so an old tree file gets told the new name."""
 
     model_config = ConfigDict(extra="forbid", frozen=True)
+    renamed_params: ClassVar[dict[str, str]] = {}
 
 
 class NoParams(LeafConfig):

@@ -6,8 +6,8 @@ observation builder (`skills.explore.Explore`), safety sphere and action -> hybr
 mapping, so the policy sees exactly what it was trained on. Each tick it writes Q(s, pi(s))
 (ensemble mean, from the same forward pass as the action) to the blackboard; `q_success`
 reads it and returns SUCCESS when the rule fires (see `skills.learning.q_success`). Run them
-under `parallel: {success: one}` so the check ends the insert; the insert FAILS at
-`max_steps` (the insert timeout).
+under `parallel: {success: one}` so the check ends the insert; the insert FAILS after the
+segment's `max_steps` (the insert timeout; the tree passes the task's critical segment whole).
 """
 
 from __future__ import annotations
@@ -47,7 +47,8 @@ class PolicyInsert(Explore):
         safety sphere still pulls back first, as in collection."""
         obs = {key: values[-1] for key, values in self._obs.items()}
         act, self.q = self.policy.act_q(obs)
-        if np.linalg.norm(self.seg.safe_centre - state.ee_pose.p) > self.cfg.safe_radius:
+        radius = self.cfg.segment.safe_sphere.radius
+        if np.linalg.norm(self.seg.safe_centre - state.ee_pose.p) > radius:
             return super().action(state)  # p = 0: this is the pull-back
         return act.astype(float), False
 
@@ -74,7 +75,7 @@ class LearnedInsertConfig(ExploreInsertConfig):
 
 @leaf("learned_insert")
 class LearnedInsert(ExploreInsert):
-    """The trained actor over the critical segment at 15 Hz; FAILURE at max_steps."""
+    """The trained actor over the critical segment at 15 Hz; FAILURE after its max_steps."""
 
     Config = LearnedInsertConfig
 

@@ -745,10 +745,13 @@ class _Compiler:
         known = list(model.model_fields)
         for key, (knode, vnode) in fields.items():
             if key not in model.model_fields:
-                hint = did_you_mean(key, [*known, *structural, "name"])
-                self.problems.at(
-                    file, _mark_of(knode), f"unknown param {echo(key)} for '{typ}'", path, hint
-                )
+                moved = getattr(model, "renamed_params", {}).get(key)
+                text = f"unknown param {echo(key)} for '{typ}'"
+                if moved is not None:
+                    self.problems.at(file, _mark_of(knode), f"{text}: it is now {moved}", path)
+                else:
+                    hint = did_you_mean(key, [*known, *structural, "name"])
+                    self.problems.at(file, _mark_of(knode), text, path, hint)
                 failed.add(key)
                 continue
             value, ok = self.value(vnode, file, scope, path)

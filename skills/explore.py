@@ -1,12 +1,13 @@
 """pi_explore: the paper's mixed greedy-random exploration of the critical segment.
 
 Each tick (15 Hz): with probability `p` a uniform random action a ~ U([-1, 1]^4), otherwise
-the greedy action towards the goal g = s_g + ds_grasp at speed `velocity` (never overshooting
-it within one period; yaw turned towards the goal's). Safety filter: when the TCP is farther
-than `safe_radius` from the safe-sphere centre, the action becomes `velocity` straight back
-towards the centre; behind it, the impedance target is kept within `target_margin` of the
-sphere, so the TCP leaves it by at most that margin plus the controller's tracking error.
-Sparse reward R * 1(||s - g|| <= eps), which terminates; truncation after `max_steps`.
+the greedy action towards the goal g = s_g + ds_grasp at the segment's `velocity` (never
+overshooting it within one period; yaw turned towards the goal's). Safety filter: when the TCP
+is farther than `safe_sphere.radius` from the sphere's centre, the action becomes `velocity`
+straight back towards the centre; behind it, the impedance target is kept within
+`target_margin` of the sphere, so the TCP leaves it by at most that margin plus the
+controller's tracking error. Sparse reward R * 1(||s - g|| <= success_epsilon), which
+terminates; truncation after `max_steps`. The segment's names are `skills.critical_segment`'s.
 Actions go through the deployment mapping (`skills.insert_action`), so the data matches what
 the learned insert will command.
 
@@ -25,6 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field
 
+from skills.critical_segment import CriticalSegment
 from skills.insert_action import insert_command, move_target
 from skills.learning.dataset import FT_LIMIT, Episode
 from skills.robot import Pose, RGBDFrame, Robot, RobotState
@@ -32,38 +34,36 @@ from skills.skill import RUNNING, Result, Skill, failure, success
 
 
 class ExploreConfig(BaseModel):
-    """pi_explore's parameters (SI units); the task spec's critical segment supplies most."""
+    """pi_explore's parameters (SI units): the task's critical segment and what exploring adds."""
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
+    segment: CriticalSegment
+    period: float = Field(gt=0.0, le=1.0, description="s per tick: action_bounds -> m/s, rad/s")
     p: float = Field(0.8, ge=0.0, le=1.0, description="probability of a random action")
-    velocity: float = Field(0.01, gt=0.0, le=0.2, description="greedy / pull-back speed, m/s")
-    max_speed: float = Field(0.03, gt=0.0, le=0.5, description="m/s at |a| = 1")
-    max_yaw_rate: float = Field(0.3, gt=0.0, le=5.0, description="rad/s at |a| = 1")
-    safe_radius: float = Field(0.02, gt=0.0, le=0.5, description="m")
     target_margin: float = Field(
         0.001, ge=0.0, le=0.05, description="m beyond the sphere the target may never go"
     )
-    epsilon: float = Field(0.0005, gt=0.0, le=0.01, description="m to the goal: success")
     success_reward: float = Field(10.0, gt=0.0)
-    max_steps: int = Field(150, gt=0, le=10_000, description="truncation")
-    contact_force: float = Field(3.0, gt=0.0, le=100.0, description="|F_z| that latches force")
-    press_force: float = Field(15.0, gt=0.0, le=70.0, description="N along -z at a_z = -1")
-    press_speed: float | None = Field(
-        None,
-        gt=0.0,
-        le=0.5,
-        description="m/s a pressed part sinks at most (None: the controller's)",
-    )
     crop_px: int = Field(64, ge=8, le=448, description="side of the stored wrist crop")
     crop_radius: float | None = Field(
-        None, gt=0.0, le=0.2, description="m about the region the crop shows; None: safe_radius"
+        None, gt=0.0, le=0.2, description="m about the region the crop shows; None: safe radius"
     )
+
+    @property
+    def max_speed(self) -> float:
+        """m/s at |a| = 1."""
+        return self.segment.action_bounds.translation / self.period
+
+    @property
+    def max_yaw_rate(self) -> float:
+        """rad/s at |a| = 1."""
+        return self.segment.action_bounds.rotation / self.period
 
     @property
     def crop_half(self) -> float:
         """m: the radius of the sphere the crop shows."""
-        return self.safe_radius if self.crop_radius is None else self.crop_radius
+        return self.segment.safe_sphere.radius if self.crop_radius is None else self.crop_radius
 
 
 @dataclass
@@ -124,17 +124,18 @@ class Explore(Skill):
         force (the demonstration's press) while the goal is below, lightly once the TCP is at
         or below it, and moves at v along the position-controlled x, y."""
         c, period = self.cfg, self.robot.period
+        v = c.segment.velocity
         d = self.seg.goal.p - state.ee_pose.p
         dz = float(d[2])
         if self._contact:
             d[2] = 0.0
         dist = float(np.linalg.norm(d))
-        speed = min(c.velocity, dist / period)
+        speed = min(v, dist / period)
         a = np.zeros(4)
         if dist > 1e-9:
             a[:3] = d / dist * speed / c.max_speed
         if self._contact:  # press fully while above the goal, lightly once at or below it
-            a[2] = -1.0 if dz < 0.0 else c.velocity / c.max_speed
+            a[2] = -1.0 if dz < 0.0 else v / c.max_speed
         dyaw = wrap(self.seg.goal.yaw - state.ee_pose.yaw)
         a[3] = np.clip(dyaw / (c.max_yaw_rate * period), -1.0, 1.0)
         return a
@@ -144,9 +145,9 @@ class Explore(Skill):
         c = self.cfg
         out = self.seg.safe_centre - state.ee_pose.p
         dist = float(np.linalg.norm(out))
-        if dist > c.safe_radius:
+        if dist > c.segment.safe_sphere.radius:
             a = np.zeros(4)
-            a[:3] = out / dist * c.velocity / c.max_speed
+            a[:3] = out / dist * c.segment.velocity / c.max_speed
             return a, True
         if self.rng.random() < c.p:
             return self.rng.uniform(-1.0, 1.0, 4), False
@@ -154,15 +155,15 @@ class Explore(Skill):
 
     # ---- the episode -------------------------------------------------------------------
     def tick(self) -> Result:
-        c = self.cfg
+        c, cs = self.cfg, self.cfg.segment
         state = self.robot.state()
         if self._steps > 0:
             dist = float(np.linalg.norm(state.ee_pose.p - self.seg.goal.p))
-            reached = dist <= c.epsilon
+            reached = dist <= cs.success_epsilon
             self._rewards.append(c.success_reward if reached else 0.0)
             self._terms.append(reached)
-            self._truncs.append(self._steps >= c.max_steps and not reached)
-        self._contact = self._contact or abs(state.wrench[2]) > c.contact_force
+            self._truncs.append(self._steps >= cs.max_steps and not reached)
+        self._contact = self._contact or abs(state.wrench[2]) > cs.force_threshold
         self._observe(state)
         if self._terms and self._terms[-1]:
             self._done = True
@@ -177,11 +178,12 @@ class Explore(Skill):
         # Backstop behind the filter: the impedance target never leaves the sphere + margin.
         off = target.p - self.seg.safe_centre
         n = float(np.linalg.norm(off))
-        bound = c.safe_radius + c.target_margin
+        bound = cs.safe_sphere.radius + c.target_margin
         if n > bound:
             target = Pose(self.seg.safe_centre + off * (bound / n), target.q)
         self._target = target
-        self.robot.command(insert_command(target, a, self._contact, c.press_force, c.press_speed))
+        command = insert_command(target, a, self._contact, cs.insert_force, cs.press_speed)
+        self.robot.command(command)
         self._actions.append(a)
         self._prev = a
         self._steps += 1
@@ -205,7 +207,7 @@ class Explore(Skill):
             "tcp_rel_safe": (state.ee_pose.p - seg.safe_centre).astype(np.float32),
             "ds_grasp": seg.ds_grasp.astype(np.float32),
             "in_contact": np.bool_(self._contact),
-            "force_contact": np.bool_(force > c.contact_force),
+            "force_contact": np.bool_(force > c.segment.force_threshold),
             "safety_active": np.bool_(False),  # set when the action is chosen
         }
         for key, value in values.items():
@@ -228,7 +230,7 @@ class Explore(Skill):
                 "success": bool(self._terms[-1]),
                 "ds_grasp": [float(v) for v in self.seg.ds_grasp],
                 "p": self.cfg.p,
-                "safe_radius": self.cfg.safe_radius,
+                "safe_radius": self.cfg.segment.safe_sphere.radius,
                 "crop_radius": self.cfg.crop_half,
             },
         )

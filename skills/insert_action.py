@@ -2,7 +2,7 @@
 
 An action is (x, y, z, yaw) velocities in [-1, 1], scaled to `max_speed` and `max_yaw_rate`.
 x, y and yaw move the impedance target; z moves the target in free space and, once contact has
-been felt, becomes a force axis pressing with `press_force * (1 - a_z) / 2` along -z
+been felt, becomes a force axis pressing with `insert_force * (1 - a_z) / 2` along -z
 (a_z = +1 floats, a_z = -1 presses fully). One mapping for the Gymnasium env
 (`sim.envs.insert_env`), the exploration policy and the learned insert, so data collected with
 one is valid for the others.
@@ -44,7 +44,7 @@ def insert_command(
     target: Pose,
     action: np.ndarray,
     in_contact: bool,
-    press_force: float,
+    insert_force: float,
     press_speed: float | None = None,
 ) -> CartesianCommand:
     """The hybrid command: impedance to `target`, and z pressing along -z once in contact.
@@ -53,10 +53,10 @@ def insert_command(
     if not in_contact:
         return CartesianCommand(target=target)
     a_z = float(np.clip(action[2], -1.0, 1.0))
-    fz = -press_force * (1.0 - a_z) / 2.0
+    fz = -insert_force * (1.0 - a_z) / 2.0
     return CartesianCommand(
         target=target,
         force_axes=(2,),
         wrench=np.array([0.0, 0.0, fz, 0.0, 0.0, 0.0]),
-        force_damping=sink_damping(press_force, press_speed),
+        force_damping=sink_damping(insert_force, press_speed),
     )

@@ -2,9 +2,9 @@
 
 Objects (prompt, mesh, colour, where to look for them), the simulated scene (read by the sim
 runner only), the perception adapter and its noise model, waypoints relative to object frames
-(derived from the recorded demonstration), the critical-segment parameters and the push-down
-force, the safety envelope's limits (`skills.safety`) and the faults an evaluation injects
-(`sim.faults`, `skills.perception.faulty`). Trees reference it as
+(derived from the recorded demonstration), the critical segment (`skills.critical_segment`)
+and the push-down force, the safety envelope's limits (`skills.safety`) and the faults an
+evaluation injects (`sim.faults`, `skills.perception.faulty`). Trees reference it as
 `${task.waypoints.preinsert}`; `crux.task.load_task` validates files against this model with
 `file:line:col` errors.
 """
@@ -18,6 +18,7 @@ from pydantic import BeforeValidator, ConfigDict, Field, model_validator
 from pydantic_core import PydanticCustomError
 
 from skills.perception.registry import ADAPTERS, unknown_adapter
+from skills.critical_segment import CriticalSegment
 from skills.robot import Pose
 from skills.safety import SafetyLimits
 from skills.user_model import Quaternion, UserModel
@@ -105,43 +106,6 @@ class Waypoint(Strict):
     @property
     def pose(self) -> Pose:
         return Pose(np.array(self.p), np.array(self.q))
-
-
-class SafeSphere(Strict):
-    """The region of the critical segment, centred relative to the target object (m)."""
-
-    centre: Vec3
-    radius: float = Field(gt=0.0, le=0.5)
-
-
-class ActionBounds(Strict):
-    translation: float = Field(gt=0.0, le=0.05, description="m per step")
-    rotation: float = Field(gt=0.0, le=0.5, description="rad per step")
-
-
-class CriticalSegment(Strict):
-    safe_sphere: SafeSphere
-    success_epsilon: float = Field(gt=0.0, le=0.01, description="m from the goal that counts")
-    seat_travel: float | None = Field(
-        None,
-        gt=0.0,
-        le=0.05,
-        description="m down after first contact that means seated (parts that click); "
-        "None: the estimated goal height decides",
-    )
-    force_threshold: float = Field(gt=0.0, le=100.0, description="N: contact detected")
-    max_force: float = Field(40.0, gt=0.0, le=200.0, description="N: the contact guard halts")
-    insert_force: float = Field(gt=0.0, le=70.0, description="N pressed along -z when inserting")
-    max_steps: int = Field(gt=0, le=10_000)
-    action_bounds: ActionBounds
-    velocity: float = Field(gt=0.0, le=0.2, description="m/s descent before contact")
-    press_speed: float | None = Field(
-        None,
-        gt=0.0,
-        le=0.5,
-        description="m/s a part pressed by the learned insert sinks at most once it drops in "
-        "(damps the press); None: the controller's damping",
-    )
 
 
 class Spiral(Strict):

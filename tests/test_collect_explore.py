@@ -140,7 +140,9 @@ def test_the_peg_tree_collects_too() -> None:
 def test_a_sphere_that_excludes_the_goal_records_nothing_and_says_why(tmp_path: Path) -> None:
     tree = yaml.safe_load(Path(TREE).read_text())
     explore = tree["root"]["sequence"]["children"][-1]["record"]["child"]["explore_insert"]
-    explore.update(safe_centre=[0.0, 0.0, 0.04], safe_radius=0.01)  # goal ~30 mm below it
+    segment = yaml.safe_load(Path("tasks/lego_stack/task.yaml").read_text())["critical_segment"]
+    segment["safe_sphere"] = {"centre": [0.0, 0.0, 0.04], "radius": 0.01}  # goal ~30 mm below
+    explore["segment"] = segment
     path = tmp_path / "bad_sphere.yaml"
     path.write_text(yaml.safe_dump(tree))
     runner = EpisodeRunner(CollectSpec(str(path), "lego_stack"))

@@ -6,6 +6,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
+from pydantic import ValidationError
 
 import sim.envs
 from sim.envs import InsertEnv, InsertEnvConfig, insert_command, move_target
@@ -63,7 +64,7 @@ def test_oracle_policy_earns_the_sparse_reward_and_terminates(
             break
     assert terminated and not truncated
     assert rewards[-1] == 10.0 and sum(rewards[:-1]) == 0.0
-    assert info["tcp_goal_distance"] <= u.config.eps
+    assert info["tcp_goal_distance"] <= u.config.success_epsilon
     assert info["gt_success"] if fully_in else (info["gt_success"] or info["gt_partial"])
     assert info["gt_depth_residual"] < 1e-3
     env.close()
@@ -95,14 +96,22 @@ def test_ground_truth_reward_source_rewards_the_scene_outcome() -> None:
     env.close()
 
 
-def test_press_force_defaults_to_the_scene_and_can_be_overridden() -> None:
+def test_insert_force_defaults_to_the_scene_and_can_be_overridden() -> None:
     for scene, config, expected in (
         ("lego_stack", {}, 15.0),
-        ("peg_in_hole", {"press_force": 6.0}, 6.0),
+        ("peg_in_hole", {"insert_force": 6.0}, 6.0),
     ):
         env = InsertEnv(scene, config=config)
-        assert env.press_force == expected
+        assert env.insert_force == expected
         env.close()
+
+
+def test_old_config_names_say_the_critical_segment_names() -> None:
+    """The env's names are the task spec's (`skills.critical_segment`): an old one is refused
+    with the name to write, not silently ignored or reported as merely unknown."""
+    for old, new in (("press_force", "insert_force"), ("eps", "success_epsilon")):
+        with pytest.raises(ValidationError, match=f"'{old}' is now {new}"):
+            InsertEnvConfig.model_validate({old: 0.001})
 
 
 def test_seeded_start_is_reproducible_and_offset_within_bounds() -> None:
@@ -126,12 +135,12 @@ def test_actions_move_the_target_in_free_space_and_press_in_contact() -> None:
     target = move_target(start, a, in_contact=False, config=cfg, period=0.1)
     np.testing.assert_allclose(target.p - start.p, [0.003, -0.0015, -0.003], atol=1e-12)
     assert target.yaw - start.yaw == pytest.approx(0.03, abs=1e-9)
-    assert insert_command(target, a, in_contact=False, press_force=12.0).force_axes == ()
+    assert insert_command(target, a, in_contact=False, insert_force=12.0).force_axes == ()
     target = move_target(start, a, in_contact=True, config=cfg, period=0.1)
     assert target.p[2] == start.p[2]
-    cmd = insert_command(target, a, in_contact=True, press_force=12.0)
+    cmd = insert_command(target, a, in_contact=True, insert_force=12.0)
     assert cmd.force_axes == (2,) and cmd.wrench[2] == pytest.approx(-12.0)
     lift = np.array([0.0, 0.0, 1.0, 0.0])
-    assert insert_command(target, lift, in_contact=True, press_force=12.0).wrench[2] == 0.0
+    assert insert_command(target, lift, in_contact=True, insert_force=12.0).wrench[2] == 0.0
     clipped = move_target(start, np.array([0, 0, 5.0, 0]), in_contact=False, config=cfg, period=0.1)
     assert clipped.p[2] - start.p[2] == pytest.approx(0.003)  # actions are clipped to [-1, 1]

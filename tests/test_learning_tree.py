@@ -60,7 +60,7 @@ def test_the_peg_insert_crops_the_wrist_image_as_its_dataset_was_recorded() -> N
             skill = node.skill
             if node.status == py_trees.common.Status.RUNNING and isinstance(skill, PolicyInsert):
                 crop = skill._obs["wrist"][-1].shape
-                seen.append((skill.cfg.crop_half, crop, skill.cfg.press_speed))
+                seen.append((skill.cfg.crop_half, crop, skill.cfg.segment.press_speed))
 
     Runner(compiled, max_ticks=300, on_tick=watch).run()
     assert seen, "the learned insert never ran"

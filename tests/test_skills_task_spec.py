@@ -42,7 +42,7 @@ def test_problems_are_reported_at_file_line_col(tmp_path: Path) -> None:
     path = _copy_task(tmp_path)
     text = path.read_text()
     text = text.replace("force_threshold: 3.0", "force_threshold: strong")
-    text = text.replace("  max_steps: 60", "  max_step: 60")
+    text = text.replace("  max_steps: 150", "  max_step: 150")
     text = text.replace("mesh: meshes/base_brick.stl", "mesh: meshes/missing.stl")
     text = text.replace("adapter: classical", "adapter: magic")
     path.write_text(text)

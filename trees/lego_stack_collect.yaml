@@ -6,7 +6,7 @@ tree: lego_stack_collect
 description: One collection episode - fixture reset, demonstration replay, pi_explore recorded.
 params:
   p: {default: 0.8, description: probability of a random action}
-  max_steps: {default: 150, description: truncation (10 s at 15 Hz)}
+  max_steps: {default: "${task.critical_segment.max_steps}", description: "truncation, ticks (the task's: 150 = 10 s at 15 Hz)"}
   estimate_error: {default: 0.008, description: "m: the target estimate's xy error, uniform in a disc"}
   estimate_yaw: {default: 0.05, description: "rad: the target estimate's yaw error, uniform"}
 root:
@@ -52,13 +52,6 @@ root:
               target: base_brick
               held: brick
               waypoint: "${task.waypoints.insert}"
-              safe_centre: "${task.critical_segment.safe_sphere.centre}"
-              safe_radius: "${task.critical_segment.safe_sphere.radius}"
-              epsilon: "${task.critical_segment.success_epsilon}"
-              velocity: "${task.critical_segment.velocity}"
-              translation_bound: "${task.critical_segment.action_bounds.translation}"
-              rotation_bound: "${task.critical_segment.action_bounds.rotation}"
-              force_threshold: "${task.critical_segment.force_threshold}"
-              insert_force: "${task.critical_segment.insert_force}"
+              segment: "${task.critical_segment}"
               p: "${params.p}"
               max_steps: "${params.max_steps}"

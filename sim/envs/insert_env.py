@@ -6,14 +6,17 @@ paper's 4-DoF action (x, y, z, yaw velocities in [-1, 1], scaled to `max_speed` 
 `max_yaw_rate`) at the robot's 15 Hz through the hybrid controller, with the command shape
 the learned insert uses (`skills.insert_action`: `move_target`, `insert_command`): x, y and
 yaw move the impedance target; z moves the target in free space and, once the F/T has felt contact
-(|F_z| > `contact_force`, latched for the episode), becomes a force axis pressing with
-`press_force * (1 - a_z) / 2` along -z (a_z = +1 floats, a_z = -1 presses fully).
-Reward: `success_reward` when the TCP is within `eps` of the TCP goal (the TCP pose that puts
-the grasped object at its goal, measured at the segment start), which terminates; truncation
-after `max_steps`. The TCP criterion is the paper's; a brick that slips up in the fingers while
-pressed can meet it half-pressed (seen: TCP 0.87 mm from its goal, brick 1.16 mm proud), so
-`reward_source="ground_truth"` rewards the scene's own outcome instead. `info` always carries
-the ground-truth outcome.
+(|F_z| > `force_threshold`, latched for the episode), becomes a force axis pressing with
+`insert_force * (1 - a_z) / 2` along -z (a_z = +1 floats, a_z = -1 presses fully).
+Reward: `success_reward` when the TCP is within `success_epsilon` of the TCP goal (the TCP pose
+that puts the grasped object at its goal, measured at the segment start), which terminates;
+truncation after `max_steps`. The TCP criterion is the paper's; a brick that slips up in the
+fingers while pressed can meet it half-pressed (seen: TCP 0.87 mm from its goal, brick 1.16 mm
+proud), so `reward_source="ground_truth"` rewards the scene's own outcome instead. `info`
+always carries the ground-truth outcome.
+
+The segment's quantities have the task spec's critical-segment names and types
+(`skills.critical_segment`); the env runs without a task, so it gives them defaults.
 """
 
 from __future__ import annotations
@@ -23,11 +26,18 @@ from typing import Any, Literal
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from sim.scenes import make_scene
 from sim.scripted import ScriptedConfig, ScriptedInsertion
 from sim.sim_robot import SimRobot
+from skills.critical_segment import (
+    ForceThreshold,
+    InsertForce,
+    MaxSteps,
+    SuccessEpsilon,
+    renamed,
+)
 from skills.insert_action import insert_command, move_target
 from skills.robot import Pose, RobotState
 
@@ -43,24 +53,36 @@ class InsertEnvConfig(BaseModel):
 
     max_speed: float = Field(0.02, gt=0.0, description="m/s at |a| = 1")
     max_yaw_rate: float = Field(0.2, gt=0.0, description="rad/s at |a| = 1")
-    press_force: float | None = Field(
-        None, gt=0.0, description="N along -z at a_z = -1 in contact; None: the scene's"
-    )
-    contact_force: float = Field(3.0, gt=0.0, description="|F_z| that latches force mode, N")
+    insert_force: InsertForce | None = Field(None, description="N; None: the scene's press_force")
+    force_threshold: ForceThreshold = Field(3.0, description="N of |F_z| that latch force mode")
     start_offset: float = Field(0.004, ge=0.0, description="xy start offset, uniform in +-, m")
     start_yaw_offset: float = Field(0.05, ge=0.0, description="rad, uniform in +-")
     start_height: float = Field(0.004, ge=0.0, description="above first engagement, m")
     workspace: float = Field(0.015, gt=0.0, description="target kept within this xy box, m")
-    max_steps: int = Field(150, gt=0)
+    max_steps: MaxSteps = 150
     success_reward: float = 10.0
-    eps: float = Field(0.001, gt=0.0, description="TCP distance to the TCP goal for success, m")
-    eps_yaw: float = Field(0.05, gt=0.0, description="rad")
+    success_epsilon: SuccessEpsilon = 0.001
+    success_yaw_epsilon: float = Field(0.05, gt=0.0, description="rad of yaw that count")
     reward_source: Literal["tcp", "ground_truth"] = Field(
         "tcp",
-        description="tcp: the paper's ||s_t - (s_g + ds_grasp)|| <= eps (measurable on hardware); "
-        "ground_truth: the scene's outcome (no reward for a slipped, half-pressed brick)",
+        description="tcp: the paper's ||s_t - (s_g + ds_grasp)|| <= success_epsilon (measurable "
+        "on hardware); ground_truth: the scene's outcome (no reward for a slipped, half-pressed "
+        "brick)",
     )
     fixture: bool = Field(True, description="fixed pick pose (data collection)")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _old_names(cls, data: Any) -> Any:
+        return renamed(data, RENAMED, "InsertEnvConfig")
+
+
+RENAMED = {
+    "press_force": "insert_force",
+    "contact_force": "force_threshold",
+    "eps": "success_epsilon",
+    "eps_yaw": "success_yaw_epsilon",
+}
 
 
 class InsertEnv(gym.Env):
@@ -82,7 +104,7 @@ class InsertEnv(gym.Env):
             config if isinstance(config, InsertEnvConfig) else InsertEnvConfig(**(config or {}))
         )
         self.scene = make_scene(scene, **(scene_config or {}))
-        self.press_force = self.config.press_force or self.scene.config.press_force
+        self.insert_force = self.config.insert_force or self.scene.config.press_force
         self.robot = SimRobot(self.scene, seed=0, fixture=self.config.fixture)
         h, w = self.robot.config.wrist.height, self.robot.config.wrist.width
         self.observation_space = spaces.Dict(
@@ -127,7 +149,7 @@ class InsertEnv(gym.Env):
             return self.robot.ground_truth.outcome().success
         dist, _ = state.ee_pose.distance(self._goal)
         yaw = self.scene.yaw_error(state.ee_pose, self._goal)
-        return bool(dist <= self.config.eps and yaw <= self.config.eps_yaw)
+        return bool(dist <= self.config.success_epsilon and yaw <= self.config.success_yaw_epsilon)
 
     @property
     def goal_tcp(self) -> Pose:
@@ -164,14 +186,14 @@ class InsertEnv(gym.Env):
         c = self.config
         a = np.clip(np.asarray(action, dtype=np.float32).reshape(4), -1.0, 1.0)
         state = self.robot.state()
-        self._contact = self._contact or abs(state.wrench[2]) > c.contact_force
+        self._contact = self._contact or abs(state.wrench[2]) > c.force_threshold
         target = move_target(self._target, a, self._contact, c, self.robot.period)
         # Keep the target in a box around the goal: the segment is local by design.
         p, g = target.p.copy(), self._goal.p
         p[:2] = np.clip(p[:2], g[:2] - c.workspace, g[:2] + c.workspace)
         p[2] = np.clip(p[2], g[2] - 0.005, g[2] + self.scene.insertion_depth + 0.03)
         self._target = Pose(p, target.q)
-        self.robot.command(insert_command(self._target, a, self._contact, self.press_force))
+        self.robot.command(insert_command(self._target, a, self._contact, self.insert_force))
         self.robot.step()
         self._steps += 1
         self._prev = a

@@ -35,7 +35,7 @@ critical_segment:
   force_threshold: 3.0
   max_force: 60.0  # the hooks snap at ~16 N
   insert_force: 20.0  # 30 N slid the cover up the hub in the fingers
-  max_steps: 60
+  max_steps: 150  # 10 s at 15 Hz: the learned insert's timeout, collection's truncation
   action_bounds: {translation: 0.002, rotation: 0.02}
   velocity: 0.01
   press_speed: null  # the controller's damping (the peg's task damps its drop into the hole)

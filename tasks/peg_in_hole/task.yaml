@@ -37,7 +37,7 @@ critical_segment:
   force_threshold: 3.0
   max_force: 40.0
   insert_force: 10.0
-  max_steps: 60
+  max_steps: 150  # 10 s at 15 Hz: the learned insert's timeout, collection's truncation
   action_bounds: {translation: 0.002, rotation: 0.02}
   velocity: 0.01
   # A peg that finds the hole drops 25 mm: pressed at 10 N through the controller's damping it

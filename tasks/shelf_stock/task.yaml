@@ -35,7 +35,7 @@ critical_segment:
   force_threshold: 3.0
   max_force: 40.0
   insert_force: 10.0
-  max_steps: 90  # 6 s: the 30 mm gap at 1.5 cm/s plus the alignment
+  max_steps: 150  # 10 s at 15 Hz: the learned insert's timeout, collection's truncation
   action_bounds: {translation: 0.002, rotation: 0.02}
   velocity: 0.015
   press_speed: null  # the controller's damping (the peg's task damps its drop into the hole)

@@ -90,6 +90,8 @@ trees:
   tag_str_force.yaml: {at: "3:31", message: "param 'force': Input should be a number, not a string"}
   include_not_yaml.yaml: {at: "3:19", message: "subtree file 'subtrees/pick.txt' is not a tree file"}
   include_nul.yaml: {at: "3:19", message: "subtree file 'subtrees/pick\\x00.yaml' is not a tree file"}
+  # issue 22: the critical segment is passed whole; an old leaf param says its new name
+  old_segment_param.yaml: {at: "9:5", message: "unknown param 'epsilon' for 'explore_insert': it is now segment.success_epsilon"}
 tasks:
   syntax_error.yaml: {at: "46:11", message: "YAML syntax error: did not find expected ',' or ']' (a flow sequence opened at 44:12)"}
   empty.yaml: {at: "1:1", message: "file is empty"}

@@ -26,14 +26,5 @@ root:
                 target: "${params.target}"
                 held: "${params.held}"
                 waypoint: "${params.insert}"
-                safe_centre: "${task.critical_segment.safe_sphere.centre}"
-                safe_radius: "${task.critical_segment.safe_sphere.radius}"
-                epsilon: "${task.critical_segment.success_epsilon}"
-                velocity: "${task.critical_segment.velocity}"
-                translation_bound: "${task.critical_segment.action_bounds.translation}"
-                rotation_bound: "${task.critical_segment.action_bounds.rotation}"
-                force_threshold: "${task.critical_segment.force_threshold}"
-                insert_force: "${task.critical_segment.insert_force}"
-                press_speed: "${task.critical_segment.press_speed}"
-                max_steps: 150
+                segment: "${task.critical_segment}"  # the insert times out after its max_steps
             - q_success: {name: q_check, held: "${params.held}", policy: "${params.policy}"}

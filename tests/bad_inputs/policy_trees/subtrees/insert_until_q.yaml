@@ -11,7 +11,5 @@ root:
           target: hole
           held: peg
           waypoint: ${task.waypoints.insert}
-          safe_centre: ${task.critical_segment.safe_sphere.centre}
-          safe_radius: ${task.critical_segment.safe_sphere.radius}
-          epsilon: ${task.critical_segment.success_epsilon}
+          segment: ${task.critical_segment}
       - q_success: {held: peg, policy: "${params.policy}"}
