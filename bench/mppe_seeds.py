@@ -22,6 +22,7 @@ from crux.runner import Outcome, Runner  # noqa: E402
 from crux.sim_cell import make_sim_robot  # noqa: E402
 from crux.task import load_task  # noqa: E402
 from sim.sim_robot import SimRobot  # noqa: E402
+from skills.perception.registry import ADAPTERS  # noqa: E402
 
 
 def main() -> None:
@@ -30,7 +31,8 @@ def main() -> None:
     parser.add_argument("task")
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--first", type=int, default=0)
-    parser.add_argument("--adapter", choices=["classical", "oracle"], default=None)
+    here = [a for a in ADAPTERS if a != "service"]  # the service adapter needs a url
+    parser.add_argument("--adapter", choices=here, default=None)
     args = parser.parse_args()
     successes = partial = tree_ok = 0
     for seed in range(args.first, args.first + args.seeds):

@@ -1,7 +1,7 @@
 """What perception hands to skills: masks, pose estimates, and the two protocols.
 
-Every adapter (classical, service, foundationpose, later oracle and sam3) implements
-`Segmenter` and/or `PoseEstimator`, so a task spec can swap them without touching a skill.
+Every backend (`skills.perception.registry`) implements `Segmenter` and/or `PoseEstimator`,
+so a task spec can swap them without touching a skill.
 """
 
 from __future__ import annotations
