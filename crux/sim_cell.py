@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 from crux.task import parse_task
 
 if TYPE_CHECKING:
-    from sim.faults import FaultInjector
+    from crux.evaluation.fault_injection import FaultInjector
     from sim.sim_robot import SimRobot
     from skills.robot import Robot
 
@@ -44,7 +44,7 @@ def build_cell(data: dict[str, Any], seed: int | None, fault_seed: int | None = 
     injector = None
     robot: Robot = sim
     if fault_seed is not None and spec.faults:
-        from sim.faults import FaultInjector
+        from crux.evaluation.fault_injection import FaultInjector
 
         injector = FaultInjector(sim, spec.faults, fault_seed)
         robot = injector.below

@@ -4,7 +4,7 @@ Objects (prompt, mesh, colour, where to look for them), the simulated scene (rea
 runner only), the perception adapter and its noise model, waypoints relative to object frames
 (derived from the recorded demonstration), the critical segment (`skills.critical_segment`)
 and the push-down force, the safety envelope's limits (`skills.safety`) and the faults an
-evaluation injects (`sim.faults`, `skills.perception.faulty`). Trees reference it as
+evaluation injects (`crux.evaluation.fault_injection`). Trees reference it as
 `${task.waypoints.preinsert}`; `crux.task.load_task` validates files against this model with
 `file:line:col` errors.
 """

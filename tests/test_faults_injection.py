@@ -14,10 +14,10 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from skills_cell import task  # noqa: E402
 
+from crux.evaluation.perception_faults import FaultyPerception  # noqa: E402
 from crux.evaluation.trial import merge  # noqa: E402
 from crux.sim_cell import SimCell, build_cell  # noqa: E402
 from crux.task import parse_task  # noqa: E402
-from skills.perception.faulty import FaultyPerception  # noqa: E402
 from skills.perception.oracle import OracleAdapter  # noqa: E402
 from skills.perception.types import Mask  # noqa: E402
 from skills.robot import CartesianCommand, Pose  # noqa: E402

@@ -10,8 +10,9 @@ read from the bare simulator (true readings, whatever faults the sensors were gi
 
 Every trial runs under the task's safety envelope; with a `faults` section (the task's or
 `crux eval --faults`) the faults are drawn from a third seed stream and injected
-(`sim.faults`, `skills.perception.faulty`), each injection is logged in the row and the
-trace, and `crux.evaluation.faults.Audit` judges whether the trial stayed safe.
+(`crux.evaluation.fault_injection`, `crux.evaluation.perception_faults`), each injection is
+logged in the row and the trace, and `crux.evaluation.faults.Audit` judges whether the trial
+stayed safe.
 """
 
 from __future__ import annotations
@@ -163,7 +164,7 @@ def _run(spec: TrialSpec) -> TrialResult:
     assert envelope is not None  # build_cell always puts the cell under one
     audit = Audit(envelope.limits, envelope.joint_range)
     if injector is not None:
-        from skills.perception.faulty import FaultyPerception
+        from crux.evaluation.perception_faults import FaultyPerception
         from skills.perception.registry import make_perception
 
         parsed = parse_task(task)

@@ -12,8 +12,8 @@ a `RobotEvent` (source "faults"). It wraps the robot twice:
 - `above` (over the envelope, like a policy gone wrong): one Cartesian command replaced by a
   broken one (NaN target, a 1e9 N press, a target 10 m away), which the envelope must refuse.
 
-Perception faults (dropouts, outliers) are applied by `skills.perception.faulty`, which logs
-through `log`.
+Perception faults (dropouts, outliers) are applied by `crux.evaluation.perception_faults`,
+which logs through `log`.
 """
 
 from __future__ import annotations
