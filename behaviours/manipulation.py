@@ -6,7 +6,7 @@ object poses from the blackboard and, for place moves, the grasp offset measured
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import ClassVar, Literal
 
 import numpy as np
 from py_trees.common import Status
@@ -16,6 +16,7 @@ from behaviours.leaf import LeafConfig, ObjectName
 from behaviours.registry import leaf
 from behaviours.skill_leaf import MoveLeaf, SkillLeaf, frame_matches, nearest_twin, offset_key
 from skills.contact import GuardedApproach
+from skills.critical_segment import CriticalSegment
 from skills.grasp import Grasp, Release
 from skills.insert import PlannedInsert
 from skills.motion import CartesianMove
@@ -237,14 +238,20 @@ class InsertConfig(LeafConfig):
     target: ObjectName
     held: ObjectName
     waypoint: Waypoint = Field(description="held object's pose in the target frame when inserted")
-    force: float = Field(10.0, gt=0.0, le=70.0, description="N pressed along -z after contact")
-    speed: float = Field(0.02, gt=0.0, le=0.1, description="m/s descent before contact")
-    contact_force: float = Field(3.0, gt=0.0, le=50.0, description="|F_z| that switches to force")
-    epsilon: float = Field(0.0005, gt=0.0, le=0.01, description="m above the goal that counts")
-    timeout: float = Field(4.0, gt=0.0, le=60.0, description="s")
-    seat_travel: float | None = Field(
-        None, gt=0.0, le=0.05, description="m down after contact that means seated (clicks)"
+    segment: CriticalSegment = Field(
+        description='the task\'s critical segment, whole: "${task.critical_segment}"'
     )
+    timeout: float = Field(4.0, gt=0.0, le=60.0, description="s")
+    renamed_params: ClassVar[dict[str, str]] = {
+        old: f"segment.{new} (pass the block whole: segment: ${{task.critical_segment}})"
+        for old, new in (
+            ("force", "insert_force"),
+            ("speed", "velocity"),
+            ("contact_force", "force_threshold"),
+            ("epsilon", "success_epsilon"),
+            ("seat_travel", "seat_travel"),
+        )
+    }
 
     @model_validator(mode="after")
     def _frame(self) -> InsertConfig:
@@ -266,9 +273,7 @@ class PlannedInsertLeaf(MoveLeaf):
         goal = self.held_goal(c.target, c.held, c.waypoint.pose)
         if isinstance(goal, str):
             return goal
-        self.skill.start(  # type: ignore[union-attr]
-            goal, c.force, c.speed, c.contact_force, c.epsilon, c.timeout, c.seat_travel
-        )
+        self.skill.start(goal, c.segment, c.timeout)  # type: ignore[union-attr]
         return ""
 
 

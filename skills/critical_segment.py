@@ -2,10 +2,11 @@
 
 A task spec's `critical_segment:` block (`tasks/<task>/task.yaml`) is a `CriticalSegment`; a
 tree passes the whole block to the leaves that run the segment (`explore_insert`,
-`learned_insert`: `segment: "${task.critical_segment}"`), which hand it on to their skill
-(`skills.explore`). Each quantity has one name and one definition here; the Gymnasium env of
-the segment (`sim.envs.insert_env`), which runs without a task, declares its fields with the
-same names and types (the `Annotated` aliases below), so its defaults stand in for a task's.
+`learned_insert`, `planned_insert`: `segment: "${task.critical_segment}"`), which hand it on
+to their skill (`skills.explore`, `skills.insert`). Each quantity has one name and one
+definition here; the Gymnasium env of the segment (`sim.envs.insert_env`), which runs without
+a task, declares its fields with the same names and types (the `Annotated` aliases below), so
+its defaults stand in for a task's.
 """
 
 from __future__ import annotations
@@ -45,8 +46,8 @@ PressSpeed = Annotated[
     Field(
         gt=0.0,
         le=0.5,
-        description="m/s a pressed part sinks at most once it drops in (damps the press); "
-        "None: the controller's damping",
+        description="m/s a part the learned insert presses sinks at most once it drops in "
+        "(damps the press); None: the controller's damping",
     ),
 ]
 

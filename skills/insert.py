@@ -2,13 +2,13 @@
 
 The goal TCP pose comes from the pose estimates (target object pose, demonstrated insert
 waypoint, grasp offset). x, y and the rotations are impedance-controlled onto the goal; z
-descends at `speed` until the F/T reads contact (|F_z| > `contact_force`), then switches to
-force mode and presses with `force` N along -z (2 cm/s, 3 N, 10 N
-inserted a 0.1 mm-clearance peg in this simulator); it also switches once the descending
-target is 2 mm past the goal (a soft contact the impedance alone
-would press with less than `contact_force`). SUCCESS once `SeatCheck` says seated (from the
-robot's own kinematics and F/T, never ground truth); FAILURE when not seated after `timeout`
-(jammed, misaligned, on the rim).
+descends at the critical segment's `velocity` until the F/T reads contact
+(|F_z| > `force_threshold`), then switches to force mode and presses with `insert_force` N along
+-z (2 cm/s, 3 N, 10 N inserted a 0.1 mm-clearance peg in this simulator); it also switches once
+the descending target is 2 mm past the goal (a soft contact the impedance alone would press
+with less than `force_threshold`). SUCCESS once `SeatCheck` says seated (from the robot's own
+kinematics and F/T, never ground truth, within `success_epsilon` or by `seat_travel`); FAILURE
+when not seated after `timeout` (jammed, misaligned, on the rim).
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from skills.critical_segment import CriticalSegment
 from skills.robot import CartesianCommand, Pose, Robot, RobotState
 from skills.skill import RUNNING, Result, Skill, failure, success
 
@@ -105,21 +106,15 @@ class PlannedInsert(Skill):
         super().__init__(robot)
         self.pressing = False
 
-    def start(
-        self,
-        goal: Pose,
-        force: float,
-        speed: float = 0.02,
-        contact_force: float = 3.0,
-        epsilon: float = 0.0005,
-        timeout: float = 4.0,
-        seat_travel: float | None = None,
-    ) -> None:
+    def start(self, goal: Pose, segment: CriticalSegment, timeout: float = 4.0) -> None:
+        s = segment
         self._goal = goal
-        self.seat = SeatCheck(goal.p[2], epsilon, force, contact_force, seat_travel)
-        self._force = force
-        self._dz = speed * self.robot.period
-        self._contact = contact_force
+        self.seat = SeatCheck(
+            goal.p[2], s.success_epsilon, s.insert_force, s.force_threshold, s.seat_travel
+        )
+        self._force = s.insert_force
+        self._dz = s.velocity * self.robot.period
+        self._contact = s.force_threshold
         self._left = int(np.ceil(timeout / self.robot.period))
         self._timeout = timeout
         self._z = self.robot.state().ee_pose.p[2]

@@ -47,15 +47,7 @@ def test_planned_insert_and_push_down_seat_the_brick() -> None:
     cs = spec.critical_segment
     insert = PlannedInsert(cell)
     goal = target @ wp["insert"].pose @ offset.inv()
-    insert.start(
-        goal,
-        cs.insert_force,
-        cs.velocity,
-        cs.force_threshold,
-        cs.success_epsilon,
-        4.0,
-        cs.seat_travel,
-    )
+    insert.start(goal, cs, 4.0)
     result, _ = run(insert, cell, 120)
     assert result.status == "success", result.reason
     assert insert.pressing  # it finished in force mode
@@ -97,9 +89,8 @@ def test_a_brick_resting_on_the_studs_is_not_taken_for_seated() -> None:
         true_goal = script.insert_tcp()
         wrong = Pose(true_goal.p + np.array([0.003, 0.0, 0.002]), true_goal.q)
         insert = PlannedInsert(cell)
-        insert.start(
-            wrong, cs.insert_force, cs.velocity, cs.force_threshold, 0.0005, 3.0, seat_travel
-        )
+        segment = cs.model_copy(update={"success_epsilon": 0.0005, "seat_travel": seat_travel})
+        insert.start(wrong, segment, 3.0)
         result, _ = run(insert, cell, 60)
         outcomes[seat_travel] = (result.status.value, cell.ground_truth.outcome().success)
     assert outcomes[None] == ("success", False)  # fooled by the estimated height

@@ -23,11 +23,7 @@ root:
                     target: "${params.target}"
                     held: "${params.held}"
                     waypoint: "${params.insert}"
-                    force: "${task.critical_segment.insert_force}"
-                    speed: "${task.critical_segment.velocity}"
-                    contact_force: "${task.critical_segment.force_threshold}"
-                    epsilon: "${task.critical_segment.success_epsilon}"
-                    seat_travel: "${task.critical_segment.seat_travel}"
+                    segment: "${task.critical_segment}"
             - spiral_search:
                 target: "${params.target}"
                 held: "${params.held}"
