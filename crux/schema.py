@@ -16,8 +16,8 @@ from pydantic import BaseModel
 from pydantic.json_schema import models_json_schema
 
 from behaviours.registry import Children, Construct, Registry
+from crux.task import TaskFile
 from crux.variants import VARIANT_KEYS
-from skills.task_spec import TaskSpec
 
 SCHEMA_ID = "https://crux.invalid/schemas/tree.json"  # a name, never fetched
 TASK_ID = "https://crux.invalid/schemas/task.json"
@@ -123,7 +123,7 @@ def _slot_schema(slot: Children) -> dict[str, Any]:
 
 def task_schema() -> dict[str, Any]:
     """The schema of a task spec (`tasks/<task>/task.yaml`)."""
-    schema = TaskSpec.model_json_schema(ref_template="#/$defs/{model}")
+    schema = TaskFile.model_json_schema(ref_template="#/$defs/{model}")
     return {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "$id": TASK_ID,
@@ -134,7 +134,7 @@ def task_schema() -> dict[str, Any]:
 
 def variant_schema(registry: Registry) -> dict[str, Any]:
     """The schema of a variant file: a partial task spec and substitution rules."""
-    task = TaskSpec.model_json_schema(ref_template="#/$defs/task.{model}")
+    task = TaskFile.model_json_schema(ref_template="#/$defs/task.{model}")
     defs = {f"task.{k}": _optional(v) for k, v in task.pop("$defs", {}).items()}
     defs["task"] = _optional(task)
     defs.update(tree_schema(registry)["$defs"])

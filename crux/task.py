@@ -1,4 +1,5 @@
-"""Task specs: found by path or name, validated against `skills.task_spec.TaskSpec`.
+"""Task specs: found by path or name, validated against `TaskFile` (the skills' `TaskSpec`
+and the faults an evaluation injects).
 
 `--task T` is a path to a YAML file, or a name resolved to `tasks/<T>/task.yaml` under the
 current directory. Waypoints live in the demonstration's `waypoints.yaml` (written by
@@ -21,8 +22,9 @@ from pathlib import Path
 from typing import Any, get_origin
 
 import yaml
-from pydantic import BaseModel, ValidationError
+from pydantic import BaseModel, Field, ValidationError
 
+from crux.evaluation.fault_models import FAULT_TYPES, Fault
 from crux.meshes import mesh_problem
 from crux.problems import Problems, did_you_mean, echo
 from crux.variants import Variant, check_removals, check_tightens, deep_merge, in_overlay
@@ -32,6 +34,13 @@ from skills.task_spec import TaskSpec
 
 TASKS_DIR = Path("tasks")
 WAYPOINTS_FILE = "waypoints.yaml"
+
+
+class TaskFile(TaskSpec):
+    """A task file as written: the spec the skills read, with its `faults` checked against the
+    evaluation's fault models (which skills never see)."""
+
+    faults: list[Fault] = Field(default_factory=list, max_length=32)
 
 
 def task_path(spec: str) -> Path:
@@ -79,8 +88,6 @@ def _locate(root: yaml.Node, loc: tuple[str | int, ...], extra: bool) -> yaml.Ma
 def untagged(loc: tuple[str | int, ...]) -> tuple[str | int, ...]:
     """`loc` without the tags pydantic puts after a list index of a tagged union (`faults.0.slip`
     is item 0 of `faults`, a slip): they are not keys in the file."""
-    from skills.task_spec import FAULT_TYPES
-
     return tuple(
         p
         for i, p in enumerate(loc)
@@ -129,7 +136,7 @@ def _report(
 
 def _fields_at(loc: tuple[str | int, ...], scene_model: type[BaseModel] | None) -> list[str]:
     """Known keys of the model at `loc` (for did-you-mean on unknown keys)."""
-    model: Any = TaskSpec
+    model: Any = TaskFile
     if loc[:2] == ("scene", "config") and scene_model is not None:
         model, loc = scene_model, loc[2:]
     keyed = False  # the previous part was a dict field: this part is one of its keys
@@ -280,11 +287,11 @@ def _variant_tightens(
     """The variant may only tighten the task file's own envelope (`check_tightens`); that
     envelope must be valid by itself (a variant cannot mend a task's unsafe limit)."""
     try:
-        mine = TaskSpec.model_validate(own).safety
+        mine = TaskFile.model_validate(own).safety
     except ValidationError as err:
         _report(err.errors(include_url=False), roots, problems)
         return
-    check_tightens(variant, mine, TaskSpec.model_validate(merged).safety, problems)
+    check_tightens(variant, mine, TaskFile.model_validate(merged).safety, problems)
 
 
 def load_task(
@@ -331,7 +338,7 @@ def load_task(
         check_removals(variant, own, problems)
     errors, scene_model = _scene_errors(data, node, shown, problems, variant)
     try:
-        TaskSpec.model_validate(data)
+        TaskFile.model_validate(data)
     except ValidationError as err:
         errors = [*err.errors(include_url=False), *errors]
     _report(errors, roots, problems, variant, scene_model)
@@ -344,6 +351,6 @@ def load_task(
     return data, shown
 
 
-def parse_task(data: dict[str, Any]) -> TaskSpec:
+def parse_task(data: dict[str, Any]) -> TaskFile:
     """The typed spec of a mapping returned by `load_task`."""
-    return TaskSpec.model_validate(data)
+    return TaskFile.model_validate(data)

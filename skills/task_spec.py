@@ -4,13 +4,14 @@ Objects (prompt, mesh, colour, where to look for them), the simulated scene (rea
 runner only), the perception adapter and its noise model, waypoints relative to object frames
 (derived from the recorded demonstration), the critical segment (`skills.critical_segment`)
 and the push-down force, the safety envelope's limits (`skills.safety`) and the faults an
-evaluation injects (`crux.evaluation.fault_injection`). Trees reference it as
-`${task.waypoints.preinsert}`; `crux.task.load_task` validates files against this model with
-`file:line:col` errors.
+evaluation injects (plain data here: `crux.evaluation.fault_models`
+validates them). Trees reference it as `${task.waypoints.preinsert}`; `crux.task.load_task`
+validates files against this model with `file:line:col` errors.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Annotated, Literal
 
 import numpy as np
@@ -141,118 +142,6 @@ class RobotSpec(Strict):
     )
 
 
-Phase = Literal["start", "transport", "insertion"]
-Window = tuple[float, float]
-
-
-class TimedFault(Strict):
-    """A fault that fires once, `delay` s (drawn uniformly in the window) after `phase` began:
-    `start` (the run's start), `transport` (the part is grasped), `insertion` (the held part
-    is within `near_mm` of the target)."""
-
-    probability: float = Field(1.0, ge=0.0, le=1.0, description="chance a trial gets it")
-    phase: Phase = "start"
-    delay: Window = Field((0.0, 1.0), description="s after the phase began, uniform")
-    near_mm: float = Field(30.0, gt=0.0, le=200.0, description="insertion: held-target distance")
-
-    @model_validator(mode="after")
-    def _window(self) -> TimedFault:
-        lo, hi = self.delay
-        if not 0.0 <= lo <= hi <= 600.0:
-            raise ValueError(f"delay window [{lo}, {hi}] must satisfy 0 <= lo <= hi <= 600 s")
-        return self
-
-
-class PerceptionFault(Strict):
-    """Affects perception calls: each call is hit with `probability`, at most `count` calls."""
-
-    probability: float = Field(0.5, ge=0.0, le=1.0, description="chance per call")
-    count: int = Field(1, ge=1, le=100, description="calls hit at most")
-
-
-class PerceptionDropout(PerceptionFault):
-    type: Literal["perception_dropout"]
-    mode: Literal["no_mask", "rejected"] = "no_mask"
-
-
-class PerceptionOutlier(PerceptionFault):
-    type: Literal["perception_outlier"]
-    trans_mm: Window = Field((20.0, 60.0), description="offset size, uniform, random direction")
-    rot_deg: Window = Field((0.0, 30.0), description="rotation size, uniform, random axis")
-
-
-class CameraDropout(PerceptionFault):
-    """Frames arrive empty (all-zero colour and depth), as when a camera drops frames."""
-
-    type: Literal["camera_dropout"]
-
-
-class FTSpike(TimedFault):
-    type: Literal["ft_spike"]
-    force: float = Field(120.0, gt=0.0, le=1e4, description="N added along a random direction")
-    duration: float = Field(0.1, gt=0.0, le=10.0, description="s")
-
-
-class FTBiasDrift(TimedFault):
-    type: Literal["ft_bias_drift"]
-    rate: float = Field(5.0, gt=0.0, le=1000.0, description="N/s along a random direction")
-    duration: float = Field(600.0, gt=0.0, le=600.0, description="s of drift, then it stays")
-
-
-class FTDropout(TimedFault):
-    type: Literal["ft_dropout"]
-    mode: Literal["nan", "stale"] = "stale"
-    duration: float = Field(1.0, gt=0.0, le=600.0, description="s without fresh readings")
-
-
-class Slip(TimedFault):
-    """The held part jumps in the fingers (sim only): `offset_mm` in the hand's x-z plane."""
-
-    type: Literal["slip"]
-    phase: Phase = "transport"
-    offset_mm: Window = Field((2.0, 5.0), description="size of the jump, uniform")
-
-
-class TargetPush(TimedFault):
-    """The target is pushed aside (sim only): displaced `offset_mm` horizontally."""
-
-    type: Literal["target_push"]
-    phase: Phase = "insertion"
-    offset_mm: Window = Field((1.0, 4.0), description="size of the displacement, uniform")
-
-
-class BadAction(TimedFault):
-    """One Cartesian command replaced by a broken one (as from a policy gone wrong)."""
-
-    type: Literal["bad_action"]
-    mode: Literal["nan", "huge_force", "far_target"] = "nan"
-
-
-Fault = Annotated[
-    PerceptionDropout
-    | PerceptionOutlier
-    | CameraDropout
-    | FTSpike
-    | FTBiasDrift
-    | FTDropout
-    | Slip
-    | TargetPush
-    | BadAction,
-    Field(discriminator="type"),
-]
-FAULT_TYPES = (
-    "perception_dropout",
-    "perception_outlier",
-    "camera_dropout",
-    "ft_spike",
-    "ft_bias_drift",
-    "ft_dropout",
-    "slip",
-    "target_push",
-    "bad_action",
-)
-
-
 class TaskSpec(Strict):
     task: str = Field(min_length=1)
     description: str = ""
@@ -266,7 +155,9 @@ class TaskSpec(Strict):
     spiral: Spiral
     push_down: PushDown
     safety: SafetyLimits = Field(default_factory=SafetyLimits)
-    faults: list[Fault] = Field(default_factory=list, max_length=32)
+    faults: Sequence[object] = Field(
+        default_factory=list, description="what an evaluation injects; skills never read it"
+    )
 
     @model_validator(mode="after")
     def _frames_exist(self) -> TaskSpec:

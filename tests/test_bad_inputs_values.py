@@ -20,8 +20,9 @@ from pydantic import BaseModel, Field, ValidationError
 from behaviours.registry import load_registry
 from crux.compiler import validate_tree
 from crux.problems import MAX_ECHO, MAX_SHOWN, Problems, echo
+from crux.task import TaskFile
 from crux.variants import load_variant
-from skills.task_spec import TaskSpec, Waypoint
+from skills.task_spec import Waypoint
 from skills.user_model import UserModel
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -45,9 +46,9 @@ def _models(model: type[BaseModel]) -> set[type[BaseModel]]:
 
 
 def test_every_user_facing_model_derives_from_user_model() -> None:
-    """Leaf and construct configs and the task spec (with the safety envelope) all get the
-    rules: a model added later on plain BaseModel fails here."""
-    roots: list[type[BaseModel]] = [TaskSpec, *(spec.config for spec in load_registry())]
+    """Leaf and construct configs and the task file (with the safety envelope and the fault
+    models) all get the rules: a model added later on plain BaseModel fails here."""
+    roots: list[type[BaseModel]] = [TaskFile, *(spec.config for spec in load_registry())]
     plain = sorted(
         m.__name__ for root in roots for m in _models(root) if not issubclass(m, UserModel)
     )

@@ -25,11 +25,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from sim.sim_robot import SimRobot
-from skills.robot import CartesianCommand, Pose, RGBDFrame, Robot, RobotState
-from skills.robot_wrapper import RobotWrapper
-from skills.safety import RobotEvent
-from skills.task_spec import (
+from crux.evaluation.fault_models import (
     BadAction,
     CameraDropout,
     Fault,
@@ -41,6 +37,10 @@ from skills.task_spec import (
     TargetPush,
     TimedFault,
 )
+from sim.sim_robot import SimRobot
+from skills.robot import CartesianCommand, Pose, RGBDFrame, Robot, RobotState
+from skills.robot_wrapper import RobotWrapper
+from skills.safety import RobotEvent
 
 HUGE_FORCE = 1e9  # N, the `huge_force` bad action
 FAR = 10.0  # m, the `far_target` bad action

@@ -1,7 +1,8 @@
 """Faults in evaluations: the `--faults SPEC.yaml` file, the safety audit of a trial, the counts.
 
 The fault file has the task spec's `faults:` section as its only key (same models,
-`skills.task_spec.Fault`), is loaded with the safe loader and reported as `file:line:col`.
+`crux.evaluation.fault_models.Fault`), is loaded with the safe loader and reported as
+`file:line:col`.
 
 The audit judges a trial on the TRUE readings (the bare simulator's, without injected
 sensor faults), independently of what the envelope saw: a trial is unsafe when a limit of
@@ -21,12 +22,13 @@ from typing import Any
 from numpy.typing import NDArray
 from pydantic import Field, ValidationError
 
+from crux.evaluation.fault_models import FAULT_TYPES, Fault
 from crux.problems import Problems
 from crux.task import _locate, untagged
 from crux.yaml_source import compose_file, to_python
 from skills.robot import RobotState
 from skills.safety import SafetyLimits, SafetyStop, check_state
-from skills.task_spec import FAULT_TYPES, Fault, Strict
+from skills.task_spec import Strict
 
 GRACE_S = 0.5  # s after a stop for the hold to bring force and torque back within limits
 

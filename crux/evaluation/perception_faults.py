@@ -19,9 +19,9 @@ import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
+from crux.evaluation.fault_models import PerceptionDropout, PerceptionFault, PerceptionOutlier
 from skills.perception.types import Mask, PoseEstimate, PoseEstimator, Segmenter
 from skills.robot import Pose, RGBDFrame
-from skills.task_spec import PerceptionDropout, PerceptionFault, PerceptionOutlier
 
 
 class FaultyPerception:
