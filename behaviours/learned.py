@@ -4,10 +4,11 @@
 segment set-up, wrist crop (the one its dataset was recorded with: the sidecar's `wrist_crop`),
 observation builder (`skills.explore.Explore`), safety sphere and action -> hybrid-command
 mapping, so the policy sees exactly what it was trained on. Each tick it writes Q(s, pi(s))
-(ensemble mean, from the same forward pass as the action) to the blackboard; `q_success`
-reads it and returns SUCCESS when the rule fires (see `skills.learning.q_success`). Run them
-under `parallel: {success: one}` so the check ends the insert; the insert FAILS after the
-segment's `max_steps` (the insert timeout; the tree passes the task's critical segment whole).
+(ensemble mean, from the same forward pass as the action) and the critics' std of it to
+the blackboard; `q_success` reads them and returns SUCCESS when the rule fires (see
+`skills.learning.q_success`). Run them under `parallel: {success: one}` so the check
+ends the insert; the insert FAILS after the segment's `max_steps` (the insert timeout; the
+tree passes the task's critical segment whole).
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 from py_trees.common import Status
-from pydantic import Field, field_validator
+from pydantic import Field, field_validator, model_validator
 
 from behaviours.collection import ExploreInsert, ExploreInsertConfig
 from behaviours.leaf import Leaf, LeafConfig, ObjectName
@@ -34,6 +35,11 @@ def q_key(held: str) -> str:
     return f"/learned/{held}/q"
 
 
+def spread_key(held: str) -> str:
+    """The critics' std of Q(s, pi(s)) beside the Q (what the ensemble veto reads)."""
+    return f"/learned/{held}/q_spread"
+
+
 class PolicyInsert(Explore):
     """pi_explore's episode machinery driven by a trained policy (no random actions)."""
 
@@ -41,12 +47,13 @@ class PolicyInsert(Explore):
         super().__init__(robot)
         self.policy = policy
         self.q = float("nan")
+        self.spread = float("nan")
 
     def action(self, state: RobotState) -> tuple[NDArray, bool]:
         """The policy's action on this tick's observation (just built by `_observe`); the
         safety sphere still pulls back first, as in collection."""
         obs = {key: values[-1] for key, values in self._obs.items()}
-        act, self.q = self.policy.act_q(obs)
+        act, self.q, self.spread = self.policy.act_q(obs)
         radius = self.cfg.segment.safe_sphere.radius
         if np.linalg.norm(self.seg.safe_centre - state.ee_pose.p) > radius:
             return super().action(state)  # p = 0: this is the pull-back
@@ -101,11 +108,13 @@ class LearnedInsert(ExploreInsert):
     def initialise(self) -> None:
         super().initialise()
         self.write(q_key(self.config.held), float("nan"))  # no stale Q from an earlier try
+        self.write(spread_key(self.config.held), float("nan"))
 
     def update(self) -> Status:
         status = super().update()
         if isinstance(self.skill, PolicyInsert):
             self.write(q_key(self.config.held), self.skill.q)
+            self.write(spread_key(self.config.held), self.skill.spread)
         return status
 
 
@@ -120,11 +129,28 @@ class QSuccessConfig(LeafConfig):
         description="policies/NAME: use the lambdas calibrated for its critics on held-out "
         "episodes (its sidecar's q_success_calibrated) instead of the three above",
     )
+    ensemble_veto: bool | None = Field(
+        None,
+        description="refuse a success while the critics' std of Q exceeds max_spread R; "
+        "default: as the policy's config says (ensemble_veto), off without a policy",
+    )
+    max_spread: float | None = Field(
+        None,
+        gt=0.0,
+        description="the veto's threshold in units of R; default: the policy's, calibrated on "
+        "held-out episodes (none there: the veto gained nothing and vetoes nothing)",
+    )
 
     @field_validator("policy")
     @classmethod
     def _intact(cls, path: str | None) -> str | None:
         return None if path is None else intact_policy(path)
+
+    @model_validator(mode="after")
+    def _veto_threshold(self) -> QSuccessConfig:
+        if self.ensemble_veto and self.max_spread is None and self.policy is None:
+            raise ValueError("ensemble_veto needs max_spread, or a policy calibrated for it")
+        return self
 
 
 @leaf("q_success")
@@ -132,8 +158,10 @@ class QSuccess(Leaf[QSuccessConfig]):
     """SUCCESS when Q > lambda_success R, or Q passed lambda_high R and fell below lambda_low R.
 
     With `policy`, the lambdas are the ones `crux train` calibrated for that policy's critics
-    (the paper's, when its sidecar has none). RUNNING until then; it never fails: the insert
-    it watches ends the attempt by timing out."""
+    (the paper's, when its sidecar has none). With the ensemble veto (`ensemble_veto`, or a
+    policy trained with it) a firing counts only while the critics' std of Q, which
+    learned_insert writes beside the Q, is at most `max_spread` R. RUNNING until then; it
+    never fails: the insert it watches ends the attempt by timing out."""
 
     Config = QSuccessConfig
 
@@ -141,17 +169,30 @@ class QSuccess(Leaf[QSuccessConfig]):
         c = self.config
         lam = {"lambda_success": c.lambda_success, "lambda_high": c.lambda_high,
                "lambda_low": c.lambda_low}  # fmt: skip
+        veto, max_spread = bool(c.ensemble_veto), c.max_spread
         if c.policy is not None:
-            calibrated = read_sidecar(c.policy).get("q_success_calibrated") or {}
+            info = read_sidecar(c.policy)
+            calibrated = info.get("q_success_calibrated") or {}
             lam = {k: float(calibrated.get(k, v)) for k, v in lam.items()}
-        self.check = QSuccessCheck(c.reward, **lam)
+            if c.ensemble_veto is None:
+                veto = bool(info.get("config", {}).get("ensemble_veto", False))
+            if max_spread is None:
+                max_spread = (calibrated.get("ensemble_veto") or {}).get("max_spread")
+        self.check = QSuccessCheck(c.reward, **lam, max_spread=max_spread if veto else None)
 
     def update(self) -> Status:
+        held = self.config.held
         try:
-            q = float(self.read(q_key(self.config.held)))
+            q = float(self.read(q_key(held)))
         except KeyError:
             return Status.RUNNING
-        if np.isfinite(q) and self.check.update(q):
+        spread = 0.0
+        if self.check.max_spread is not None:
+            try:
+                spread = float(self.read(spread_key(held)))
+            except KeyError:
+                spread = float("nan")  # no spread: vetoed
+        if np.isfinite(q) and self.check.update(q, spread):
             self.feedback_message = f"Q = {q:.2f} (R = {self.config.reward:g})"
             return Status.SUCCESS
         return Status.RUNNING

@@ -46,3 +46,9 @@ class TrainConfig(UserModel):
     lambda_success: float = Field(0.93, gt=0.0)
     lambda_high: float = Field(0.8, gt=0.0)
     lambda_low: float = Field(0.6, gt=0.0)
+    ensemble_veto: bool = Field(
+        False,
+        description="the policy's q_success refuses a success while the critics' std exceeds "
+        "the threshold calibrated on held-out episodes (recorded either way; a tree's "
+        "q_success can override it)",
+    )

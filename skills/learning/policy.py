@@ -54,9 +54,10 @@ class Policy:
     def success_reward(self) -> float:
         return self.config.success_reward
 
-    def act_q(self, obs: dict[str, NDArray]) -> tuple[NDArray[np.float32], float]:
-        """(action in [-1, 1]^A, ensemble-mean Q(s, pi(s))) for one observation dict with the
-        collection's keys (`skills.explore`)."""
+    def act_q(self, obs: dict[str, NDArray]) -> tuple[NDArray[np.float32], float, float]:
+        """(action in [-1, 1]^A, ensemble-mean Q(s, pi(s)), the critics' std of it: what the
+        ensemble veto reads) for one observation dict with the collection's keys
+        (`skills.explore`)."""
         import torch
 
         from skills.learning.agent import IMAGE_KEY, state_vector
@@ -70,8 +71,9 @@ class Policy:
                                  self.config.image_px)  # fmt: skip
             x = self.agent.features(state, image)
             _, _, action = self.agent.actor(x)
-            q = self.agent.critics(x, action).mean()
-            return action[0].numpy().astype(np.float32), float(q)
+            qs = self.agent.critics(x, action)
+            spread = float(qs.std(correction=0))
+            return action[0].numpy().astype(np.float32), float(qs.mean()), spread
 
     def describe(self) -> dict[str, Any]:
         """The sidecar's provenance fields (for traces and reports)."""

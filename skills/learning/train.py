@@ -16,7 +16,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import torch
@@ -32,7 +32,13 @@ from skills.learning.checkpoint import (
 from skills.learning.config import TrainConfig
 from skills.learning.dataset import wrist_crop
 from skills.learning.encoder_pretrain import embed, pretrain_encoder, probe_score
-from skills.learning.q_success import QSuccessCheck, calibrate, precision_recall
+from skills.learning.q_success import (
+    QSuccessCheck,
+    calibrate,
+    calibrate_veto,
+    calibration_split,
+    precision_recall,
+)
 from skills.learning.replay import (
     Transitions,
     dataset_hash,
@@ -101,9 +107,19 @@ def _load_resume(agent: Agent, opt: Optimisers, gen: torch.Generator, path: Path
     return int(tensors["step"])
 
 
+class EpisodeQ(NamedTuple):
+    """One episode as the success check sees it: Q(s_t, pi(s_t)) for t = 0..T (ensemble
+    mean) and the critics' std beside it, observations s_0..s_T."""
+
+    episode: int
+    q: np.ndarray
+    spread: np.ndarray
+    success: bool
+
+
 @torch.no_grad()
-def episode_q(agent: Agent, data: Transitions) -> list[tuple[np.ndarray, bool]]:
-    """(Q(s_t, pi(s_t)) for t = 0..T, success) per episode; observations s_0..s_T."""
+def episode_q(agent: Agent, data: Transitions) -> list[EpisodeQ]:
+    """Every episode of `data` through the actor and the critics."""
     out = []
     for ep in torch.unique(data.episode):
         m = data.episode == ep
@@ -113,8 +129,9 @@ def episode_q(agent: Agent, data: Transitions) -> list[tuple[np.ndarray, bool]]:
             img = torch.cat([data.image[m], data.next_image[m][-1:]])
         x = agent.features(s, img)
         _, _, a = agent.actor(x)
-        q = agent.critics(x, a).mean(0).numpy()
-        out.append((q, bool(data.success[m][0])))
+        qs = agent.critics(x, a)
+        q, spread = qs.mean(0).numpy(), qs.std(0, correction=0).numpy()
+        out.append(EpisodeQ(int(ep), q, spread, bool(data.success[m][0])))
     return out
 
 
@@ -123,22 +140,61 @@ def q_check_scores(agent: Agent, held: Transitions) -> dict[str, Any]:
     c = agent.config
     check = QSuccessCheck(c.success_reward, c.lambda_success, c.lambda_high, c.lambda_low)
     fired, success, lead = [], [], []
-    for q, ok in episode_q(agent, held):
-        t = check.first_fire(q)
+    for e in episode_q(agent, held):
+        t = check.first_fire(e.q)
         fired.append(t is not None)
-        success.append(ok)
-        if ok and t is not None:
-            lead.append(len(q) - 1 - t)  # steps before the true success it fired
+        success.append(e.success)
+        if e.success and t is not None:
+            lead.append(len(e.q) - 1 - t)  # steps before the true success it fired
     scores: dict[str, Any] = precision_recall(fired, success)
     scores["median_steps_early"] = float(np.median(lead)) if lead else None
     return scores
 
 
-def calibrated_thresholds(agent: Agent, held: Transitions) -> dict[str, Any]:
-    """The Q-success lambdas scaled to these critics on held-out episodes (`calibrate`)."""
-    c = agent.config
+LAMBDAS = ("lambda_success", "lambda_high", "lambda_low")
+
+
+def _scores(
+    episodes: list[EpisodeQ], reward: float, lam: dict[str, float], max_spread: float | None
+) -> dict[str, float]:
+    check = QSuccessCheck(reward, **lam, max_spread=max_spread)
+    fired = [check.first_fire(e.q, e.spread) is not None for e in episodes]
+    return precision_recall(fired, [e.success for e in episodes])
+
+
+def calibrated_thresholds(episodes: list[EpisodeQ], config: TrainConfig) -> dict[str, Any]:
+    """The Q-success lambdas scaled to these critics (`calibrate`) and the ensemble veto's
+    threshold (`calibrate_veto`), both picked on the calibration half of the held-out
+    episodes; precision / recall on that half (what the picks were fitted to, optimistic)
+    and on the report half (never seen by the picks: the numbers to quote)."""
+    c = config
+    ids = [e.episode for e in episodes]
+    cal_ids, rep_ids = calibration_split(ids, [e.success for e in episodes])
+    cal = [e for e in episodes if e.episode in set(cal_ids)]
+    rep = [e for e in episodes if e.episode in set(rep_ids)]
     base = (c.lambda_success, c.lambda_high, c.lambda_low)
-    return calibrate(episode_q(agent, held), c.success_reward, base)
+    fit = calibrate([(e.q, e.success) for e in cal], c.success_reward, base)
+    lam = {k: fit[k] for k in LAMBDAS}
+    veto = calibrate_veto([(e.q, e.spread, e.success) for e in cal], c.success_reward, lam)
+    spread = veto["max_spread"]
+    return {
+        "scale": fit["scale"],
+        **lam,
+        "split": {
+            "rule": "held-out episodes of each outcome in id order, alternately",
+            "calibration_episodes": cal_ids,
+            "report_episodes": rep_ids,
+        },
+        "calibration_split": _scores(cal, c.success_reward, lam, None),
+        "report_split": _scores(rep, c.success_reward, lam, None),
+        "ensemble_veto": {
+            "enabled": c.ensemble_veto,
+            "spread": "std of the critics' Q(s, pi(s)), in units of R",
+            "max_spread": spread,
+            "calibration_split": _scores(cal, c.success_reward, lam, spread),
+            "report_split": _scores(rep, c.success_reward, lam, spread),
+        },
+    }
 
 
 def plot_losses(rows: list[dict[str, float]], path: Path) -> None:
@@ -159,8 +215,9 @@ def plot_q_over_time(agent: Agent, held: Transitions, path: Path) -> None:
     c = agent.config
     fig = Figure(figsize=(6, 3.6))
     ax = fig.subplots()
-    for q, ok in episode_q(agent, held):
-        ax.plot(q, color="tab:green" if ok else "tab:red", alpha=0.6 if ok else 0.25, lw=1)
+    for e in episode_q(agent, held):
+        ok = e.success
+        ax.plot(e.q, color="tab:green" if ok else "tab:red", alpha=0.6 if ok else 0.25, lw=1)
     for lam, style in ((c.lambda_success, "-"), (c.lambda_high, "--"), (c.lambda_low, ":")):
         ax.axhline(lam * c.success_reward, color="k", ls=style, lw=0.8)
     ax.set_xlabel("step (15 Hz)")
@@ -289,7 +346,7 @@ def train(
         "final_metrics": rows[-1] if rows else {},
         "encoder": encoder_info,
         "q_success_held_out": q_check_scores(agent, held),
-        "q_success_calibrated": calibrated_thresholds(agent, held),
+        "q_success_calibrated": calibrated_thresholds(episode_q(agent, held), c),
     }
     save_policy(agent, job.out, sidecar)
     return sidecar
