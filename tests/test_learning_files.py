@@ -120,6 +120,7 @@ def test_crux_train_writes_a_policy_its_sidecar_and_plots(dataset: Path, tmp_pat
     assert cal["report_split"]["episodes"] == len(split["report_episodes"])
     veto = cal["ensemble_veto"]
     assert veto["enabled"] is False and "report_split" in veto and "precision" not in cal
+    assert "picked on 1 of them): precision" in result.output  # the quotable half, printed
     for name in ("metrics.csv", "losses.png", "q_over_time.png"):
         assert (out.with_suffix(".train") / name).stat().st_size > 0
     assert Policy(out).config.use_image

@@ -95,6 +95,18 @@ def train_command(
         f"recall {qs['recall']:.2f}",
         markup=False,
     )
+    cal = sidecar["q_success_calibrated"]
+    rep, veto = cal["report_split"], cal["ensemble_veto"]
+    console.print(
+        f"calibrated (scale {cal['scale']:g}, picked on {cal['calibration_split']['episodes']} "
+        f"of them): precision {rep['precision']:.2f} recall {rep['recall']:.2f} on the other "
+        f"{rep['episodes']}; ensemble veto "
+        + ("none (gains nothing)" if veto["max_spread"] is None else
+           f"std > {veto['max_spread']:g} R: precision {veto['report_split']['precision']:.2f} "
+           f"recall {veto['report_split']['recall']:.2f}")
+        + f", {'on' if veto['enabled'] else 'off'}",
+        markup=False,
+    )  # fmt: skip
     probe = sidecar["encoder"].get("held_out")
     if probe:
         console.print(
