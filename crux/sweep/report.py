@@ -49,7 +49,13 @@ def rows(plan: Plan, outcomes: dict[str, Outcome]) -> list[dict[str, Any]]:
             pick = {
                 "collect": ("episodes", "success_rate", "datapoints"),
                 "train": ("steps", "q_precision", "q_recall"),
-                "eval": ("trials", "success_rate", "partial_rate", "max_force_n_median"),
+                "eval": (
+                    "trials",
+                    "success_rate",
+                    "partial_rate",
+                    "silent_failure_rate",
+                    "max_force_n_median",
+                ),
             }[kind]
             for name in pick:
                 row[f"{kind}_{name}"] = metrics.get(name)

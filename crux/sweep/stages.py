@@ -124,6 +124,7 @@ def _eval(job: StageJob, work: Path) -> dict[str, Any]:
         "success_rate": s["success_rate"],
         "success_ci95": s["success_ci95"],
         "partial_rate": s["partial_rate"],
+        "silent_failure_rate": s["silent_failure_rate"],
         "errors": s["errors"],
         "max_force_n_median": (s["max_force_n"] or {}).get("median"),
     }
