@@ -24,7 +24,7 @@ from crux.sim_cell import build_cell  # noqa: E402
 from crux.task import load_task, parse_task  # noqa: E402
 from crux.variants import load_variant  # noqa: E402
 from sim.scenes import make_scene  # noqa: E402
-from sim.scenes.base import MAT_THICKNESS  # noqa: E402
+from sim.scenes.clutter import MAT_THICKNESS  # noqa: E402
 from sim.sim_robot import SimRobot  # noqa: E402
 from skills.detect import Detect  # noqa: E402
 from skills.motion import CartesianMove  # noqa: E402

@@ -18,7 +18,7 @@ from typer.testing import CliRunner
 import sim.envs  # noqa: F401  (registers the env ids)
 from crux.cli import app
 from sim.scenes import FanCover, make_scene
-from sim.scenes.base import MAT_THICKNESS
+from sim.scenes.clutter import MAT_THICKNESS
 from sim.scenes.standalone import standalone_model
 from sim.scripted import ScriptedInsertion
 from sim.sim_robot import SimRobot

@@ -26,16 +26,9 @@ import numpy as np
 import trimesh
 
 from sim.scene_configs import SceneConfig  # the config models live apart: no MuJoCo there
+from sim.scenes.clutter import MAT_THICKNESS, distractor_names, place_distractors
+from sim.scenes.parts import yaw_quat
 from skills.robot import Pose
-
-# Contact parameters for tight-clearance parts: stiff, hard, no margin. MuJoCo's default
-# solref 0.02 gave 160 um of impact penetration and 40-140 um of vibration at 20 um clearance;
-# these give 4-18 um peak, <= 1 um at rest. Since MuJoCo 3.9 a margin inflates the geometry
-# and eats the clearance.
-PART_SOLREF = (0.002, 1.0)
-PART_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
-
-MAT_THICKNESS = 0.001  # m, the surface mat of the clutter variants (`sim/scenes/clutter.py`)
 
 
 @dataclass(frozen=True)
@@ -52,21 +45,6 @@ class Outcome:
     xy_error: float  # m, lateral distance of the object frame from the goal
     yaw_error: float  # rad, |yaw error| modulo the part's symmetry
     tilt: float  # rad, angle between object z and goal z
-
-
-def distractor_names(count: int) -> tuple[str, ...]:
-    """Body names of the first `count` distractors (`sim/scenes/clutter.py`)."""
-    return tuple(f"distractor{k}" for k in range(count))
-
-
-def tilt_between(a: Pose, b: Pose) -> float:
-    """Angle (rad) between the z axes of two frames."""
-    return float(np.arccos(np.clip(a.rotation[:, 2] @ b.rotation[:, 2], -1.0, 1.0)))
-
-
-def yaw_quat(yaw: float) -> list[float]:
-    """Quaternion (w, x, y, z) of a rotation by `yaw` about z."""
-    return [float(np.cos(yaw / 2)), 0.0, 0.0, float(np.sin(yaw / 2))]
 
 
 class Scene(ABC):
@@ -149,9 +127,6 @@ class Scene(ABC):
             yaw = rng.uniform(*c.region_yaw)
         self.set_pick_pose(model, data, np.array([x, y, self.pick_rest_height()]), yaw)
         if c.distractors:
-            # At call time: clutter imports this module (itself and through parts).
-            from sim.scenes.clutter import place_distractors
-
             place_distractors(self, model, data, rng)
 
     def set_pick_pose(

@@ -12,18 +12,27 @@ every image has a different surface. A variant picks colours outside its task's 
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 
-from sim.scenes.base import MAT_THICKNESS, Scene, distractor_names, yaw_quat
-from sim.scenes.parts import BOX, add_part_geom
+from sim.scenes.parts import BOX, add_part_geom, yaw_quat
+
+if TYPE_CHECKING:
+    from sim.scenes.base import Scene  # the type only: base imports this module
 
 # Half sizes of the three distractor boxes (m): as tall as a brick to a salt box's neighbour.
 DISTRACTOR_HALF = ((0.012, 0.009, 0.012), (0.012, 0.009, 0.016), (0.012, 0.009, 0.020))
 DISTRACTOR_MASS = 0.02  # kg each
 MAT_MARGIN = 0.06  # m the mat reaches beyond the pick region on every side
 MAT_FRICTION = 0.8
+MAT_THICKNESS = 0.001  # m; the pick part rests on the mat (`Scene.pick_rest_height`)
+
+
+def distractor_names(count: int) -> tuple[str, ...]:
+    """Body names of the first `count` distractors."""
+    return tuple(f"distractor{k}" for k in range(count))
 
 
 def add_clutter(scene: Scene, spec: mujoco.MjSpec) -> None:

@@ -28,8 +28,8 @@ import numpy as np
 import trimesh
 
 from sim.scene_configs import FanCoverConfig
-from sim.scenes.base import Outcome, Scene, tilt_between, yaw_quat
-from sim.scenes.parts import BOX, add_part_geom, box_mesh
+from sim.scenes.base import Outcome, Scene
+from sim.scenes.parts import BOX, add_part_geom, box_mesh, tilt_between, yaw_quat
 from skills.robot import Pose
 
 TURN45_X = (math.cos(math.pi / 8), math.sin(math.pi / 8), 0.0, 0.0)  # 45 degrees about x

@@ -28,8 +28,17 @@ import numpy as np
 import trimesh
 
 from sim.scene_configs import LegoStackConfig
-from sim.scenes.base import Outcome, Scene, tilt_between, yaw_quat
-from sim.scenes.parts import BOX, CYLINDER, ELLIPSOID, add_part_geom, box_mesh, cylinder_mesh
+from sim.scenes.base import Outcome, Scene
+from sim.scenes.parts import (
+    BOX,
+    CYLINDER,
+    ELLIPSOID,
+    add_part_geom,
+    box_mesh,
+    cylinder_mesh,
+    tilt_between,
+    yaw_quat,
+)
 from skills.robot import Pose
 
 PITCH = 0.008

@@ -1,4 +1,6 @@
-"""Geometry helpers shared by the scenes: part geoms with the tight-clearance contact settings."""
+"""What the scenes share: the tight-clearance contact settings, part geoms and meshes, frame
+helpers. Imports no other scene module (`base` and `clutter` import it).
+"""
 
 from __future__ import annotations
 
@@ -8,7 +10,14 @@ import mujoco
 import numpy as np
 import trimesh
 
-from sim.scenes.base import PART_SOLIMP, PART_SOLREF
+from skills.robot import Pose
+
+# Contact parameters for tight-clearance parts: stiff, hard, no margin. MuJoCo's default
+# solref 0.02 gave 160 um of impact penetration and 40-140 um of vibration at 20 um clearance;
+# these give 4-18 um peak, <= 1 um at rest. Since MuJoCo 3.9 a margin inflates the geometry
+# and eats the clearance.
+PART_SOLREF = (0.002, 1.0)
+PART_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
 
 BOX = mujoco.mjtGeom.mjGEOM_BOX
 CYLINDER = mujoco.mjtGeom.mjGEOM_CYLINDER
@@ -71,3 +80,13 @@ def cylinder_mesh(radius: float, half_height: float, pos: Sequence[float]) -> tr
         sections=32,
         transform=trimesh.transformations.translation_matrix(pos),
     )
+
+
+def tilt_between(a: Pose, b: Pose) -> float:
+    """Angle (rad) between the z axes of two frames."""
+    return float(np.arccos(np.clip(a.rotation[:, 2] @ b.rotation[:, 2], -1.0, 1.0)))
+
+
+def yaw_quat(yaw: float) -> list[float]:
+    """Quaternion (w, x, y, z) of a rotation by `yaw` about z."""
+    return [float(np.cos(yaw / 2)), 0.0, 0.0, float(np.sin(yaw / 2))]
