@@ -24,7 +24,7 @@ import torch
 from skills.learning.checkpoint import load_policy
 from skills.learning.q_success import QSuccessCheck, calibrate_veto, calibration_split
 from skills.learning.replay import load_transitions
-from skills.learning.train import LAMBDAS, EpisodeQ, _scores, calibrated_thresholds, episode_q
+from skills.learning.train import LAMBDAS, EpisodeQ, calibrated_thresholds, episode_q, q_scores
 
 
 def _row(name: str, lam: dict[str, float], spread: float | None, cal: dict, rep: dict) -> str:
@@ -60,10 +60,10 @@ def main() -> None:
     lam = {k: recipe[k] for k in LAMBDAS}
     rv = recipe["ensemble_veto"]
     rows = [
-        _row("shipped", shipped, None, _scores(cal, R, shipped, None),
-             _scores(rep, R, shipped, None)),
-        _row("shipped + veto", shipped, veto, _scores(cal, R, shipped, veto),
-             _scores(rep, R, shipped, veto)),
+        _row("shipped", shipped, None, q_scores(cal, R, shipped, None),
+             q_scores(rep, R, shipped, None)),
+        _row("shipped + veto", shipped, veto, q_scores(cal, R, shipped, veto),
+             q_scores(rep, R, shipped, veto)),
         _row(f"re-picked (scale {recipe['scale']:g})", lam, None, recipe["calibration_split"],
              recipe["report_split"]),
         _row("re-picked + veto", lam, rv["max_spread"], rv["calibration_split"],
@@ -73,7 +73,7 @@ def main() -> None:
     at_fire = [float(e.spread[t]) / R for e in cal if (t := check.first_fire(e.q)) is not None]
     for pct in (90, 75, 50):
         forced = round(float(np.percentile(at_fire, pct)), 4)
-        fit, held = _scores(cal, R, shipped, forced), _scores(rep, R, shipped, forced)
+        fit, held = q_scores(cal, R, shipped, forced), q_scores(rep, R, shipped, forced)
         rows.append(_row(f"shipped, veto forced at p{pct}", shipped, forced, fit, held))
     print(f"policy {args.policy}, dataset {args.dataset}: {len(episodes)} episodes "
           f"({sum(e.success for e in episodes)} successes); calibration {len(cal)}, "

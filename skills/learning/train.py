@@ -154,9 +154,10 @@ def q_check_scores(agent: Agent, held: Transitions) -> dict[str, Any]:
 LAMBDAS = ("lambda_success", "lambda_high", "lambda_low")
 
 
-def _scores(
+def q_scores(
     episodes: list[EpisodeQ], reward: float, lam: dict[str, float], max_spread: float | None
 ) -> dict[str, float]:
+    """Episode-level precision / recall of the check with these lambdas (and veto)."""
     check = QSuccessCheck(reward, **lam, max_spread=max_spread)
     fired = [check.first_fire(e.q, e.spread) is not None for e in episodes]
     return precision_recall(fired, [e.success for e in episodes])
@@ -185,14 +186,14 @@ def calibrated_thresholds(episodes: list[EpisodeQ], config: TrainConfig) -> dict
             "calibration_episodes": cal_ids,
             "report_episodes": rep_ids,
         },
-        "calibration_split": _scores(cal, c.success_reward, lam, None),
-        "report_split": _scores(rep, c.success_reward, lam, None),
+        "calibration_split": q_scores(cal, c.success_reward, lam, None),
+        "report_split": q_scores(rep, c.success_reward, lam, None),
         "ensemble_veto": {
             "enabled": c.ensemble_veto,
             "spread": "std of the critics' Q(s, pi(s)), in units of R",
             "max_spread": spread,
-            "calibration_split": _scores(cal, c.success_reward, lam, spread),
-            "report_split": _scores(rep, c.success_reward, lam, spread),
+            "calibration_split": q_scores(cal, c.success_reward, lam, spread),
+            "report_split": q_scores(rep, c.success_reward, lam, spread),
         },
     }
 
