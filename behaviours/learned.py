@@ -148,8 +148,16 @@ class QSuccessConfig(LeafConfig):
 
     @model_validator(mode="after")
     def _veto_threshold(self) -> QSuccessConfig:
-        if self.ensemble_veto and self.max_spread is None and self.policy is None:
+        if not self.ensemble_veto or self.max_spread is not None:
+            return self
+        if self.policy is None:
             raise ValueError("ensemble_veto needs max_spread, or a policy calibrated for it")
+        calibrated = read_sidecar(self.policy).get("q_success_calibrated") or {}
+        if "ensemble_veto" not in calibrated:
+            raise ValueError(
+                f"{self.policy} was calibrated before the ensemble veto existed: give "
+                "max_spread (in units of R) or retrain it"
+            )
         return self
 
 

@@ -226,6 +226,9 @@ def test_q_success_in_a_tree_with_and_without_the_ensemble_veto(tmp_path: Path) 
     bad.write_text("root:\n  q_success: {held: brick, ensemble_veto: true}\n")
     with pytest.raises(TreeInvalid, match="ensemble_veto needs max_spread"):
         compile_tree(bad, context=RunContext())
+    bad.write_text(f"root:\n  q_success: {{held: brick, ensemble_veto: true{shipped}}}\n")
+    with pytest.raises(TreeInvalid, match="lego_stack was calibrated before the ensemble veto"):
+        compile_tree(bad, context=RunContext())
 
 
 def test_a_damaged_policy_stops_the_tree_at_validation(tmp_path: Path) -> None:
