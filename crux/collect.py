@@ -35,8 +35,8 @@ from crux.problems import Problems, TreeInvalid
 from crux.runner import Runner
 from crux.sim_cell import build_cell
 from crux.task import load_task
-from crux.variants import deep_merge
 from crux.workers import pool
+from crux.yaml_source import deep_merge
 from skills.learning.dataset import DatasetWriter, Episode
 
 

@@ -49,7 +49,7 @@ from behaviours.registry import Children, Construct, Registry, load_registry
 from crux.problems import Problem, Problems, TreeInvalid, did_you_mean, echo
 from crux.references import UNRESOLVED, Scope, resolve
 from crux.variants import Rule, Variant, root_rules, unmatched, whole_tree
-from crux.yaml_source import STR, compose_file, items, kind, long_name, to_python
+from crux.yaml_source import STR, compose_file, items, kind, long_name, to_python, walk
 from skills.task_spec import TaskSpec
 
 HEADER_KEYS = ("tree", "description", "params", "root")
@@ -979,20 +979,8 @@ def _locate(
     """Mark of the YAML node a pydantic error location points at, and its dotted name."""
     if not loc or str(loc[0]) not in fields:
         return owner.start_mark, ""
-    knode, node = fields[str(loc[0])]
-    walked = [str(loc[0])]
-    for part in loc[1:]:
-        if isinstance(node, yaml.MappingNode):
-            match = next(((k, v) for k, v in node.value if k.value == part), None)
-            if match is None:
-                break
-            knode, node = match
-        elif (
-            isinstance(node, yaml.SequenceNode) and isinstance(part, int) and part < len(node.value)
-        ):
-            knode, node = None, node.value[part]
-        else:
-            break  # a union member's tag, not a data location
-        walked.append(str(part))
+    first = fields[str(loc[0])]
+    steps = [first, *walk(first[1], loc[1:])]
+    knode, node = steps[-1]
     target = knode if key and knode is not None else node
-    return target.start_mark, ".".join(walked)
+    return target.start_mark, ".".join(str(part) for part in loc[: len(steps)])

@@ -27,8 +27,8 @@ from pydantic import BaseModel, Field, ValidationError
 from crux.evaluation.fault_models import FAULT_TYPES, Fault
 from crux.meshes import mesh_problem
 from crux.problems import Problems, did_you_mean, echo
-from crux.variants import Variant, check_removals, check_tightens, deep_merge, in_overlay
-from crux.yaml_source import compose_file, to_python
+from crux.variants import Variant, check_removals, check_tightens, in_overlay
+from crux.yaml_source import compose_file, deep_merge, find, locate, to_python
 from sim.scene_configs import SCENE_CONFIGS
 from skills.task_spec import TaskSpec
 
@@ -59,30 +59,6 @@ def _compose_mapping(path: Path, shown: str, problems: Problems) -> yaml.Mapping
         problems.at(shown, node.start_mark, f"{path.name} must be a mapping")
         return None
     return node
-
-
-def _child(node: yaml.Node, key: str | int) -> tuple[yaml.Node | None, yaml.Node | None]:
-    """(key node, value node) of `key` in a mapping / index in a list; Nones when absent."""
-    if isinstance(node, yaml.MappingNode):
-        for k, v in node.value:
-            if k.value == key:
-                return k, v
-    if isinstance(node, yaml.SequenceNode) and isinstance(key, int) and key < len(node.value):
-        return None, node.value[key]
-    return None, None
-
-
-def _locate(root: yaml.Node, loc: tuple[str | int, ...], extra: bool) -> yaml.Mark:
-    """The mark of the deepest node on `loc` (the key itself for an unknown key)."""
-    node, mark = root, root.start_mark
-    for i, part in enumerate(loc):
-        knode, vnode = _child(node, part)
-        if vnode is None:
-            break
-        last = i == len(loc) - 1
-        mark = knode.start_mark if (extra and last and knode is not None) else vnode.start_mark
-        node = vnode
-    return mark
 
 
 def untagged(loc: tuple[str | int, ...]) -> tuple[str | int, ...]:
@@ -131,7 +107,7 @@ def _report(
         if extra and len(e["loc"]) >= 1:
             fields = _fields_at(tuple(e["loc"][:-1]), scene_model)
             hint = did_you_mean(str(e["loc"][-1]), fields) if fields else ""
-        problems.at(file, _locate(node, loc, extra), message, hint=hint)
+        problems.at(file, locate(node, loc, extra), message, hint=hint)
 
 
 def _fields_at(loc: tuple[str | int, ...], scene_model: type[BaseModel] | None) -> list[str]:
@@ -170,14 +146,6 @@ def _absolute(data: dict[str, Any], base: Path) -> None:
         demo["dir"] = str((base / demo.get("dir", "demo")).resolve())
 
 
-def _entry(node: yaml.Node, *keys: str) -> yaml.Node | None:
-    """The value node at `keys` below `node`, or None."""
-    found: yaml.Node | None = node
-    for key in keys:
-        found = _child(found, key)[1] if found is not None else None
-    return found
-
-
 def _check_files(
     data: dict[str, Any],
     node: yaml.Node,
@@ -210,14 +178,14 @@ def _check_files(
             continue
         problems.at(
             variant.file if written is not None and variant else shown,
-            (written or _entry(node, "objects", name, "mesh") or node).start_mark,
+            (written or find(node, ("objects", name, "mesh")) or node).start_mark,
             f"object '{name}': {why}",
             hint=hint,
         )
     robot = data.get("robot")
     description = robot.get("description") if isinstance(robot, dict) else None
     if isinstance(description, str) and (why := _mjcf_problem(Path(description))):
-        at = _entry(node, "robot", "description") or _entry(node, "robot") or node
+        at = find(node, ("robot", "description")) or find(node, ("robot",)) or node
         problems.at(shown, at.start_mark, f"robot description {echo(description)}: {why}",
                     hint="name the arm's MJCF file (e.g. ../../sim/assets/fr3.xml)")  # fmt: skip
 
@@ -259,7 +227,7 @@ def _scene_errors(
         written = in_overlay(variant, ("scene", "name"), False) if variant else None
         problems.at(
             variant.file if written is not None and variant else shown,
-            (written or _entry(node, "scene", "name") or node).start_mark,
+            (written or find(node, ("scene", "name")) or node).start_mark,
             f"unknown scene {echo(name)}",
             hint=did_you_mean(name, SCENE_CONFIGS),
         )

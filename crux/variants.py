@@ -23,7 +23,6 @@ overlay are relative to the variant file. Every problem is `file:line:col: messa
 
 from __future__ import annotations
 
-import copy
 import difflib
 import re
 from dataclasses import dataclass, field
@@ -33,7 +32,7 @@ from typing import Any
 import yaml
 
 from crux.problems import Problems, did_you_mean, echo
-from crux.yaml_source import STR, compose_file, items, kind, to_python
+from crux.yaml_source import STR, compose_file, items, kind, to_python, walk
 from skills.safety import SafetyLimits, loosened
 
 VARIANTS_DIR = "variants"
@@ -183,17 +182,6 @@ def _absolute(overlay: dict[str, Any], base: Path) -> None:
         demo["dir"] = str((base / demo["dir"]).resolve())
 
 
-def deep_merge(base: dict[str, Any], overlay: dict[str, Any]) -> dict[str, Any]:
-    """`base` with `overlay` merged in, mappings recursively, lists replaced (inputs untouched)."""
-    out = copy.deepcopy(base)
-    for key, value in overlay.items():
-        if isinstance(value, dict) and isinstance(out.get(key), dict):
-            out[key] = deep_merge(out[key], value)
-        else:
-            out[key] = copy.deepcopy(value)
-    return out
-
-
 def in_overlay(
     variant: Variant, loc: tuple[str | int, ...], missing: bool, key: bool = False
 ) -> yaml.Node | None:
@@ -205,22 +193,11 @@ def in_overlay(
     node = variant.overlay_node
     if node is None or not loc:
         return None
-    key_node: yaml.Node | None = None
-    for part in loc:
-        child = _child(node, part)
-        if child is None:
-            return node if missing and node is not variant.overlay_node else None
-        key_node, node = child
+    steps = walk(node, loc)
+    if len(steps) < len(loc):
+        return steps[-1][1] if missing and steps else None
+    key_node, node = steps[-1]
     return key_node if key and key_node is not None else node
-
-
-def _child(node: yaml.Node, part: str | int) -> tuple[yaml.Node | None, yaml.Node] | None:
-    """(key node, value node) of a mapping key or list index; None when absent."""
-    if isinstance(node, yaml.MappingNode):
-        return next(((k, v) for k, v in node.value if k.value == part), None)
-    if isinstance(node, yaml.SequenceNode) and isinstance(part, int) and part < len(node.value):
-        return None, node.value[part]
-    return None
 
 
 def root_rules(variant: Variant, root: str, problems: Problems) -> frozenset[str]:

@@ -9,10 +9,15 @@ Scalars with a core tag are built once while checking: text that is not what its
 (`!!int "three"`, `!!bool maybe`, a plain `0x_` that reads as an int) is a problem at its
 mark, and the node is kept as a string so the rest of the file is still checked. Keys
 longer than `MAX_NAME` characters are problems too (names are echoed in messages and paths).
+
+`locate` is the one way from a pydantic error's location to the file:line:col that wrote it
+(trees, task specs, variants and sweep specs all report through it); `deep_merge` the one
+way an overlay (a variant, a trial's overrides) is merged onto a mapping.
 """
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable, Iterator
 from dataclasses import replace
 from pathlib import Path
@@ -263,3 +268,61 @@ def kind(node: yaml.Node) -> str:
     if node.tag == TAG + "null":
         return "nothing (null)"
     return f"the scalar {echo(node.value)}"
+
+
+Step = tuple[yaml.Node | None, yaml.Node]  # (key node, value node); no key for a list item
+Location = tuple[str | int, ...]  # keys and list indexes, as in a pydantic error's `loc`
+
+
+def child(node: yaml.Node, part: str | int) -> Step | None:
+    """(key node, value node) of a mapping key or list index; None when absent. A key written
+    twice (a problem already) is its last copy: the one the data holds."""
+    if isinstance(node, yaml.MappingNode):
+        found = None
+        for key, value in node.value:
+            if key.value == part:
+                found = (key, value)
+        return found
+    if isinstance(node, yaml.SequenceNode) and isinstance(part, int) and part < len(node.value):
+        return None, node.value[part]
+    return None
+
+
+def walk(node: yaml.Node, loc: Location) -> list[Step]:
+    """The steps along `loc` from `node`, as far as the file has them (a value that came from
+    elsewhere, a union member's tag in `loc`, stop the walk)."""
+    steps: list[Step] = []
+    for part in loc:
+        found = child(node, part)
+        if found is None:
+            break
+        steps.append(found)
+        node = found[1]
+    return steps
+
+
+def find(node: yaml.Node, loc: Location) -> yaml.Node | None:
+    """The value node at `loc` below `node`; None unless the file has all of `loc`."""
+    steps = walk(node, loc)
+    return steps[-1][1] if steps and len(steps) == len(loc) else None
+
+
+def locate(root: yaml.Node, loc: Location, key: bool = False) -> yaml.Mark:
+    """The mark of the deepest node the file has on `loc` (`root` when none); with `key`, of
+    that step's key node when it has one (where an unknown key is reported)."""
+    steps = walk(root, loc)
+    if not steps:
+        return root.start_mark
+    knode, vnode = steps[-1]
+    return (knode if key and knode is not None else vnode).start_mark
+
+
+def deep_merge(base: dict[str, Any], overlay: dict[str, Any]) -> dict[str, Any]:
+    """`base` with `overlay` merged in, mappings recursively, lists replaced (inputs untouched)."""
+    out = copy.deepcopy(base)
+    for key, value in overlay.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = deep_merge(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out

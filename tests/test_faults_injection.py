@@ -15,9 +15,9 @@ import pytest  # noqa: E402
 from skills_cell import task  # noqa: E402
 
 from crux.evaluation.perception_faults import FaultyPerception  # noqa: E402
-from crux.evaluation.trial import merge  # noqa: E402
 from crux.sim_cell import SimCell, build_cell  # noqa: E402
 from crux.task import parse_task  # noqa: E402
+from crux.yaml_source import deep_merge  # noqa: E402
 from skills.perception.oracle import OracleAdapter  # noqa: E402
 from skills.perception.types import Mask  # noqa: E402
 from skills.robot import CartesianCommand, Pose  # noqa: E402
@@ -37,7 +37,7 @@ def cells() -> Iterator[list[SimCell]]:
 
 def _cell(cells: list[SimCell], *faults: dict[str, Any], seed: int = 0) -> SimCell:
     data, _ = task("lego_stack")
-    cell = build_cell(merge(data, {"faults": list(faults)}), seed, fault_seed=seed)
+    cell = build_cell(deep_merge(data, {"faults": list(faults)}), seed, fault_seed=seed)
     cells.append(cell)
     return cell
 
@@ -123,7 +123,7 @@ def test_perception_dropouts_drop_the_mask_or_reject_the_estimate(
 ) -> None:
     cell = _cell(cells)
     fault = {"type": "perception_dropout", "mode": mode, "probability": 1.0, "count": 1}
-    spec = parse_task(merge(task("lego_stack")[0], {"faults": [fault]}))
+    spec = parse_task(deep_merge(task("lego_stack")[0], {"faults": [fault]}))
     oracle = OracleAdapter(cell.sim.ground_truth, None, 0, OBJECTS)
     log: list[tuple[str, str]] = []
     faulty = FaultyPerception(oracle, oracle, spec.faults, 0, lambda k, d: log.append((k, d)))
@@ -146,7 +146,7 @@ def test_perception_dropouts_drop_the_mask_or_reject_the_estimate(
 
 def test_a_perception_outlier_moves_the_estimate_far(cells: list[SimCell]) -> None:
     cell = _cell(cells)
-    spec = parse_task(merge(task("lego_stack")[0], {"faults": [
+    spec = parse_task(deep_merge(task("lego_stack")[0], {"faults": [
         {"type": "perception_outlier", "probability": 1.0, "count": 3,
          "trans_mm": [20.0, 60.0], "rot_deg": [10.0, 30.0]}]}))  # fmt: skip
     oracle = OracleAdapter(cell.sim.ground_truth, None, 0, OBJECTS)  # no noise of its own

@@ -14,10 +14,10 @@ from skills_cell import ROOT, task  # noqa: E402
 
 from behaviours.context import RunContext  # noqa: E402
 from crux.compiler import compile_tree  # noqa: E402
-from crux.evaluation.trial import merge  # noqa: E402
 from crux.runner import SAFETY_PATH, Outcome, Runner  # noqa: E402
 from crux.sim_cell import build_cell  # noqa: E402
 from crux.trace import TraceWriter, read_table  # noqa: E402
+from crux.yaml_source import deep_merge  # noqa: E402
 
 TREE = """\
 tree: press_too_hard
@@ -33,7 +33,7 @@ def test_a_press_over_the_force_limit_is_a_safety_stop(tmp_path: Path) -> None:
     tree = tmp_path / "press.yaml"
     tree.write_text(TREE)
     data, _ = task("lego_stack")
-    data = merge(data, {"safety": {"max_force": 10.0}})  # the press asks for 15 N
+    data = deep_merge(data, {"safety": {"max_force": 10.0}})  # the press asks for 15 N
     cell = build_cell(data, seed=0)
     try:
         context = RunContext(robot=cell.robot, task=data)

@@ -11,7 +11,8 @@ import pytest
 
 from crux.problems import Problem, Problems
 from crux.task import load_task, parse_task, task_path
-from crux.variants import deep_merge, load_variant
+from crux.variants import load_variant
+from crux.yaml_source import deep_merge
 
 ROOT = Path(__file__).resolve().parents[1]
 PEG = str(ROOT / "tasks" / "peg_in_hole" / "task.yaml")

@@ -102,7 +102,8 @@ def eval_command(
     """Evaluate TREE on TASK: per trial success, partial success, peak force, cycle time and
     the node that failed; writes report.md, results.json and plots to the run folder."""
     from crux.evaluation.campaign import Evaluation, ResumeError, evaluate, new_run_dir
-    from crux.evaluation.trial import TrialSpec, merge
+    from crux.evaluation.trial import TrialSpec
+    from crux.yaml_source import deep_merge
 
     require_rendering()
     if resume and out is None:
@@ -136,7 +137,11 @@ def eval_command(
         raise typer.Exit(EXIT_INVALID)
     try:  # validate once here, before any worker starts
         compile_tree(
-            tree, task=merge(spec, overrides), task_file=task_file, params=params, variant=chosen
+            tree,
+            task=deep_merge(spec, overrides),
+            task_file=task_file,
+            params=params,
+            variant=chosen,
         )
     except TreeInvalid as err:
         report(err.problems)
@@ -153,7 +158,7 @@ def eval_command(
         trace=trace,
     )
     command = shlex.join(["crux", *sys.argv[1:]])
-    as_run = merge(spec, overrides)
+    as_run = deep_merge(spec, overrides)
     ev = Evaluation(
         base,
         trials,

@@ -24,8 +24,8 @@ from pydantic import Field, ValidationError
 
 from crux.evaluation.fault_models import FAULT_TYPES, Fault
 from crux.problems import Problems
-from crux.task import _locate, untagged
-from crux.yaml_source import compose_file, to_python
+from crux.task import untagged
+from crux.yaml_source import compose_file, locate, to_python
 from skills.robot import RobotState
 from skills.safety import SafetyLimits, SafetyStop, check_state
 from skills.task_spec import Strict
@@ -55,7 +55,7 @@ def load_faults(path: Path, problems: Problems) -> list[dict[str, Any]] | None:
             extra = e["type"] == "extra_forbidden"
             where = ".".join(str(p) for p in loc)
             message = f"unknown key '{where}'" if extra else f"'{where}': {e['msg']}"
-            problems.at(shown, _locate(node, loc, extra), message)
+            problems.at(shown, locate(node, loc, extra), message)
         return None
     return [f.model_dump(mode="json") for f in parsed.faults]
 

@@ -17,7 +17,6 @@ stayed safe.
 
 from __future__ import annotations
 
-import copy
 import gc
 import time
 import traceback
@@ -35,6 +34,7 @@ from crux.runner import Runner
 from crux.sim_cell import build_cell
 from crux.task import load_task, parse_task, task_path
 from crux.variants import Variant, load_variant
+from crux.yaml_source import deep_merge
 from skills.safety import RobotEvent, envelope_of
 
 PERCEPTION_STREAM = 1  # SeedSequence key of the perception seed beside the scene's
@@ -96,17 +96,6 @@ def fault_seed(seed: int) -> int:
     return int(np.random.SeedSequence([seed, FAULT_STREAM]).generate_state(1)[0])
 
 
-def merge(base: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
-    """`base` with `overrides` merged in, mappings recursively (inputs untouched)."""
-    out = copy.deepcopy(base)
-    for key, value in overrides.items():
-        if isinstance(value, dict) and isinstance(out.get(key), dict):
-            out[key] = merge(out[key], value)
-        else:
-            out[key] = copy.deepcopy(value)
-    return out
-
-
 def trial_variant(spec: TrialSpec) -> Variant | None:
     """The trial's product variant, if it names one."""
     if spec.variant is None:
@@ -126,7 +115,7 @@ def trial_task(spec: TrialSpec) -> dict[str, Any]:
     if task is None:
         raise TreeInvalid(list(problems))
     perception = {"perception": {"seed": perception_seed(spec.seed)}}
-    return merge(merge(task, spec.overrides), perception)
+    return deep_merge(deep_merge(task, spec.overrides), perception)
 
 
 def settle_heap() -> None:

@@ -15,10 +15,9 @@ import yaml
 from pydantic import ConfigDict, Field, ValidationError, model_validator
 
 from crux.compiler import validate_tree
-from crux.evaluation.trial import merge
 from crux.problems import Problems, did_you_mean, echo
 from crux.task import load_task
-from crux.yaml_source import compose_file, to_python
+from crux.yaml_source import compose_file, deep_merge, locate, to_python
 from skills.learning.config import TrainConfig
 from skills.user_model import UserModel
 
@@ -118,26 +117,6 @@ class SweepSpec(_Strict):
     seed: int = Field(0, ge=0, description="the seed of every cell when there is no seed axis")
 
 
-def _locate(root: yaml.Node, loc: tuple[str | int, ...]) -> yaml.Mark:
-    """The mark of the deepest node on `loc` (the key node for the last mapping key)."""
-    node, mark = root, root.start_mark
-    for part in loc:
-        child = None
-        if isinstance(node, yaml.MappingNode):
-            for key, value in node.value:
-                if key.value == part:
-                    child, mark = value, key.start_mark
-        elif (
-            isinstance(node, yaml.SequenceNode) and isinstance(part, int) and part < len(node.value)
-        ):
-            child = node.value[part]
-            mark = child.start_mark
-        if child is None:
-            break
-        node = child
-    return mark
-
-
 def _fields(loc: tuple[str | int, ...]) -> list[str]:
     model: Any = SweepSpec
     for part in loc:
@@ -162,7 +141,7 @@ def _report(err: ValidationError, root: yaml.Node, shown: str, problems: Problem
             message = f"'{where}': {e['msg']}" if where else e["msg"]
             if not isinstance(e["input"], dict | list):
                 message += f", got {echo(e['input'])}"
-        problems.at(shown, _locate(root, loc), message, hint=hint)
+        problems.at(shown, locate(root, loc, key=True), message, hint=hint)
 
 
 def load_sweep(path: Path) -> SweepSpec:
@@ -230,10 +209,12 @@ def _check_stages(spec: SweepSpec, root: yaml.Node, shown: str, problems: Proble
     for stage, params in checks:
         tree = getattr(spec, stage).tree
         if not Path(tree).is_file():
-            problems.at(shown, _locate(root, (stage, "tree")), f"no tree file {tree}")
+            problems.at(shown, locate(root, (stage, "tree"), key=True), f"no tree file {tree}")
             continue
         overrides = noise_overrides(spec.eval, spec.eval.noise_mm) if stage == "eval" else {}
-        found = validate_tree(tree, task=merge(task, overrides), task_file=task_file, params=params)
+        found = validate_tree(
+            tree, task=deep_merge(task, overrides), task_file=task_file, params=params
+        )
         # The policy is what the train stage will make: its file is checked when eval runs.
         problems.extend(p for p in found if POLICY_TO_BE not in p.message)
     for sensing in spec.grid.sensing or [spec.train.sensing]:
@@ -242,5 +223,5 @@ def _check_stages(spec: SweepSpec, root: yaml.Node, shown: str, problems: Proble
         except ValidationError as err:
             for e in err.errors(include_url=False):
                 loc = ("train", "config", *e["loc"])
-                problems.at(shown, _locate(root, loc), f"train.config: {e['msg']}")
+                problems.at(shown, locate(root, loc, key=True), f"train.config: {e['msg']}")
             break

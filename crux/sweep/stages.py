@@ -99,9 +99,10 @@ def _train(job: StageJob, work: Path) -> dict[str, Any]:
 
 def _eval(job: StageJob, work: Path) -> dict[str, Any]:
     from crux.evaluation.campaign import Evaluation, evaluate
-    from crux.evaluation.trial import TrialSpec, merge
+    from crux.evaluation.trial import TrialSpec
     from crux.problems import Problems, TreeInvalid
     from crux.task import load_task
+    from crux.yaml_source import deep_merge
 
     i = job.inputs
     assert job.upstream is not None
@@ -114,7 +115,7 @@ def _eval(job: StageJob, work: Path) -> dict[str, Any]:
     params = {**i["params"], "policy": str(Path(job.upstream) / "policy")}
     base = TrialSpec(tree=i["tree"], task=i["task"], seed=i["seed"], params=params,
                      overrides=i["overrides"], max_ticks=i["max_ticks"])  # fmt: skip
-    perception = merge(task, i["overrides"]).get("perception")
+    perception = deep_merge(task, i["overrides"]).get("perception")
     command = f"crux sweep (eval stage {job.key}, first cell {job.label})"
     doc = evaluate(Evaluation(base, i["trials"], i["workers"], perception, command), work)
     s = doc["summary"]
