@@ -2,21 +2,17 @@
 
 from __future__ import annotations
 
-import os
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
 
-os.environ.setdefault("MUJOCO_GL", "egl")
-
-from collections.abc import Callable  # noqa: E402
-from pathlib import Path  # noqa: E402
-from typing import Any  # noqa: E402
-
-from crux.problems import Problems  # noqa: E402
-from crux.sim_cell import build_cell  # noqa: E402
-from crux.task import load_task, parse_task  # noqa: E402
-from sim.sim_robot import SimRobot  # noqa: E402
-from skills.reach import ReachabilityChecker  # noqa: E402
-from skills.skill import Result, Skill  # noqa: E402
-from skills.task_spec import TaskSpec  # noqa: E402
+from crux.problems import Problems
+from crux.sim_cell import build_cell
+from crux.task import load_task, parse_task
+from sim.sim_robot import SimRobot
+from skills.reach import ReachabilityChecker
+from skills.skill import Result, Skill
+from skills.task_spec import TaskSpec
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -51,7 +47,7 @@ def run(
 ) -> tuple[Result, int]:
     """Tick `skill` (one control period per tick) until it finishes; (result, ticks)."""
     for tick in range(1, max_ticks + 1):
-        result = skill.tick()  # type: ignore[attr-defined]
+        result = skill.tick()
         if result.done:
             return result, tick
         robot.step()

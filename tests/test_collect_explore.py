@@ -4,10 +4,6 @@ recorded step stays inside the safe sphere plus the stated tracking tolerance.""
 
 from __future__ import annotations
 
-import os
-
-os.environ.setdefault("MUJOCO_GL", "egl")
-
 from collections.abc import Iterator
 from pathlib import Path
 

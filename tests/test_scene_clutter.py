@@ -5,34 +5,30 @@ target in them (a colour collision would make it segment the wrong blob)."""
 
 from __future__ import annotations
 
-import os
+from pathlib import Path
+from typing import Any
 
-os.environ.setdefault("MUJOCO_GL", "egl")
+import cv2
+import numpy as np
+import pytest
+import trimesh
+from typer.testing import CliRunner
 
-from pathlib import Path  # noqa: E402
-from typing import Any  # noqa: E402
-
-import cv2  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-import trimesh  # noqa: E402
-from typer.testing import CliRunner  # noqa: E402
-
-from crux.cli import app  # noqa: E402
-from crux.problems import Problems  # noqa: E402
-from crux.sim_cell import build_cell  # noqa: E402
-from crux.task import load_task, parse_task  # noqa: E402
-from crux.variants import load_variant  # noqa: E402
-from sim.scenes import make_scene  # noqa: E402
-from sim.scenes.clutter import MAT_THICKNESS  # noqa: E402
-from sim.sim_robot import SimRobot  # noqa: E402
-from skills.detect import Detect  # noqa: E402
-from skills.motion import CartesianMove  # noqa: E402
-from skills.perception.classical import classical_backend  # noqa: E402
-from skills.perception.colour_segmentation import ColourSegmenter, parse_colour  # noqa: E402
-from skills.perception.types import PoseEstimator  # noqa: E402
-from skills.reach import ReachabilityChecker  # noqa: E402
-from skills.task_spec import TaskSpec  # noqa: E402
+from crux.cli import app
+from crux.problems import Problems
+from crux.sim_cell import build_cell
+from crux.task import load_task, parse_task
+from crux.variants import load_variant
+from sim.scenes import make_scene
+from sim.scenes.clutter import MAT_THICKNESS
+from sim.sim_robot import SimRobot
+from skills.detect import Detect
+from skills.motion import CartesianMove
+from skills.perception.classical import classical_backend
+from skills.perception.colour_segmentation import ColourSegmenter, parse_colour
+from skills.perception.types import PoseEstimator
+from skills.reach import ReachabilityChecker
+from skills.task_spec import TaskSpec
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENES = ("lego_stack", "peg_in_hole", "shelf_stock", "fan_cover")
