@@ -14,7 +14,7 @@ and `episodes` (the list `record` appends finished episodes to).
 from __future__ import annotations
 
 from collections.abc import Iterator
-from typing import ClassVar
+from typing import ClassVar, TypedDict
 
 import numpy as np
 import py_trees
@@ -37,7 +37,6 @@ from skills.critical_segment import CriticalSegment, MaxSteps
 from skills.explore import Explore, ExploreConfig, Segment
 from skills.learning.dataset import Episode
 from skills.robot import Pose
-from skills.skill import Skill
 from skills.task_spec import Waypoint
 
 
@@ -186,13 +185,20 @@ class ExploreInsertConfig(LeafConfig):
         return self
 
 
+class Crop(TypedDict):
+    """The wrist crop's ExploreConfig fields, as `ExploreInsert.crop` passes them on."""
+
+    crop_px: int
+    crop_radius: float | None
+
+
 @leaf("explore_insert")
-class ExploreInsert(MoveLeaf):
+class ExploreInsert(MoveLeaf[ExploreInsertConfig, Explore]):
     """pi_explore over the critical segment: SUCCESS on reaching the goal, FAILURE truncated."""
 
-    Config = ExploreInsertConfig
+    Config: ClassVar[type[ExploreInsertConfig]] = ExploreInsertConfig  # learned_insert's too
 
-    def make(self) -> Skill:
+    def make(self) -> Explore:
         return Explore(self.robot)
 
     def begin(self) -> str:
@@ -232,15 +238,15 @@ class ExploreInsert(MoveLeaf):
             **self.crop(),
         )
         segment = Segment(goal, safe.p, frame.apply(np.array(sphere.centre)), ds)
-        self.skill.start(segment, config, episode_rng(self.context))  # type: ignore[union-attr]
+        self.skill.start(segment, config, episode_rng(self.context))
         return ""
 
-    def crop(self) -> dict[str, float | None]:
+    def crop(self) -> Crop:
         """The wrist crop's `crop_px` and `crop_radius` (ExploreConfig fields)."""
         return {"crop_px": self.config.crop_px, "crop_radius": self.config.crop_radius}
 
     def episode(self) -> Episode | None:
-        return self.skill.episode() if isinstance(self.skill, Explore) else None
+        return None if self._skill is None else self._skill.episode()
 
 
 def recordables(node: Behaviour) -> Iterator[ExploreInsert]:

@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from py_trees.common import Status
 from pydantic import Field, field_validator, model_validator
 
-from behaviours.collection import ExploreInsert, ExploreInsertConfig
+from behaviours.collection import Crop, ExploreInsert, ExploreInsertConfig
 from behaviours.leaf import Leaf, LeafConfig, ObjectName
 from behaviours.registry import leaf
 from skills.explore import Explore
@@ -28,7 +28,6 @@ from skills.learning.policy import Policy
 from skills.learning.policy_files import PolicyFileError, read_sidecar
 from skills.learning.q_success import QSuccessCheck
 from skills.robot import Robot, RobotState
-from skills.skill import Skill
 
 
 def q_key(held: str) -> str:
@@ -85,15 +84,16 @@ class LearnedInsert(ExploreInsert):
     """The trained actor over the critical segment at 15 Hz; FAILURE after its max_steps."""
 
     Config = LearnedInsertConfig
+    config: LearnedInsertConfig  # the base's config type, narrowed
 
-    def make(self) -> Skill:
+    def make(self) -> PolicyInsert:
         path = self.config.policy
         policy = self.context.policies.get(path)
         if policy is None:
             policy = self.context.policies[path] = Policy(Path(path))
         return PolicyInsert(self.robot, policy)
 
-    def crop(self) -> dict[str, float | None]:
+    def crop(self) -> Crop:
         """The crop the policy's dataset was recorded with (its sidecar's `wrist_crop`), so
         the policy sees what it was trained on; the config's for sidecars without one."""
         assert isinstance(self.skill, PolicyInsert)

@@ -22,7 +22,6 @@ from skills.insert import PlannedInsert
 from skills.motion import CartesianMove
 from skills.push_down import PushDown
 from skills.robot import Pose
-from skills.skill import Skill
 from skills.spiral import SpiralSearch
 from skills.task_spec import Waypoint
 
@@ -40,12 +39,12 @@ class ApproachConfig(LeafConfig):
 
 
 @leaf("approach")
-class Approach(MoveLeaf):
+class Approach(MoveLeaf[ApproachConfig, CartesianMove]):
     """Smooth Cartesian move to a waypoint relative to a detected object (IK-checked)."""
 
     Config = ApproachConfig
 
-    def make(self) -> Skill:
+    def make(self) -> CartesianMove:
         return CartesianMove(self.robot, self.checker)
 
     def place(self) -> Pose | str:
@@ -63,7 +62,7 @@ class Approach(MoveLeaf):
         sym = self.spec.objects[c.object].yaw_symmetry_deg
         now = self.robot.state().ee_pose
         goal = nearest_twin(frame, sym, place, lambda t: t, now)
-        self.skill.start(goal, speed=c.speed, tolerance=c.tolerance)  # type: ignore[union-attr]
+        self.skill.start(goal, speed=c.speed, tolerance=c.tolerance)
         return ""
 
 
@@ -81,12 +80,12 @@ class TransportConfig(LeafConfig):
 
 
 @leaf("transport")
-class Transport(MoveLeaf):
+class Transport(MoveLeaf[TransportConfig, CartesianMove]):
     """Carry the held object to a waypoint relative to the target (grasp offset applied)."""
 
     Config = TransportConfig
 
-    def make(self) -> Skill:
+    def make(self) -> CartesianMove:
         return CartesianMove(self.robot, self.checker)
 
     def begin(self) -> str:
@@ -94,7 +93,7 @@ class Transport(MoveLeaf):
         goal = self.held_goal(c.target, c.held, c.waypoint.pose)
         if isinstance(goal, str):
             return goal
-        self.skill.start(goal, speed=c.speed, tolerance=c.tolerance)  # type: ignore[union-attr]
+        self.skill.start(goal, speed=c.speed, tolerance=c.tolerance)
         return ""
 
 
@@ -104,18 +103,18 @@ class RetreatConfig(LeafConfig):
 
 
 @leaf("retreat")
-class Retreat(MoveLeaf):
+class Retreat(MoveLeaf[RetreatConfig, CartesianMove]):
     """Move the TCP straight up by `height` (IK-checked)."""
 
     Config = RetreatConfig
 
-    def make(self) -> Skill:
+    def make(self) -> CartesianMove:
         return CartesianMove(self.robot, self.checker)
 
     def begin(self) -> str:
         now = self.robot.state().ee_pose
         goal = Pose(now.p + np.array([0.0, 0.0, self.config.height]), now.q)
-        self.skill.start(goal, speed=self.config.speed, tolerance=0.002)  # type: ignore[union-attr]
+        self.skill.start(goal, speed=self.config.speed, tolerance=0.002)
         return ""
 
 
@@ -126,17 +125,17 @@ class GraspConfig(LeafConfig):
 
 
 @leaf("grasp")
-class GraspLeaf(MoveLeaf):
+class GraspLeaf(MoveLeaf[GraspConfig, Grasp]):
     """Close with a force; FAILURE when the fingers close on nothing. Writes the grasp offset."""
 
     Config = GraspConfig
 
-    def make(self) -> Skill:
+    def make(self) -> Grasp:
         return Grasp(self.robot)
 
     def begin(self) -> str:
         c = self.config
-        self.skill.start(c.force, c.min_width)  # type: ignore[union-attr]
+        self.skill.start(c.force, c.min_width)
         return ""
 
     def update(self) -> Status:
@@ -156,16 +155,16 @@ class ReleaseConfig(LeafConfig):
 
 
 @leaf("release")
-class ReleaseLeaf(MoveLeaf):
+class ReleaseLeaf(MoveLeaf[ReleaseConfig, Release]):
     """Open the fingers to `width`; FAILURE when they cannot open."""
 
     Config = ReleaseConfig
 
-    def make(self) -> Skill:
+    def make(self) -> Release:
         return Release(self.robot)
 
     def begin(self) -> str:
-        self.skill.start(self.config.width, self.config.force)  # type: ignore[union-attr]
+        self.skill.start(self.config.width, self.config.force)
         return ""
 
 
@@ -186,18 +185,18 @@ CONTACT_KEY = "/contact/tcp"  # the TCP pose where the last guarded approach fel
 
 
 @leaf("approach_until_contact")
-class ApproachUntilContact(MoveLeaf):
+class ApproachUntilContact(MoveLeaf[GuardedConfig, GuardedApproach]):
     """Guarded move: SUCCESS at |F| >= threshold (the TCP pose there goes to `/contact/tcp`,
     for `seated`), FAILURE when the travel is exhausted."""
 
     Config = GuardedConfig
 
-    def make(self) -> Skill:
+    def make(self) -> GuardedApproach:
         return GuardedApproach(self.robot)
 
     def begin(self) -> str:
         c = self.config
-        self.skill.start(np.array(c.direction), c.speed, c.force_threshold, c.max_travel)  # type: ignore[union-attr]
+        self.skill.start(np.array(c.direction), c.speed, c.force_threshold, c.max_travel)
         return ""
 
     def update(self) -> Status:
@@ -260,12 +259,12 @@ class InsertConfig(LeafConfig):
 
 
 @leaf("planned_insert")
-class PlannedInsertLeaf(MoveLeaf):
+class PlannedInsertLeaf(MoveLeaf[InsertConfig, PlannedInsert]):
     """The baseline insert: to the goal from the pose estimates, under hybrid force control."""
 
     Config = InsertConfig
 
-    def make(self) -> Skill:
+    def make(self) -> PlannedInsert:
         return PlannedInsert(self.robot)
 
     def begin(self) -> str:
@@ -273,7 +272,7 @@ class PlannedInsertLeaf(MoveLeaf):
         goal = self.held_goal(c.target, c.held, c.waypoint.pose)
         if isinstance(goal, str):
             return goal
-        self.skill.start(goal, c.segment, c.timeout)  # type: ignore[union-attr]
+        self.skill.start(goal, c.segment, c.timeout)
         return ""
 
 
@@ -315,12 +314,12 @@ class SpiralConfig(LeafConfig):
 
 
 @leaf("spiral_search")
-class SpiralSearchLeaf(MoveLeaf):
+class SpiralSearchLeaf(MoveLeaf[SpiralConfig, SpiralSearch]):
     """Classic fallback: press and spiral around the planned goal until the part drops in."""
 
     Config = SpiralConfig
 
-    def make(self) -> Skill:
+    def make(self) -> SpiralSearch:
         return SpiralSearch(self.robot)
 
     def begin(self) -> str:
@@ -331,7 +330,7 @@ class SpiralSearchLeaf(MoveLeaf):
         now = self.robot.state().ee_pose
         if c.centre == "here":  # jumping back to the goal's yaw turned a jammed peg > 3 rad/s
             goal = Pose(np.r_[now.p[:2], goal.p[2]], goal.q if c.yaw_offsets else now.q)
-        self.skill.start(  # type: ignore[union-attr]
+        self.skill.start(
             goal, c.force, c.pitch, c.max_radius, c.speed, c.epsilon, c.seat_travel,
             start_q=now.q if c.yaw_offsets else None,
             yaw_offsets=np.radians(c.yaw_offsets or [0.0]).tolist(),
@@ -350,17 +349,17 @@ class PushDownConfig(LeafConfig):
 
 
 @leaf("push_down")
-class PushDownLeaf(MoveLeaf):
+class PushDownLeaf(MoveLeaf[PushDownConfig, PushDown]):
     """Press along -z with the demonstration's force for `duration`; FAILURE if it never builds."""
 
     Config = PushDownConfig
 
-    def make(self) -> Skill:
+    def make(self) -> PushDown:
         return PushDown(self.robot)
 
     def begin(self) -> str:
         c = self.config
-        self.skill.start(c.force, c.duration, c.timeout, speed=c.speed)  # type: ignore[union-attr]
+        self.skill.start(c.force, c.duration, c.timeout, speed=c.speed)
         return ""
 
 

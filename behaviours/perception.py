@@ -25,11 +25,10 @@ class DetectConfig(LeafConfig):
 
 
 @leaf("detect")
-class DetectLeaf(SkillLeaf[DetectConfig]):
+class DetectLeaf(SkillLeaf[DetectConfig, Detect]):
     """Find an object with a coarse then a fine wrist view; FAILURE when nothing is found."""
 
     Config = DetectConfig
-    skill: Detect | None = None
 
     def initialise(self) -> None:
         spec = self.spec
@@ -39,12 +38,12 @@ class DetectLeaf(SkillLeaf[DetectConfig]):
             return
         self._error = ""
         context = self.context
-        if self.skill is None:
+        if self._skill is None:
             if context.perception is None:
                 context.perception = make_perception(spec, self.robot, spec.perception.seed)
             seg, est = context.perception
             mover = CartesianMove(self.robot, self.checker)
-            self.skill = Detect(self.robot, mover, seg, est, self.config.camera)
+            self._skill = Detect(self.robot, mover, seg, est, self.config.camera)
         mesh = context.meshes.get(obj.mesh)
         if mesh is None:
             mesh = context.meshes[obj.mesh] = trimesh.load_mesh(obj.mesh)
@@ -62,7 +61,6 @@ class DetectLeaf(SkillLeaf[DetectConfig]):
     def update(self) -> Status:
         if self._error:
             return self.fail(self._error)
-        assert self.skill is not None
         status = self.to_status(self.skill.tick())
         if status == Status.SUCCESS:
             assert self.skill.pose is not None and self.skill.estimate is not None

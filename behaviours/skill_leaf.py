@@ -10,10 +10,11 @@ fields), starts it in `initialise`, ticks it in `update` and halts it in `halt`
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Generic
 
 import numpy as np
 from py_trees.common import Status
+from typing_extensions import TypeVar
 
 from behaviours.leaf import C, Leaf
 from skills.robot import Pose, Robot
@@ -37,10 +38,21 @@ def offset_key(name: str) -> str:
     return f"/grasp/{name}/offset"
 
 
-class SkillLeaf(Leaf[C]):
-    """A leaf driving one skill (see module docstring)."""
+S = TypeVar("S", bound=Skill, default=Skill)
 
-    skill: Skill | None = None
+
+class SkillLeaf(Leaf[C], Generic[C, S]):
+    """A leaf driving one skill of type `S` (see module docstring); leaves that only read the
+    robot or the spec leave `S` out."""
+
+    _skill: S | None = None
+
+    @property
+    def skill(self) -> S:
+        """The skill `initialise` built; reading it earlier is a bug in the leaf."""
+        if self._skill is None:
+            raise RuntimeError(f"{self.path}: its skill is read before `initialise` built it")
+        return self._skill
 
     @property
     def robot(self) -> Robot:
@@ -76,15 +88,15 @@ class SkillLeaf(Leaf[C]):
         return Status.SUCCESS if result.status is SkillStatus.SUCCESS else Status.FAILURE
 
     def halt(self) -> None:
-        if self.skill is not None:
-            self.skill.halt()
+        if self._skill is not None:
+            self._skill.halt()
 
 
-class MoveLeaf(SkillLeaf[C]):
+class MoveLeaf(SkillLeaf[C, S]):
     """A leaf whose skill is started once from a goal computed at `initialise`; a reason
     from `begin` (no pose, not held, ...) fails the first tick."""
 
-    def make(self) -> Skill:
+    def make(self) -> S:
         raise NotImplementedError
 
     def begin(self) -> str:
@@ -92,14 +104,13 @@ class MoveLeaf(SkillLeaf[C]):
         raise NotImplementedError
 
     def initialise(self) -> None:
-        if self.skill is None:
-            self.skill = self.make()
+        if self._skill is None:
+            self._skill = self.make()
         self._error = self.begin()
 
     def update(self) -> Status:
         if self._error:
             return self.fail(self._error)
-        assert self.skill is not None
         return self.to_status(self.skill.tick())
 
     def held_goal(

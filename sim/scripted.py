@@ -32,7 +32,7 @@ class GroundTruth(Protocol):
     @property
     def data(self) -> mujoco.MjData: ...
     @property
-    def scene(self) -> Scene: ...
+    def scene(self) -> Scene | None: ...
 
 
 class ScriptedConfig(BaseModel):
@@ -66,23 +66,26 @@ class ScriptedInsertion:
     def __init__(
         self, robot: Robot, truth: GroundTruth, config: ScriptedConfig | None = None
     ) -> None:
+        if truth.scene is None:
+            raise ValueError("the scripted insertion needs a cell with a scene (its objects)")
         self.robot = robot
         self.truth = truth
+        self.scene: Scene = truth.scene
         self.config = config or ScriptedConfig()
         self.target = robot.state().ee_pose  # the last commanded TCP pose
 
     # --- ground truth ------------------------------------------------------------------
     def _pose(self, name: str) -> Pose:
         t = self.truth
-        return t.scene.object_pose(t.model, t.data, name)
+        return self.scene.object_pose(t.model, t.data, name)
 
     def outcome(self) -> Outcome:
         t = self.truth
-        return t.scene.outcome(t.model, t.data)
+        return self.scene.outcome(t.model, t.data)
 
     def grasp_tcp(self) -> Pose:
         """TCP pose for grasping the pick object, yaw chosen nearest to the current TCP yaw."""
-        scene = self.truth.scene
+        scene = self.scene
         obj = self._pose(scene.pick_object)
         tcp = obj @ scene.grasp_pose()
         yaw = scene.goal_yaw_nearest(tcp, self.target.yaw)
@@ -90,7 +93,7 @@ class ScriptedInsertion:
 
     def insert_tcp(self, offset: np.ndarray | None = None, dyaw: float = 0.0) -> Pose:
         """TCP pose that puts the grasped object at its goal (plus a world offset and yaw)."""
-        scene = self.truth.scene
+        scene = self.scene
         t = self.truth
         goal = scene.goal_pose(t.model, t.data)
         held = self._pose(scene.pick_object)
@@ -151,7 +154,7 @@ class ScriptedInsertion:
     ) -> Iterator[None]:
         """Carry the grasped object above its goal: `pre_insert_height` up, plus `offset`."""
         c = self.config
-        lift = np.array([0.0, 0.0, self.truth.scene.insertion_depth + c.pre_insert_height])
+        lift = np.array([0.0, 0.0, self.scene.insertion_depth + c.pre_insert_height])
         shift = lift if offset is None else lift + np.asarray(offset, float)
         above = self.insert_tcp(shift + np.array([0.0, 0.0, c.approach_height]), dyaw)
         yield from self.move_to(above)
@@ -159,7 +162,7 @@ class ScriptedInsertion:
 
     def _object_error(self) -> tuple[np.ndarray, float]:
         """Ground-truth (xy, yaw) error from the held object to its goal, in the base frame."""
-        scene, t = self.truth.scene, self.truth
+        scene, t = self.scene, self.truth
         goal = scene.goal_pose(t.model, t.data)
         held = self._pose(scene.pick_object)
         dyaw = scene.goal_yaw_nearest(goal, held.yaw) - held.yaw
@@ -186,7 +189,7 @@ class ScriptedInsertion:
         tracking error (~0.1 mm) is as large as the clearance.
         """
         c = self.config
-        press = c.press_force or self.truth.scene.config.press_force
+        press = c.press_force or self.scene.config.press_force
         dz = c.guarded_speed * self.robot.period
         t_end = self.robot.state().time + c.insert_timeout
         pressing = False

@@ -252,6 +252,7 @@ class CameraRig:
     def close(self) -> None:
         if self._ctx is not None:
             self._ctx.make_current()
-            self._con.free()
+            if self._con is not None:
+                self._con.free()
             self._ctx.free()
         self._ctx = self._con = None

@@ -20,6 +20,7 @@ safe centre, ds_grasp, contact flags, whether the safety filter acted.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import cast
 
 import cv2
 import numpy as np
@@ -91,7 +92,8 @@ def crop_region(frame: RGBDFrame, centre: NDArray, radius: float, px: int) -> ND
     u0 = int(np.clip(round(u) - half, 0, w - 2 * half))
     v0 = int(np.clip(round(v) - half, 0, h - 2 * half))
     patch = frame.rgb[v0 : v0 + 2 * half, u0 : u0 + 2 * half]
-    return cv2.resize(patch, (px, px), interpolation=cv2.INTER_AREA)
+    crop = cv2.resize(patch, (px, px), interpolation=cv2.INTER_AREA)
+    return cast(NDArray[np.uint8], crop)  # cv2's stubs drop the dtype
 
 
 class Explore(Skill):
@@ -111,7 +113,7 @@ class Explore(Skill):
         self._steps = 0
         self._done = False
         self._obs: dict[str, list[NDArray]] = {}
-        self._infos: dict[str, list[NDArray]] = {}
+        self._infos: dict[str, list[NDArray | np.generic]] = {}  # arrays and np.bool_ flags
         self._actions: list[NDArray] = []
         self._rewards: list[float] = []
         self._terms: list[bool] = []
@@ -195,14 +197,14 @@ class Explore(Skill):
         rel = state.ee_pose.p - seg.goal.p
         dyaw = wrap(state.ee_pose.yaw - seg.goal.yaw)
         force = float(np.linalg.norm(state.wrench[:3]))
-        values = {
+        values: dict[str, NDArray] = {
             "wrist": crop_region(frame, seg.region, c.crop_half, c.crop_px),
             "ft": np.clip(state.wrench, -FT_LIMIT, FT_LIMIT).astype(np.float32),
             "ctrl_error": np.clip(state.ctrl_error, -1.0, 1.0).astype(np.float32),
             "ee_velocity": np.clip(state.ee_twist, -10.0, 10.0).astype(np.float32),
             "prev_action": self._prev.copy(),
         }
-        infos = {
+        infos: dict[str, NDArray | np.generic] = {
             "tcp_rel_goal": np.r_[rel, dyaw].astype(np.float32),
             "tcp_rel_safe": (state.ee_pose.p - seg.safe_centre).astype(np.float32),
             "ds_grasp": seg.ds_grasp.astype(np.float32),
@@ -212,8 +214,8 @@ class Explore(Skill):
         }
         for key, value in values.items():
             self._obs.setdefault(key, []).append(value)
-        for key, value in infos.items():
-            self._infos.setdefault(key, []).append(value)
+        for key, info in infos.items():
+            self._infos.setdefault(key, []).append(info)
 
     def episode(self) -> Episode | None:
         """The finished episode (None while running or after a halt)."""

@@ -20,12 +20,12 @@ from typing import Protocol, runtime_checkable
 
 import mujoco
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 Vec = NDArray[np.float64]
 
 
-def _quat_normalise(q: Vec) -> Vec:
+def _quat_normalise(q: ArrayLike) -> Vec:
     q = np.asarray(q, dtype=float)
     n = np.linalg.norm(q)
     if not np.isfinite(n) or n < 1e-12:
@@ -34,16 +34,18 @@ def _quat_normalise(q: Vec) -> Vec:
     return q if q[0] >= 0 else -q
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class Pose:
     """A rigid transform: position `p` (m) and unit quaternion `q` (w, x, y, z)."""
 
-    p: Vec = field(default_factory=lambda: np.zeros(3))
-    q: Vec = field(default_factory=lambda: np.array([1.0, 0.0, 0.0, 0.0]))
+    p: Vec
+    q: Vec
 
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "p", np.asarray(self.p, dtype=float).reshape(3))
-        object.__setattr__(self, "q", _quat_normalise(np.asarray(self.q).reshape(4)))
+    def __init__(self, p: ArrayLike = (0.0, 0.0, 0.0), q: ArrayLike = (1.0, 0.0, 0.0, 0.0)) -> None:
+        """Built from anything array-like (tuples, lists, arrays); kept as float arrays, so
+        callers may pass literals while readers always get `Vec`."""
+        object.__setattr__(self, "p", np.asarray(p, dtype=float).reshape(3))
+        object.__setattr__(self, "q", _quat_normalise(np.asarray(q).reshape(4)))
 
     @staticmethod
     def identity() -> Pose:
@@ -57,13 +59,13 @@ class Pose:
         return Pose(T[:3, 3], q)
 
     @staticmethod
-    def from_rotation(R: NDArray, p: NDArray | None = None) -> Pose:
+    def from_rotation(R: NDArray, p: ArrayLike | None = None) -> Pose:
         q = np.empty(4)
         mujoco.mju_mat2Quat(q, np.ascontiguousarray(R, dtype=float).ravel())
         return Pose(np.zeros(3) if p is None else p, q)
 
     @staticmethod
-    def from_xyz_rpy(xyz: NDArray, rpy: NDArray = (0.0, 0.0, 0.0)) -> Pose:
+    def from_xyz_rpy(xyz: ArrayLike, rpy: ArrayLike = (0.0, 0.0, 0.0)) -> Pose:
         """From a position and roll-pitch-yaw angles (rad, extrinsic x-y-z)."""
         q = np.empty(4)
         mujoco.mju_euler2Quat(q, np.asarray(rpy, dtype=float), "XYZ")
@@ -239,4 +241,14 @@ class Robot(Protocol):
 
     def step(self) -> None:
         """Advance one control period (sim: physics with the controller at 1 kHz)."""
+        ...
+
+
+@runtime_checkable
+class Resettable(Protocol):
+    """A robot that starts new episodes: the simulated cell, and the envelope around it (a
+    real arm cannot put the parts back, so it has no `reset`)."""
+
+    def reset(self, seed: int | None = None) -> None:
+        """Back to the start state of episode `seed`."""
         ...

@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 from pydantic import BeforeValidator, Field, model_validator
 
 from skills import hardware as hw
-from skills.robot import CartesianCommand, Robot, RobotState
+from skills.robot import CartesianCommand, Resettable, Robot, RobotState
 from skills.robot_wrapper import RobotWrapper
 from skills.user_model import UserModel
 
@@ -61,10 +61,10 @@ Margin = Annotated[
     float, NotBool, Field(ge=hw.MIN_JOINT_MARGIN, le=hw.MAX_JOINT_MARGIN, allow_inf_nan=False)
 ]
 Periods = Annotated[int, NotBool, Field(ge=1, le=hw.MAX_WATCHDOG_PERIODS)]
-X, Y, Z = (
-    Annotated[float, NotBool, Field(ge=lo, le=hi, allow_inf_nan=False)]
-    for lo, hi in zip(hw.WORKSPACE_MIN, hw.WORKSPACE_MAX, strict=True)
-)
+_LO, _HI = hw.WORKSPACE_MIN, hw.WORKSPACE_MAX  # each axis its own alias: mypy reads them
+X = Annotated[float, NotBool, Field(ge=_LO[0], le=_HI[0], allow_inf_nan=False)]
+Y = Annotated[float, NotBool, Field(ge=_LO[1], le=_HI[1], allow_inf_nan=False)]
+Z = Annotated[float, NotBool, Field(ge=_LO[2], le=_HI[2], allow_inf_nan=False)]
 Point = tuple[X, Y, Z]
 
 
@@ -321,7 +321,9 @@ class SafeRobot(RobotWrapper):
         """A new episode of the simulated cell (`crux collect` between episodes): the wrapped
         robot back at home, then the envelope re-armed, since a stop latched on the old
         episode's state went with it. A robot without `reset` (a real arm) raises."""
-        self.inner.reset(seed)  # type: ignore[attr-defined]
+        if not isinstance(self.inner, Resettable):
+            raise TypeError(f"{type(self.inner).__name__} has no reset: it starts no new episodes")
+        self.inner.reset(seed)
         self.stop, self.holding, self._idle, self._previous = None, False, 0, None
 
     def step(self) -> None:

@@ -47,6 +47,10 @@ class Skill:
     def __init__(self, robot: Robot) -> None:
         self.robot = robot
 
+    def tick(self) -> Result:
+        """One control period's work (at most one command); every skill defines it."""
+        raise NotImplementedError
+
     def halt(self) -> None:
         """Stop: command the current TCP pose with plain impedance (no force axes)."""
         self.robot.command(CartesianCommand.hold(self.robot.state()))

@@ -57,8 +57,10 @@ def test_the_peg_insert_crops_the_wrist_image_as_its_dataset_was_recorded() -> N
 
     def watch(runner: Runner) -> None:
         for node in inserts:
+            if node.status != py_trees.common.Status.RUNNING:
+                continue  # its skill is built when it starts
             skill = node.skill
-            if node.status == py_trees.common.Status.RUNNING and isinstance(skill, PolicyInsert):
+            if isinstance(skill, PolicyInsert):
                 crop = skill._obs["wrist"][-1].shape
                 seen.append((skill.cfg.crop_half, crop, skill.cfg.segment.press_speed))
 

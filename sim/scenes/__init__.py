@@ -22,7 +22,7 @@ def make_scene(name: str, **config: object) -> Scene:
         cls = SCENES[name]
     except KeyError:
         raise KeyError(f"unknown scene {name!r}; known: {sorted(SCENES)}") from None
-    return cls(**config)
+    return cls(None, **config)  # every key an override of the scene's default config
 
 
 __all__ = [

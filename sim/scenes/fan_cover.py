@@ -29,7 +29,7 @@ import trimesh
 
 from sim.scene_configs import FanCoverConfig
 from sim.scenes.base import Outcome, Scene
-from sim.scenes.parts import BOX, add_part_geom, box_mesh, tilt_between, yaw_quat
+from sim.scenes.parts import BOX, add_part_geom, box_mesh, merged, tilt_between, yaw_quat
 from skills.robot import Pose
 
 TURN45_X = (math.cos(math.pi / 8), math.sin(math.pi / 8), 0.0, 0.0)  # 45 degrees about x
@@ -183,12 +183,12 @@ class FanCover(Scene):
     def object_mesh(self, name: str) -> trimesh.Trimesh:
         c = self.config
         if name == "cover":
-            return trimesh.util.concatenate([box_mesh(h, p) for h, p in self._plate_boxes()])
+            return merged([box_mesh(h, p) for h, p in self._plate_boxes()])
         if name == "base":
             hx, hy, hz = c.base_half
             s, h = c.stud_half, c.stud_height / 2
             top = self._base_top()
             parts = [box_mesh((hx, hy, hz), (0, 0, hz))]
             parts += [box_mesh((s, s, h), (sx, 0, top + h)) for sx in (c.stud_x, -c.stud_x)]
-            return trimesh.util.concatenate(parts)
+            return merged(parts)
         raise KeyError(f"fan_cover has no object {name!r}; objects: {self.objects}")

@@ -36,6 +36,7 @@ from sim.scenes.parts import (
     add_part_geom,
     box_mesh,
     cylinder_mesh,
+    merged,
     tilt_between,
     yaw_quat,
 )
@@ -254,4 +255,4 @@ class LegoStack(Scene):
         length, studs, _tubes = self.brick_layout if name == "brick" else (LENGTH, STUDS, TUBES)
         parts = [box_mesh((length / 2, WIDTH / 2, HEIGHT / 2), (0, 0, HEIGHT / 2))]
         parts += [cylinder_mesh(STUD_R, STUD_H / 2, (x, y, HEIGHT + STUD_H / 2)) for x, y in studs]
-        return trimesh.util.concatenate(parts)
+        return merged(parts)

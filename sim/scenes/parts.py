@@ -65,6 +65,13 @@ def add_part_geom(
     return geom
 
 
+def merged(parts: Sequence[trimesh.Trimesh]) -> trimesh.Trimesh:
+    """One mesh of `parts` (`trimesh.util.concatenate`, whose stubs promise only a Geometry)."""
+    mesh = trimesh.util.concatenate(list(parts))
+    assert isinstance(mesh, trimesh.Trimesh)  # meshes in, a mesh out
+    return mesh
+
+
 def box_mesh(half: Sequence[float], pos: Sequence[float]) -> trimesh.Trimesh:
     """A box mesh with half sizes `half` centred at `pos`."""
     return trimesh.creation.box(

@@ -24,10 +24,13 @@ from sim.scenes.parts import (
     add_part_geom,
     box_mesh,
     cylinder_mesh,
+    merged,
     tilt_between,
     yaw_quat,
 )
 from skills.robot import Pose
+
+TurnedBox = tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]  # half, centre, quat
 
 
 class PegInHole(Scene):
@@ -64,7 +67,7 @@ class PegInHole(Scene):
             ]
         return boxes
 
-    def _ring_boxes(self) -> list[tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]]:
+    def _ring_boxes(self) -> list[TurnedBox]:
         """(half sizes, centre, quat) of a round hole's wall: boxes whose inner faces are the
         sides of a regular polygon circumscribing the bore. Each is as wide as the polygon at
         its outer radius, so neighbours overlap outside the bore (same body: no contact)."""
@@ -73,7 +76,7 @@ class PegInHole(Scene):
         t = c.block_half - a  # radial wall thickness
         hz = c.hole_depth / 2
         half_width = (a + t) * math.tan(math.pi / c.hole_segments)
-        out = []
+        out: list[TurnedBox] = []
         for k in range(c.hole_segments):
             angle = 2 * math.pi * k / c.hole_segments
             r = a + t / 2
@@ -83,7 +86,7 @@ class PegInHole(Scene):
 
     def _chamfer_boxes(
         self,
-    ) -> list[tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]]:
+    ) -> list[TurnedBox]:
         """(half sizes, centre, quat) of the 45 degree chamfer boxes (diamond cross-section)."""
         c = self.config
         if c.chamfer <= 0:
@@ -92,7 +95,7 @@ class PegInHole(Scene):
         top = c.floor + c.hole_depth
         h = c.chamfer / math.sqrt(2)  # half side of the square cross-section
         s, q = math.sin(math.pi / 8), math.cos(math.pi / 8)
-        out = []
+        out: list[TurnedBox] = []
         for sign in (1.0, -1.0):
             # Centre of the square whose face runs from (a, top - chamfer) to (a + chamfer, top).
             centre = a + c.chamfer
@@ -110,13 +113,13 @@ class PegInHole(Scene):
         if c.peg_shape == "round":
             tilted["hole_ring"] = self._ring_boxes()
         for prefix, boxes in tilted.items():
-            for k, (half, pos, quat) in enumerate(boxes):
+            for k, (size, at, quat) in enumerate(boxes):
                 add_part_geom(
                     hole,
                     f"{prefix}{k}",
                     BOX,
-                    half,
-                    pos,
+                    size,
+                    at,
                     c.hole_rgba,
                     quat=quat,
                     friction=c.friction,
@@ -186,5 +189,5 @@ class PegInHole(Scene):
                     box.apply_transform(trimesh.transformations.quaternion_matrix(quat))
                     box.apply_translation(pos)
                     parts.append(box)
-            return trimesh.util.concatenate(parts)
+            return merged(parts)
         raise KeyError(f"peg_in_hole has no object {name!r}; objects: {self.objects}")

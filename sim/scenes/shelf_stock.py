@@ -23,7 +23,7 @@ import trimesh
 
 from sim.scene_configs import ShelfStockConfig
 from sim.scenes.base import Outcome, Scene
-from sim.scenes.parts import BOX, add_part_geom, box_mesh, tilt_between, yaw_quat
+from sim.scenes.parts import BOX, add_part_geom, box_mesh, merged, tilt_between, yaw_quat
 from skills.robot import Pose
 
 
@@ -142,7 +142,7 @@ class ShelfStock(Scene):
             bx, by, bz = (s / 2 for s in c.box_size)
             return box_mesh((bx, by, bz), (0, 0, bz))
         if name == "shelf":
-            return trimesh.util.concatenate([box_mesh(h, p) for h, p in self._shelf_boxes()])
+            return merged([box_mesh(h, p) for h, p in self._shelf_boxes()])
         if name in ("left_box", "right_box"):
             nh = c.neighbour_height
             return box_mesh((c.neighbour_width / 2, c.box_size[1] / 2, nh / 2), (0, 0, nh / 2))

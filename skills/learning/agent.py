@@ -33,7 +33,8 @@ def state_vector(obs: dict[str, NDArray]) -> NDArray[np.float32]:
 def state_columns(keys: tuple[str, ...], act_dim: int) -> list[int]:
     """Columns of `state_vector`'s output that hold `keys` (F/T, error, twist: 6 each)."""
     widths = {"ft": 6, "ctrl_error": 6, "ee_velocity": 6, "prev_action": act_dim}
-    columns, start = [], 0
+    columns: list[int] = []
+    start = 0
     for key in STATE_KEYS:
         if key in keys:
             columns.extend(range(start, start + widths[key]))
@@ -43,6 +44,9 @@ def state_columns(keys: tuple[str, ...], act_dim: int) -> list[int]:
 
 class Agent(nn.Module):
     """Encoder, actor, critic ensemble and their Polyak targets, plus the state statistics."""
+
+    state_mean: Tensor  # buffers (saved with the weights), registered in __init__
+    state_std: Tensor
 
     def __init__(self, state_dim: int, act_dim: int, config: TrainConfig):
         super().__init__()
@@ -65,11 +69,11 @@ class Agent(nn.Module):
         for p in self.target_parameters():
             p.requires_grad_(False)
 
-    def target_parameters(self) -> list[nn.Parameter]:
+    def target_parameters(self) -> list[Tensor]:
         mods = [self.target_critics] + ([self.target_encoder] if self.target_encoder else [])
         return [p for m in mods for p in m.parameters()]
 
-    def online_critic_parameters(self) -> list[nn.Parameter]:
+    def online_critic_parameters(self) -> list[Tensor]:
         trained = self.encoder if self.target_encoder else None  # a frozen one is not
         mods = [self.critics] + ([trained] if trained else [])
         return [p for m in mods for p in m.parameters()]

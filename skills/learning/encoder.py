@@ -37,6 +37,7 @@ class CNNEncoder(nn.Module):
 
     def __init__(self, out_dim: int, channels: int = 32):
         super().__init__()
+        self.out_dim = out_dim
         self.conv = nn.Sequential(
             nn.Conv2d(3, channels, 3, stride=2),
             nn.ReLU(),

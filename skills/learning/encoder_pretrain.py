@@ -62,7 +62,7 @@ def pretrain_encoder(
     `images` (N, 3, px, px); freeze the encoder; the head comes back only to score it."""
     mean, std = offsets.mean(0), offsets.std(0).clamp_min(1e-6)
     target = (offsets - mean) / std
-    head = nn.Linear(encoder.head[0].out_features, offsets.shape[1])
+    head = nn.Linear(encoder.out_dim, offsets.shape[1])
     opt = torch.optim.Adam([*encoder.parameters(), *head.parameters()], lr=lr)
     n = len(images)
     encoder.train()

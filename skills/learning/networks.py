@@ -100,10 +100,11 @@ class LoopCritics(nn.Module):
     def copy_from(self, stacked: StackedCritics) -> None:
         """Load critic i of `stacked` into net i (Linear stores its weight transposed)."""
         for i, net in enumerate(self.nets):
-            linears = [net[0], net[3], net[6]]
+            assert isinstance(net, nn.Sequential)  # built so in __init__
+            linears = [m for m in net if isinstance(m, nn.Linear)]  # net[0], net[3], net[6]
             for layer, lin in enumerate(linears):
                 lin.weight.copy_(stacked.weights[layer][i].T)
                 lin.bias.copy_(stacked.biases[layer][i, 0])
-            for layer, ln in enumerate([net[1], net[4]]):
+            for layer, ln in enumerate([m for m in net if isinstance(m, nn.LayerNorm)]):
                 ln.weight.copy_(stacked.ln_weights[layer][i, 0])
                 ln.bias.copy_(stacked.ln_biases[layer][i, 0])

@@ -114,13 +114,16 @@ def _header(weights: Path) -> dict[str, Any]:
     data = size - 8 - length
     tensors = {k: v for k, v in header.items() if k != "__metadata__"}
     for name, entry in tensors.items():
-        ok = isinstance(entry, dict) and entry.get("dtype") in DTYPE_BYTES
-        shape = entry.get("shape") if ok else None
-        offsets = entry.get("data_offsets") if ok else None
-        ok = ok and isinstance(shape, list) and all(isinstance(d, int) and d >= 0 for d in shape)
-        ok = ok and isinstance(offsets, list) and len(offsets) == 2
-        ok = ok and all(isinstance(o, int) for o in offsets) and 0 <= offsets[0] <= offsets[1]
-        if not ok:
+        if not (
+            isinstance(entry, dict)
+            and entry.get("dtype") in DTYPE_BYTES
+            and isinstance(shape := entry.get("shape"), list)
+            and all(isinstance(d, int) and d >= 0 for d in shape)
+            and isinstance(offsets := entry.get("data_offsets"), list)
+            and len(offsets) == 2
+            and all(isinstance(o, int) for o in offsets)
+            and 0 <= offsets[0] <= offsets[1]
+        ):
             raise PolicyFileError(f"{weights}: tensor '{_cut(name)}' is described wrongly")
         if offsets[1] > data:
             raise PolicyFileError(f"{weights}: tensor '{_cut(name)}' runs past the end (truncated)")

@@ -10,6 +10,7 @@ from __future__ import annotations
 import hashlib
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, overload
 
 import h5py
 import numpy as np
@@ -20,6 +21,15 @@ from skills.learning.agent import IMAGE_KEY, STATE_KEYS, state_vector
 from skills.learning.dataset import MAIN_FILE, SHARDS
 from skills.learning.encoder import to_input
 from skills.learning.sac import Batch
+
+
+@overload
+def _pick(t: Tensor, index: Tensor) -> Tensor: ...
+@overload
+def _pick(t: None, index: Tensor) -> None: ...
+def _pick(t: Tensor | None, index: Tensor) -> Tensor | None:
+    """Rows `index` of a column; an absent column (no images) stays absent."""
+    return None if t is None else t[index]
 
 
 def dataset_hash(root: Path | str) -> str:
@@ -52,14 +62,14 @@ class Transitions:
         return int(self.action.shape[0])
 
     def select(self, mask: Tensor) -> Transitions:
-        pick = lambda t: None if t is None else t[mask]  # noqa: E731
-        return Transitions(**{k: pick(v) for k, v in self.__dict__.items()})
+        picked: dict[str, Any] = {k: _pick(v, mask) for k, v in self.__dict__.items()}
+        return Transitions(**picked)
 
     def batch(self, idx: Tensor) -> Batch:
-        pick = lambda t: None if t is None else t[idx]  # noqa: E731
         return Batch(
-            pick(self.state), pick(self.image), pick(self.action), pick(self.reward),
-            pick(self.next_state), pick(self.next_image), pick(self.terminated),
+            _pick(self.state, idx), _pick(self.image, idx), _pick(self.action, idx),
+            _pick(self.reward, idx), _pick(self.next_state, idx), _pick(self.next_image, idx),
+            _pick(self.terminated, idx),
         )  # fmt: skip
 
     def sample(self, size: int, generator: torch.Generator | None = None) -> Batch:
@@ -97,10 +107,10 @@ def load_transitions(root: Path | str, image_px: int | None) -> Transitions:
                 add("next_image", frames[1:].numpy())
     if not cols:
         raise ValueError(f"{root}: the dataset holds no episodes")
-    out = {k: torch.from_numpy(np.concatenate(v)) for k, v in cols.items()}
+    out: dict[str, Any] = {k: torch.from_numpy(np.concatenate(v)) for k, v in cols.items()}
     out.setdefault("image", None)
     out.setdefault("next_image", None)
-    return Transitions(**out)  # type: ignore[arg-type]
+    return Transitions(**out)
 
 
 def split_episodes(

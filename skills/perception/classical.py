@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import trimesh
+from numpy.typing import NDArray
 
 from skills.perception.colour_segmentation import ColourSegmenter
 from skills.perception.depth_cloud import masked_points, support_height
@@ -52,7 +53,7 @@ def _gaps(a: Mat, stack: Mat) -> Mat:
 
 @dataclass(frozen=True)
 class _Found:
-    T_bo: Mat
+    T_bo: NDArray[np.floating]
     rms: float
     iou: float
     sunk: float  # m the object's lowest point lies below the surface under it (0: none seen)
@@ -72,7 +73,7 @@ class _View:
         self.T_cam_base = frame.camera_pose.inv().matrix()
         self.support = support_height(frame, mask.mask)
 
-    def judge(self, T_bo: Mat, rms: float) -> _Found:
+    def judge(self, T_bo: NDArray[np.floating], rms: float) -> _Found:
         """0.5 mm of RMS depth residual costs as much as 2 % of silhouette IoU, and as much as
         0.5 mm of sinking into the surface below (beyond the tolerance)."""
         sil = self.model.silhouette.render(self.T_cam_base @ T_bo, self.K, self.mask.shape)

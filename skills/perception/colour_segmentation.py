@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
+from typing import cast
 
 import cv2
 import numpy as np
@@ -61,17 +62,20 @@ class ColourRange:
         """255 where a pixel lies in the box, else 0."""
         (h0, h1), (s0, s1), (v0, v1) = self.hue, self.sat, self.val
         if h0 <= h1:
-            return cv2.inRange(hsv, (h0, s0, v0), (h1, s1, v1))
-        low = cv2.inRange(hsv, (0, s0, v0), (h1, s1, v1))
-        high = cv2.inRange(hsv, (h0, s0, v0), (179, s1, v1))
-        return cv2.bitwise_or(low, high)
+            out = cv2.inRange(hsv, (h0, s0, v0), (h1, s1, v1))
+        else:
+            low = cv2.inRange(hsv, (0, s0, v0), (h1, s1, v1))
+            high = cv2.inRange(hsv, (h0, s0, v0), (179, s1, v1))
+            out = cv2.bitwise_or(low, high)
+        return cast(NDArray[np.uint8], out)  # cv2's stubs drop the dtype
 
 
 def _range_around_rgb(r: int, g: int, b: int) -> ColourRange:
     """A hue band of +-8 units around the colour, saturation and value well below its own."""
     if max(r, g, b) > 255:
         raise ValueError(f"rgb({r}, {g}, {b}) has a channel above 255")
-    h, s, v = (int(c) for c in cv2.cvtColor(np.uint8([[[r, g, b]]]), cv2.COLOR_RGB2HSV)[0, 0])
+    pixel = np.array([[[r, g, b]]], np.uint8)
+    h, s, v = (int(c) for c in cv2.cvtColor(pixel, cv2.COLOR_RGB2HSV)[0, 0])
     if s < 60:
         raise ValueError(f"rgb({r}, {g}, {b}) is too grey to separate by hue")
     return ColourRange(
@@ -123,9 +127,10 @@ class ColourSegmenter:
         rgb = np.ascontiguousarray(rgb)
         if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:
             raise ValueError(f"rgb must be uint8 (H, W, 3), got {rgb.dtype} {rgb.shape}")
-        binary = parse_colour(prompt).threshold(cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV))
+        hsv = cast(NDArray[np.uint8], cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV))
+        binary = parse_colour(prompt).threshold(hsv)
         kernel = np.ones((3, 3), np.uint8)  # square: keeps the corners of boxy parts
-        binary = cv2.morphologyEx(binary, cv2.MORPH_OPEN, kernel)
+        binary = cast(NDArray[np.uint8], cv2.morphologyEx(binary, cv2.MORPH_OPEN, kernel))
         # Specular highlights are unsaturated: fill each blob's holes from its outer contour.
         contours, _ = cv2.findContours(binary, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
         filled = np.zeros_like(binary)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import cast
+
 import cv2
 import numpy as np
 from numpy.typing import NDArray
@@ -19,7 +21,8 @@ def masked_points(frame: RGBDFrame, mask: NDArray[np.bool_], erode_px: int = 2) 
         raise ValueError(f"mask shape {mask.shape} does not match depth {frame.depth.shape}")
     m = mask.astype(np.uint8)
     if erode_px > 0:
-        m = cv2.erode(m, np.ones((2 * erode_px + 1, 2 * erode_px + 1), np.uint8))
+        kernel = np.ones((2 * erode_px + 1, 2 * erode_px + 1), np.uint8)
+        m = cast(NDArray[np.uint8], cv2.erode(m, kernel))  # cv2's stubs drop the dtype
     v, u = np.nonzero(m & (frame.depth > 0))
     z = frame.depth[v, u].astype(np.float64)
     K = frame.K

@@ -41,7 +41,8 @@ class NearestGrid:
     @staticmethod
     def build(points: Mat, tree: cKDTree, voxel: float = 0.0005, pad: float = 0.008) -> NearestGrid:
         lo = points.min(axis=0) - pad
-        shape = tuple(int(n) for n in np.ceil((points.max(axis=0) + pad - lo) / voxel))
+        nx, ny, nz = (int(n) for n in np.ceil((points.max(axis=0) + pad - lo) / voxel))
+        shape = (nx, ny, nz)
         axes = [lo[k] + voxel * (np.arange(shape[k]) + 0.5) for k in range(3)]
         centres = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
         nearest = tree.query(centres, workers=1)[1].astype(np.int32)

@@ -40,7 +40,7 @@ def _axes(value: float | Sequence[float]) -> tuple[float, float, float]:
     out = tuple(float(v) for v in value)
     if len(out) != 3:
         raise ValueError(f"a bias needs 1 or 3 values, got {len(out)}")
-    return out  # type: ignore[return-value]
+    return out
 
 
 class OracleNoise(BaseModel):

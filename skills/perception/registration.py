@@ -85,7 +85,9 @@ def icp_point_to_plane(
     return T, cost.mean(axis=1)
 
 
-def facing_camera(model: MeshModel, T: Mat, camera_centre: Mat) -> NDArray[np.bool_]:
+def facing_camera(
+    model: MeshModel, T: Mat, camera_centre: NDArray[np.floating]
+) -> NDArray[np.bool_]:
     """Samples whose face looks at the camera (back-face test; exact for convex shapes)."""
     c = T[:3, :3] @ camera_centre + T[:3, 3]
     return np.einsum("nj,nj->n", c - model.samples, model.normals) > 0.0

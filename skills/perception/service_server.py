@@ -34,6 +34,8 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
 from typing import Any
 
+from typing_extensions import Buffer
+
 from skills.perception import wire
 from skills.perception.registry import serve_backend
 from skills.perception.types import PoseEstimator, Segmenter
@@ -116,7 +118,7 @@ class _DeadlineReader(io.RawIOBase):
     def readable(self) -> bool:
         return True
 
-    def readinto(self, buffer: bytearray | memoryview) -> int:
+    def readinto(self, buffer: Buffer) -> int:
         left = self.deadline - time.monotonic()
         if left <= 0:
             raise TimeoutError("the request took too long to arrive")
@@ -281,9 +283,11 @@ class PerceptionHTTPServer(ThreadingHTTPServer):
         super().__init__((host, port), _Handler, bind_and_activate=False)
         try:
             self.server_bind()
-            if token is None and not is_loopback(self.server_address[0]):
+            bound = self.server_address[0]
+            assert isinstance(bound, str)  # an AF_INET server's address is (host, port)
+            if token is None and not is_loopback(bound):
                 raise ValueError(
-                    f"refusing to serve on {host} ({self.server_address[0]}) without a token: "
+                    f"refusing to serve on {host} ({bound}) without a token: "
                     f"anyone who can reach it could use it; set --token or ${wire.TOKEN_ENV}"
                 )
             self.server_activate()
@@ -294,6 +298,7 @@ class PerceptionHTTPServer(ThreadingHTTPServer):
     @property
     def url(self) -> str:
         host, port = self.server_address[:2]
+        assert isinstance(host, str)  # an AF_INET server's address is (host, port)
         return f"http://{host}:{port}"
 
     def process_request(self, request: Any, client_address: Any) -> None:

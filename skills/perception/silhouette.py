@@ -82,6 +82,9 @@ class OutlineTarget:
     """The mask's signed distance field (pixels, > 0 outside), for pulling the mesh outline
     onto the mask's outline; computed once per estimate on a crop around the mask."""
 
+    gy: NDArray[np.float32]  # the field's gradient along rows and columns
+    gx: NDArray[np.float32]
+
     def __init__(self, mask: NDArray[np.bool_], margin: int = 40) -> None:
         ys, xs = np.nonzero(mask)
         h, w = mask.shape
@@ -90,7 +93,8 @@ class OutlineTarget:
         x1, y1 = min(int(xs.max()) + margin + 1, w), min(int(ys.max()) + margin + 1, h)
         crop = mask[self.y0 : y1, self.x0 : x1].astype(np.uint8)
         self.sdf = _signed_distance(crop)
-        self.gy, self.gx = np.gradient(self.sdf)
+        gy, gx = np.gradient(self.sdf)
+        self.gy, self.gx = np.asarray(gy), np.asarray(gx)
 
     def sample(self, uv: NDArray) -> tuple[NDArray, NDArray]:
         """Bilinear SDF values (N,) and gradients (N, 2) at full-image pixel coordinates."""

@@ -15,7 +15,7 @@ import binascii
 import io
 import math
 import struct
-from typing import Any
+from typing import Any, cast
 
 import cv2
 import numpy as np
@@ -85,7 +85,8 @@ def decode_png(
     image = cv2.imdecode(np.frombuffer(data, np.uint8), flag)
     if image is None:
         raise WireError(f"{what}: not a PNG image")
-    return cv2.cvtColor(image, cv2.COLOR_BGR2RGB) if colour else image
+    out = cv2.cvtColor(image, cv2.COLOR_BGR2RGB) if colour else image
+    return cast(NDArray[np.uint8], out)  # cv2's stubs drop the dtype
 
 
 def encode_npy(array: NDArray) -> str:
