@@ -18,7 +18,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 from behaviours.context import RunContext  # noqa: E402
 from crux.compiler import compile_tree  # noqa: E402
 from crux.problems import Problems  # noqa: E402
-from crux.runner import Outcome, Runner  # noqa: E402
+from crux.runner import Runner, RunStatus  # noqa: E402
 from crux.sim_cell import make_sim_robot  # noqa: E402
 from crux.task import load_task  # noqa: E402
 from sim.sim_robot import SimRobot  # noqa: E402
@@ -53,7 +53,7 @@ def main() -> None:
         robot.close()  # before the next cell: see tests/skills_cell.py
         successes += gt.success
         partial += gt.partial
-        tree_ok += result.outcome == Outcome.SUCCESS
+        tree_ok += result.outcome == RunStatus.SUCCESS
         why = f"{result.failure.path}: {result.failure.reason}" if result.failure else ""
         print(
             f"seed {seed}: tree {result.outcome.value:8s} ground truth "

@@ -38,7 +38,9 @@ from crux.compiler import CompiledTree
 from skills.safety import RobotEvent, SafetyStop, envelope_of
 
 
-class Outcome(StrEnum):
+class RunStatus(StrEnum):
+    """How a tree run ended (`RunResult.outcome`, the `outcome` of a trial row)."""
+
     SUCCESS = "success"
     FAILURE = "failure"
     MAX_TICKS = "max_ticks"  # still RUNNING after the tick budget: halted, counts as failure
@@ -48,11 +50,11 @@ class Outcome(StrEnum):
 
 DEFAULT_RATE = 15.0  # Hz, the policy rate (the paper's): one control period per tick
 EXIT_CODES = {
-    Outcome.SUCCESS: 0,
-    Outcome.FAILURE: 1,
-    Outcome.MAX_TICKS: 1,
-    Outcome.INTERRUPTED: 130,
-    Outcome.SAFETY_STOP: 1,
+    RunStatus.SUCCESS: 0,
+    RunStatus.FAILURE: 1,
+    RunStatus.MAX_TICKS: 1,
+    RunStatus.INTERRUPTED: 130,
+    RunStatus.SAFETY_STOP: 1,
 }
 SAFETY_PATH = "safety"  # the failure path of a safety stop: no node failed
 
@@ -89,7 +91,7 @@ class Failure:
 
 @dataclass
 class RunResult:
-    outcome: Outcome
+    outcome: RunStatus
     ticks: int
     time: float  # tree/robot time at the end, s
     failure: Failure | None
@@ -248,16 +250,16 @@ class Runner:
             if status not in (Status.SUCCESS, Status.FAILURE):
                 halted = self.halt()  # also on exceptions: leave the robot holding still
         if stop is not None:
-            outcome = Outcome.SAFETY_STOP
+            outcome = RunStatus.SAFETY_STOP
             self.failure = Failure(SAFETY_PATH, stop.describe(), self.ticks - 1, stop.time)
         elif status == Status.SUCCESS:
-            outcome = Outcome.SUCCESS
+            outcome = RunStatus.SUCCESS
         elif status == Status.FAILURE:
-            outcome = Outcome.FAILURE
+            outcome = RunStatus.FAILURE
         elif self._interrupted:
-            outcome = Outcome.INTERRUPTED
+            outcome = RunStatus.INTERRUPTED
         else:
-            outcome = Outcome.MAX_TICKS
+            outcome = RunStatus.MAX_TICKS
             self.failure = Failure(
                 self.tree.info(self.tree.root).path,
                 f"still RUNNING after {self.ticks} ticks (--max-ticks)",
@@ -268,7 +270,7 @@ class Runner:
             outcome,
             self.ticks,
             self.clock(),
-            self.failure if outcome != Outcome.SUCCESS else None,
+            self.failure if outcome != RunStatus.SUCCESS else None,
             list(self._stats.values()),
             halted,
             stop,

@@ -13,7 +13,7 @@ import yaml
 
 from crux.compiler import compile_tree
 from crux.problems import TreeInvalid
-from crux.runner import Outcome, Runner
+from crux.runner import Runner, RunStatus
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "trees.md"
 FENCE = re.compile(r"^```(\w+)([^\n]*)\n(.*?)^```", re.M | re.S)
@@ -60,7 +60,7 @@ def test_every_example(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
             continue
         tree = compile_tree(name, task=task, task_file="task.yaml")
         result = Runner(tree, rate=15, max_ticks=2000).run()
-        assert result.outcome == Outcome(attrs.get("run", "success")), (name, result.failure)
+        assert result.outcome == RunStatus(attrs.get("run", "success")), (name, result.failure)
         ran += 1
     assert ran >= 8
 

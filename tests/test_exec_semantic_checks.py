@@ -20,7 +20,7 @@ from typer.testing import CliRunner
 from crux.cli import app
 from crux.compiler import compile_tree, validate_tree
 from crux.meshes import mesh_problem
-from crux.runner import Outcome, Runner
+from crux.runner import Runner, RunStatus
 from crux.trace import TraceWriter, read_table
 from sim.scene_configs import SCENE_CONFIGS
 
@@ -147,7 +147,7 @@ def test_a_leaf_that_raises_fails_with_its_reason_and_the_fallback_runs(tmp_path
     runner.on_tick = trace.record
     result = runner.run()
     trace.close()
-    assert result.outcome == Outcome.SUCCESS
+    assert result.outcome == RunStatus.SUCCESS
     stats = {s.path: s for s in result.stats}
     assert stats["seat/q_check"].failures == 1 and stats["seat/plan_b"].successes == 1
     changes = read_table(tmp_path / "trace.sqlite", "status_changes")
@@ -164,7 +164,7 @@ def test_a_leaf_that_raises_ends_the_run_as_a_failure_naming_it(tmp_path: Path) 
         "      - q_success: {name: q_check, held: peg, policy: POLICY}\n",
     )
     result = runner.run()
-    assert result.outcome == Outcome.FAILURE and result.exit_code == 1
+    assert result.outcome == RunStatus.FAILURE and result.exit_code == 1
     assert result.failure is not None and result.failure.path == "main/q_check"
     assert "raised PolicyFileError" in result.failure.reason
     assert "p.json: no 'state_dim'" in result.failure.reason

@@ -16,7 +16,7 @@ from behaviours.context import RunContext
 from behaviours.leaf import Leaf
 from behaviours.registry import load_registry
 from crux.compiler import CompiledTree, compile_tree
-from crux.runner import Outcome, Runner
+from crux.runner import Runner, RunStatus
 from skills.robot import CartesianCommand, Pose, RGBDFrame, RobotState
 
 
@@ -42,7 +42,7 @@ def test_retry_runs_the_child_attempts_times_then_fails(tmp_path: Path) -> None:
     )
     result = Runner(t, rate=10).run()
     flaky = t.find("retry/flaky")
-    assert result.outcome == Outcome.FAILURE
+    assert result.outcome == RunStatus.FAILURE
     assert flaky.starts == 3
     assert flaky.halts == 0  # finishing (even with FAILURE) is not a preemption
     assert result.ticks == 6  # each attempt: one RUNNING tick, one FAILURE tick
@@ -52,7 +52,7 @@ def test_retry_runs_the_child_attempts_times_then_fails(tmp_path: Path) -> None:
 def test_retry_stops_at_the_first_success(tmp_path: Path) -> None:
     t = tree(tmp_path, "root: {retry: {attempts: 4, child: {running: {ticks: 2}}}}")
     result = Runner(t, rate=10).run()
-    assert result.outcome == Outcome.SUCCESS
+    assert result.outcome == RunStatus.SUCCESS
     assert t.find("retry/running").starts == 1
 
 
@@ -68,7 +68,7 @@ def test_timeout_fires_in_tree_time_while_the_child_stays_running(tmp_path: Path
     )
     result = Runner(t, rate=10).run()  # no wall-clock pacing: only tree time passes
     stuck = t.find("timeout/stuck")
-    assert result.outcome == Outcome.FAILURE
+    assert result.outcome == RunStatus.FAILURE
     # ticked at t = 0.0 .. 0.4 (5 ticks); at t = 0.5 the deadline passes before the child runs
     assert result.ticks == 6
     assert stuck._count == 5
@@ -84,7 +84,7 @@ def test_timeout_scales_with_the_rate_and_lets_a_quick_child_finish(tmp_path: Pa
     assert Runner(t, rate=100).run().ticks == 51
     quick = tree(tmp_path, "root: {timeout: {seconds: 0.5, child: {running: {ticks: 3}}}}")
     result = Runner(quick, rate=10).run()
-    assert result.outcome == Outcome.SUCCESS
+    assert result.outcome == RunStatus.SUCCESS
     assert quick.find("timeout/running").halts == 0
 
 
@@ -122,7 +122,7 @@ def test_memory_fallback_moves_on_after_a_failure(tmp_path: Path) -> None:
         """,
     )
     result = Runner(t, rate=10).run()
-    assert result.outcome == Outcome.SUCCESS
+    assert result.outcome == RunStatus.SUCCESS
     assert result.ticks == 4  # first: R, R, F (and second starts: R); then second: S
     assert t.find("fallback/first").halts == 0
 
@@ -190,7 +190,7 @@ def test_parallel_thresholds_tolerate_a_failure_and_halt_the_rest(tmp_path: Path
         """,
     )
     result = Runner(t, rate=10).run()
-    assert result.outcome == Outcome.SUCCESS
+    assert result.outcome == RunStatus.SUCCESS
     assert result.ticks == 3
     assert t.find("parallel/slow").halts == 1
     assert t.find("parallel/camera_b").halts == 0
@@ -210,18 +210,18 @@ def test_parallel_fails_once_success_is_unreachable(tmp_path: Path) -> None:
         """,
     )
     result = Runner(t, rate=10).run()
-    assert result.outcome == Outcome.FAILURE
+    assert result.outcome == RunStatus.FAILURE
     assert result.ticks == 1
     assert t.find("parallel/running").starts == 0  # decided at the first child, as BT.CPP
 
 
 def test_repeat_and_inverter(tmp_path: Path) -> None:
     t = tree(tmp_path, "root: {repeat: {times: 3, child: {running: {ticks: 0}}}}")
-    assert Runner(t, rate=10).run().outcome == Outcome.SUCCESS
+    assert Runner(t, rate=10).run().outcome == RunStatus.SUCCESS
     assert t.find("repeat/running").starts == 3
     inv = tree(tmp_path, "root: {inverter: {child: succeed}}")
     result = Runner(inv, rate=10).run()
-    assert result.outcome == Outcome.FAILURE
+    assert result.outcome == RunStatus.FAILURE
     assert result.failure is not None and result.failure.path == "inverter"
     assert Runner(tree(tmp_path, "root: {inverter: {child: fail}}")).run().outcome == "success"
 
@@ -229,7 +229,7 @@ def test_repeat_and_inverter(tmp_path: Path) -> None:
 def test_wait_counts_tree_time(tmp_path: Path) -> None:
     t = tree(tmp_path, "root: {wait: {seconds: 0.3}}")
     result = Runner(t, rate=10).run()
-    assert result.outcome == Outcome.SUCCESS
+    assert result.outcome == RunStatus.SUCCESS
     assert result.ticks == 4  # t = 0.0, 0.1, 0.2 RUNNING; 0.3 SUCCESS
 
 
@@ -260,7 +260,7 @@ def test_subtree_params_defaults_and_overrides(tmp_path: Path) -> None:
         """,
         task={"limits": {"force": 12.0}},
     )
-    assert Runner(t, rate=10).run().outcome == Outcome.SUCCESS
+    assert Runner(t, rate=10).run().outcome == RunStatus.SUCCESS
     assert board("/brick_force") == 12.0  # default, itself a task reference
     assert board("/brick_tries") == 2
     assert board("/peg_force") == 4.5
@@ -291,7 +291,7 @@ def test_failure_reason_names_the_failing_leaf_and_max_ticks_halts(tmp_path: Pat
     )
     slow = tree(tmp_path, "root: {sequence: [{running: {name: slow, ticks: 99}}]}")
     result = Runner(slow, max_ticks=5).run()
-    assert result.outcome == Outcome.MAX_TICKS and result.exit_code == 1
+    assert result.outcome == RunStatus.MAX_TICKS and result.exit_code == 1
     assert result.halted == ["sequence/slow"]
     assert slow.find("sequence/slow").halts == 1
 
@@ -314,7 +314,7 @@ def test_interrupt_halts_every_running_leaf(tmp_path: Path) -> None:
 
     runner.on_tick = stop_after_three
     result = runner.run()
-    assert result.outcome == Outcome.INTERRUPTED and result.exit_code == 130
+    assert result.outcome == RunStatus.INTERRUPTED and result.exit_code == 130
     assert sorted(result.halted) == ["parallel/arm", "parallel/gripper"]
     assert [t.find(p).halts for p in result.halted] == [1, 1]
 
@@ -370,7 +370,7 @@ def test_with_a_robot_time_is_robot_time_and_each_tick_steps_it(tmp_path: Path) 
     runner = Runner(t)  # the robot's rate: 1 / period
     assert runner.context.rate == pytest.approx(20.0)
     result = runner.run()
-    assert result.outcome == Outcome.FAILURE
+    assert result.outcome == RunStatus.FAILURE
     assert result.ticks == 11  # 0.5 s of robot time at 0.05 s per step
     assert robot.steps == result.ticks
     assert result.time == pytest.approx(100.55)
@@ -400,7 +400,7 @@ def test_an_exception_in_a_leaf_fails_it_and_halts_the_running_leaves(tmp_path: 
         registry=registry,
     )
     result = Runner(t, rate=10).run()
-    assert result.outcome == Outcome.FAILURE and result.ticks == 3
+    assert result.outcome == RunStatus.FAILURE and result.ticks == 3
     assert result.failure is not None and result.failure.path == "parallel/explode"
     assert result.failure.reason == "raised RuntimeError: skill bug"
     assert t.find("parallel/arm").halts == 1

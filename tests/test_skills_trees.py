@@ -13,7 +13,7 @@ from skills_cell import ROOT, robot, task
 
 from behaviours.context import RunContext
 from crux.compiler import compile_tree
-from crux.runner import Outcome, Runner
+from crux.runner import Runner, RunStatus
 from sim.scenes.base import Outcome as SceneOutcome
 from sim.sim_robot import SimRobot
 
@@ -91,7 +91,7 @@ def test_a_failed_grasp_is_retried_with_a_fresh_detection() -> None:
 
     result = _runner(LEGO_TREE, data, cell, on_tick=nudge).run()
     assert moved
-    assert result.outcome == Outcome.SUCCESS, result.failure
+    assert result.outcome == RunStatus.SUCCESS, result.failure
     close = next(s for s in result.stats if s.path == "mppe/pick/try/pick/close")
     find = next(s for s in result.stats if s.path == "mppe/pick/try/pick/find")
     failed = [(s.path, s.failures) for s in result.stats if s.failures]
@@ -117,7 +117,7 @@ def test_contact_guard_halts_its_child_and_the_robot_holds(tmp_path: Path) -> No
     data, _ = task("lego_stack")
     cell = robot("lego_stack")
     result = _runner(tree, data, cell).run()
-    assert result.outcome == Outcome.FAILURE
+    assert result.outcome == RunStatus.FAILURE
     assert result.failure is not None
     assert result.failure.path == "guarded/contact_guard"
     assert "contact force" in result.failure.reason
@@ -170,7 +170,7 @@ def test_seated_compares_the_tcp_with_the_recorded_contact(tmp_path: Path) -> No
     cell = robot("lego_stack")
     result = _runner(tree, data, cell).run()
     # pressing on the table goes nowhere below the contact: not seated, and it says so
-    assert result.outcome == Outcome.FAILURE and result.failure is not None
+    assert result.outcome == RunStatus.FAILURE and result.failure is not None
     assert result.failure.path == "s/check" and "not seated" in result.failure.reason
     contact: Pose = py_trees.blackboard.Blackboard.get(CONTACT_KEY)
     assert abs(contact.p[2] - cell.state().ee_pose.p[2]) < 0.001  # recorded where it touched
@@ -180,7 +180,7 @@ def test_seated_compares_the_tcp_with_the_recorded_contact(tmp_path: Path) -> No
     check.write_text("root:\n  seated: {name: check, travel: 0.001}\n")
     runner = _runner(check, data, cell)  # a new run starts from an empty blackboard
     py_trees.blackboard.Blackboard.set(CONTACT_KEY, lifted)
-    assert runner.run().outcome == Outcome.SUCCESS
+    assert runner.run().outcome == RunStatus.SUCCESS
 
 
 def test_spiral_centred_here_starts_where_the_part_is_not_at_the_goal(tmp_path: Path) -> None:
@@ -272,9 +272,9 @@ def test_spiral_turns_through_yaw_offsets_into_a_square_hole(tmp_path: Path) -> 
     # hole's yaw. Estimated 1.2 deg off, one spiral at the estimate never finds the opening;
     # turning by -1 deg (the second offset) brings it within 0.2 deg.
     one, on_top, _ = _spiral_into_square_hole(tmp_path, "")
-    assert one.outcome == Outcome.FAILURE and "no opening" in one.failure.reason, one.failure
+    assert one.outcome == RunStatus.FAILURE and "no opening" in one.failure.reason, one.failure
     assert on_top.depth_residual > 0.02  # the hole is 25 mm deep
     turned, home, turn = _spiral_into_square_hole(tmp_path, "yaw_offsets: [0, -1, 1]")
-    assert turned.outcome == Outcome.SUCCESS, turned.failure
+    assert turned.outcome == RunStatus.SUCCESS, turned.failure
     assert home.success, home
     assert 0.8 < turn < 1.5, f"turned {turn:.2f} deg"  # to the -1 deg offset only

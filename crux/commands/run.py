@@ -25,7 +25,7 @@ from crux.commands.loading import (
 )
 from crux.debugger import Debugger
 from crux.evaluation.campaign import new_run_dir
-from crux.runner import Outcome, Runner, RunResult
+from crux.runner import Runner, RunResult, RunStatus
 from crux.sim_cell import make_sim_robot
 from crux.trace import TraceWriter
 from crux.viewer.server import ViewerServer
@@ -162,6 +162,6 @@ def _summary(out: Console, name: str, result: RunResult) -> None:
     for path in result.halted:
         out.print(f"halted: {path}", markup=False)
     line = f"{result.outcome.value.upper()} after {result.ticks} ticks, t={result.time:.2f} s"
-    if result.failure is not None and result.outcome != Outcome.SUCCESS:
+    if result.failure is not None and result.outcome != RunStatus.SUCCESS:
         line += f": {result.failure.path}: {result.failure.reason}"
     out.print(line, markup=False)
