@@ -14,7 +14,7 @@ from skills_cell import ROOT, task  # noqa: E402
 
 from behaviours.context import RunContext  # noqa: E402
 from crux.compiler import compile_tree  # noqa: E402
-from crux.runner import SAFETY_PATH, Outcome, Runner  # noqa: E402
+from crux.runner import SAFETY_PATH, Runner, RunStatus  # noqa: E402
 from crux.sim_cell import build_cell  # noqa: E402
 from crux.trace import TraceWriter, read_table  # noqa: E402
 from crux.yaml_source import deep_merge  # noqa: E402
@@ -46,7 +46,7 @@ def test_a_press_over_the_force_limit_is_a_safety_stop(tmp_path: Path) -> None:
             result = runner.run()
         finally:
             tracer.close()
-        assert result.outcome == Outcome.SAFETY_STOP and result.exit_code == 1
+        assert result.outcome == RunStatus.SAFETY_STOP and result.exit_code == 1
         assert result.ticks == 1  # stopped on the tick that asked
         assert result.safety is not None and result.safety.limit == "command_force"
         assert (result.safety.value, result.safety.bound) == (15.0, 10.0)
@@ -77,7 +77,7 @@ def test_a_press_into_nothing_is_stopped_at_the_joint_margin(tmp_path: Path) -> 
                                 context=context)  # fmt: skip
         result = Runner(compiled, max_ticks=200).run()
         # ... and the press drives the elbow (joint 4) towards its limit until the envelope stops
-        assert result.outcome == Outcome.SAFETY_STOP
+        assert result.outcome == RunStatus.SAFETY_STOP
         assert result.safety is not None and result.safety.limit == "joint_margin"
         assert "joint 4" in result.safety.detail and result.safety.value < 0.05
         assert result.ticks > 10
