@@ -12,17 +12,30 @@ A new construct is one more `Construct(...)` in `CONSTRUCTS`; nothing else lists
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 import py_trees
 from py_trees.behaviour import Behaviour
-from pydantic import Field, JsonValue
+from py_trees.common import Status
+from pydantic import Field, JsonValue, field_validator
 
+from behaviours.basic import KEY_PATTERN
 from behaviours.collection import Record
+from behaviours.conditions import Value, parse_condition
 from behaviours.context import RunContext
-from behaviours.decorators import Guard, Subtree, Timeout
+from behaviours.control import AsyncSequence, IfThenElse, Switch, TryCatch, WhileDoElse, matches
+from behaviours.decorators import (
+    Delay,
+    Guard,
+    Precondition,
+    RetryForever,
+    RunOnce,
+    Subtree,
+    Timeout,
+)
 from behaviours.parallel import Decide, Parallel, ParallelAll
 from behaviours.registry import Builder, Child, Children, Construct, ConstructConfig
+from behaviours.script import ConditionText
 from behaviours.sequence import SequenceWithMemory
 
 ONE_CHILD = (Child(),)
@@ -65,8 +78,13 @@ class ParallelAllConfig(_Thresholds):
     )
 
 
+Forever = Literal["forever"]  # BT.CPP's -1: a word, so that a negative count stays an error
+
+
 class RetryConfig(ConstructConfig):
-    attempts: int = Field(ge=1, le=10_000, description="tries in total, the first included")
+    attempts: Annotated[int, Field(ge=1, le=10_000)] | Forever = Field(
+        description="tries in total, the first included; forever: until it succeeds"
+    )
 
 
 class TimeoutConfig(ConstructConfig):
@@ -74,12 +92,65 @@ class TimeoutConfig(ConstructConfig):
 
 
 class RepeatConfig(ConstructConfig):
-    times: int = Field(ge=1, le=10_000_000, description="successes needed")
+    times: Annotated[int, Field(ge=1, le=10_000_000)] | Forever = Field(
+        description="successes needed; forever: until it fails"
+    )
+
+
+class SwitchConfig(ConstructConfig):
+    variable: str = Field(pattern=KEY_PATTERN, description="blackboard key that picks the child")
+    cases: list[Value] = Field(
+        min_length=1, max_length=100, description="a value per child; the last child is the default"
+    )
+
+    @field_validator("cases")
+    @classmethod
+    def _distinct(cls, cases: list[Value]) -> list[Value]:
+        for i, case in enumerate(cases):
+            if any(matches(case, earlier) for earlier in cases[:i]):
+                raise ValueError(f"case {case!r} is given twice (a case matches once)")
+        return cases
+
+    def child_problems(self, children: int) -> list[tuple[str, str]]:
+        """One child per case and the default: len(cases) + 1 children."""
+        n = len(self.cases)
+        if children == n + 1:
+            return []
+        wanted = f"{n} cases take {n + 1} children (one per case, the default last)"
+        return [("cases", f"{wanted}, found {children}")]
+
+
+class TryCatchConfig(ConstructConfig):
+    catch_on_halt: bool = Field(
+        default=False, description="a halt during the try block ticks the catch once"
+    )
+
+
+class RunOnceConfig(ConstructConfig):
+    then: Literal["success", "failure", "same"] = Field(
+        default="success",
+        description="what it returns after the child's run: success or failure (BT.CPP's "
+        "SKIPPED), or same: the child's result",
+    )
+
+
+class DelayConfig(ConstructConfig):
+    seconds: float = Field(ge=0.0, le=86_400.0, description="tree time before the child starts")
+
+
+class PreconditionConfig(ConstructConfig):
+    when: ConditionText
+    otherwise: Literal["failure", "success"] = Field(
+        default="failure", description="returned without ticking the child when `when` is false"
+    )
 
 
 class SubtreeConfig(ConstructConfig):
     file: str = Field(min_length=1, description="tree file, relative to this file")
     params: dict[str, JsonValue] = Field(default_factory=dict, description="subtree params")
+
+
+STATUS = {"success": Status.SUCCESS, "failure": Status.FAILURE}
 
 
 def threshold(value: str | int, n: int) -> int:
@@ -166,11 +237,53 @@ CONSTRUCTS: tuple[Construct, ...] = (
         _parallel(synchronise=False),
     ),
     Construct(
+        "if_then_else",
+        (Children(least=2, most=3),),
+        NoConfig,
+        "The first child until it finishes; then the second if it succeeded, else the "
+        "third (BT.CPP's IfThenElse).",
+        lambda n, _c, k, _x: IfThenElse(n, k),
+    ),
+    Construct(
+        "while_do_else",
+        (Children(least=2, most=3),),
+        NoConfig,
+        "The first child every tick; the second while it succeeds, else the third, halting "
+        "the other (BT.CPP's WhileDoElse).",
+        lambda n, _c, k, _x: WhileDoElse(n, k),
+    ),
+    Construct(
+        "switch",
+        (Children(least=2),),
+        SwitchConfig,
+        "The child of the case the blackboard `variable` equals, else the last (BT.CPP's Switch).",
+        lambda n, c, k, _x: Switch(n, k, c.variable, c.cases),
+    ),
+    Construct(
+        "try_catch",
+        (Children(least=2),),
+        TryCatchConfig,
+        "All but the last child as a sequence; if one fails, the last (the catch), then "
+        "FAILURE (BT.CPP's TryCatch).",
+        lambda n, c, k, _x: TryCatch(n, k, c.catch_on_halt),
+    ),
+    Construct(
+        "async_sequence",
+        CHILDREN,
+        NoConfig,
+        "A sequence that gives every child a tick of its own to start in (BT.CPP's AsyncSequence).",
+        lambda n, _c, k, _x: AsyncSequence(n, k),
+    ),
+    Construct(
         "retry",
         ONE_CHILD,
         RetryConfig,
-        "Re-run the child after a failure, up to `attempts` tries in total.",
-        lambda n, c, k, _x: py_trees.decorators.Retry(n, k[0], num_failures=c.attempts),
+        "Re-run the child after a failure, up to `attempts` tries in total, one tick each.",
+        lambda n, c, k, _x: (
+            RetryForever(n, k[0])
+            if c.attempts == "forever"
+            else py_trees.decorators.Retry(n, k[0], num_failures=c.attempts)
+        ),
     ),
     Construct(
         "timeout",
@@ -184,7 +297,9 @@ CONSTRUCTS: tuple[Construct, ...] = (
         ONE_CHILD,
         RepeatConfig,
         "Run the child again after each success until it succeeded `times` times.",
-        lambda n, c, k, _x: py_trees.decorators.Repeat(n, k[0], num_success=c.times),
+        lambda n, c, k, _x: py_trees.decorators.Repeat(
+            n, k[0], num_success=-1 if c.times == "forever" else c.times
+        ),
     ),
     Construct(
         "inverter",
@@ -192,6 +307,51 @@ CONSTRUCTS: tuple[Construct, ...] = (
         NoConfig,
         "Swap the child's SUCCESS and FAILURE.",
         lambda n, _c, k, _x: py_trees.decorators.Inverter(n, k[0]),
+    ),
+    Construct(
+        "force_success",
+        ONE_CHILD,
+        NoConfig,
+        "SUCCESS when the child finishes, whatever it returned (BT.CPP's ForceSuccess).",
+        lambda n, _c, k, _x: py_trees.decorators.FailureIsSuccess(n, k[0]),
+    ),
+    Construct(
+        "force_failure",
+        ONE_CHILD,
+        NoConfig,
+        "FAILURE when the child finishes, whatever it returned (BT.CPP's ForceFailure).",
+        lambda n, _c, k, _x: py_trees.decorators.SuccessIsFailure(n, k[0]),
+    ),
+    Construct(
+        "keep_running_until_failure",
+        ONE_CHILD,
+        NoConfig,
+        "RUNNING while the child succeeds, restarting it; FAILURE when it fails.",
+        lambda n, _c, k, _x: py_trees.decorators.SuccessIsRunning(n, k[0]),
+    ),
+    Construct(
+        "run_once",
+        ONE_CHILD,
+        RunOnceConfig,
+        "Tick the child until it finishes once; afterwards return `then` without it.",
+        lambda n, c, k, _x: RunOnce(n, k[0], STATUS.get(c.then)),
+    ),
+    Construct(
+        "delay",
+        ONE_CHILD,
+        DelayConfig,
+        "RUNNING for `seconds` of tree time, then tick the child (BT.CPP's Delay).",
+        lambda n, c, k, x: Delay(n, k[0], c.seconds, x),
+    ),
+    Construct(
+        "precondition",
+        ONE_CHILD,
+        PreconditionConfig,
+        "Before the child starts, check `when`; false returns `otherwise` (BT.CPP's "
+        "Precondition, _skipIf).",
+        lambda n, c, k, _x: Precondition(
+            n, k[0], parse_condition(c.when), c.when, STATUS[c.otherwise]
+        ),
     ),
     Construct(
         "guard",

@@ -36,6 +36,7 @@ PROJECT_MODULES: tuple[str, ...] = (
     "behaviours.learned",
     "behaviours.manipulation",
     "behaviours.perception",
+    "behaviours.script",
 )
 
 

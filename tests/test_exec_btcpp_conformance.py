@@ -12,6 +12,7 @@ import textwrap
 from pathlib import Path
 from typing import Literal
 
+import py_trees
 import pytest
 from py_trees.common import Status
 from pydantic import Field
@@ -523,9 +524,10 @@ def test_complex_fallback_action_1_failed(tmp_path: Path, registry: Registry) ->
 
 
 def test_retry_spends_one_tick_per_attempt(tmp_path: Path, registry: Registry) -> None:
-    """retry_node.cpp: RetryNode::tick re-ticks a child that failed at once within the same
-    tick, so BT.CPP finishes three immediate failures in one tick. Crux's deliberate
-    difference (docs/trees.md): one tick per attempt; the attempts agree."""
+    """retry_node.cpp: RetryNode::tick, in a tree built by the factory (requiresWakeUp),
+    returns RUNNING after a child that failed at once and re-ticks the root at once, with no
+    time passing; outside a tree (its RetryTest) it loops within one tick. Crux: one tick,
+    one control period, per attempt (docs/trees.md, Retry and repeat); the attempts agree."""
     t, runner = build(
         tmp_path,
         registry,
@@ -533,3 +535,706 @@ def test_retry_spends_one_tick_per_attempt(tmp_path: Path, registry: Registry) -
     )
     assert ticks_until_done(runner) == (Status.FAILURE, 3)
     assert scripted(t, "retry/bad").ticks == 3
+
+
+# -- issue 29: the control nodes, decorators and scripts BT.CPP 4 has ----------------------
+
+
+def board_set(key: str, value: object) -> None:
+    """BT.CPP's `blackboard->set` between ticks (the Runner starts from an empty board)."""
+    py_trees.blackboard.Blackboard.set(f"/{key}", value)
+
+
+def counts(tree: CompiledTree, *paths: str) -> list[int]:
+    return [scripted(tree, p).ticks for p in paths]
+
+
+IF_THEN_ELSE = """
+    root:
+      if_then_else:
+        - scripted: {{name: condition, results: [{condition}]}}
+        - scripted: {{name: test_a, results: [{a}]}}
+        {else_branch}
+    """
+
+
+@pytest.mark.parametrize(
+    ("condition", "a", "b", "children", "expected", "ticked"),
+    [
+        ("success", "success", "success", 3, Status.SUCCESS, [1, 0]),  # ConditionTrue_ThenBranch
+        ("failure", "success", "success", 3, Status.SUCCESS, [0, 1]),  # ConditionFalse_ElseBranch
+        ("failure", "success", "success", 2, Status.FAILURE, [0]),  # ..._TwoChildren_ReturnsFailure
+        ("success", "failure", "success", 3, Status.FAILURE, [1, 0]),  # ThenBranchFails
+        ("failure", "success", "failure", 3, Status.FAILURE, [0, 1]),  # ElseBranchFails
+    ],
+)
+def test_if_then_else_branches(
+    tmp_path: Path,
+    registry: Registry,
+    condition: str,
+    a: str,
+    b: str,
+    children: int,
+    expected: Status,
+    ticked: list[int],
+) -> None:
+    """gtest_if_then_else.cpp: IfThenElseTest.ConditionTrue_ThenBranch,
+    ConditionFalse_ElseBranch, ConditionFalse_TwoChildren_ReturnsFailure, ThenBranchFails,
+    ElseBranchFails."""
+    else_branch = f"- scripted: {{name: test_b, results: [{b}]}}" if children == 3 else ""
+    text = IF_THEN_ELSE.format(condition=condition, a=a, else_branch=else_branch)
+    t, runner = build(tmp_path, registry, text)
+    assert ticks_until_done(runner) == (expected, 1)
+    paths = ["if_then_else/test_a", "if_then_else/test_b"][: children - 1]
+    assert counts(t, *paths) == ticked
+
+
+def test_if_then_else_condition_running(tmp_path: Path, registry: Registry) -> None:
+    """gtest_if_then_else.cpp: IfThenElseTest.ConditionRunning: RUNNING while the condition
+    runs, then the then-branch. Also (if_then_else_node.cpp: child_idx_) the chosen branch
+    runs to its end without the condition being ticked again."""
+    t, runner = build(
+        tmp_path,
+        registry,
+        """
+        root:
+          if_then_else:
+            - scripted: {name: condition, results: [running, success, failure]}
+            - running: {name: test_a, ticks: 2}
+            - scripted: {name: test_b}
+        """,
+    )
+    assert runner.tick() == Status.RUNNING
+    assert running(t, "if_then_else/test_a").starts == 0
+    assert ticks_until_done(runner) == (Status.SUCCESS, 3)
+    assert scripted(t, "if_then_else/condition").ticks == 2
+    assert running(t, "if_then_else/test_a").starts == 1
+    assert scripted(t, "if_then_else/test_b").ticks == 0
+
+
+def test_if_then_else_halt(tmp_path: Path, registry: Registry) -> None:
+    """gtest_if_then_else.cpp: IfThenElseTest.HaltBehavior: halted while the branch runs,
+    the next tick decides again from the condition."""
+    t, runner = build(
+        tmp_path,
+        registry,
+        """
+        root:
+          if_then_else:
+            - scripted: {name: condition}
+            - running: {name: test_a, ticks: 3}
+            - scripted: {name: test_b}
+        """,
+    )
+    assert runner.tick() == Status.RUNNING
+    runner.halt()
+    assert running(t, "if_then_else/test_a").halts == 1
+    assert ticks_until_done(runner) == (Status.SUCCESS, 4)
+    assert scripted(t, "if_then_else/condition").ticks == 2
+    assert running(t, "if_then_else/test_a").starts == 2
+
+
+WHILE_DO_ELSE = """
+    root:
+      while_do_else:
+        - scripted: {{name: condition, results: [{condition}]}}
+        - running: {{name: test_a, ticks: {ticks}, then: {a}}}
+        {else_branch}
+    """
+
+
+@pytest.mark.parametrize(
+    ("condition", "a", "b", "children", "expected", "started"),
+    [
+        ("success", "success", "success", 3, Status.SUCCESS, [1, 0]),  # ConditionTrue_DoBranch
+        ("failure", "success", "success", 3, Status.SUCCESS, [0, 1]),  # ConditionFalse_ElseBranch
+        ("failure", "success", "success", 2, Status.FAILURE, [0]),  # ..._TwoChildren_ReturnsFailure
+        ("success", "failure", "success", 3, Status.FAILURE, [1, 0]),  # DoBranchFails
+        ("failure", "success", "failure", 3, Status.FAILURE, [0, 1]),  # ElseBranchFails
+    ],
+)
+def test_while_do_else_branches(
+    tmp_path: Path,
+    registry: Registry,
+    condition: str,
+    a: str,
+    b: str,
+    children: int,
+    expected: Status,
+    started: list[int],
+) -> None:
+    """gtest_while_do_else.cpp: WhileDoElseTest.ConditionTrue_DoBranch,
+    ConditionFalse_ElseBranch, ConditionFalse_TwoChildren_ReturnsFailure, DoBranchFails,
+    ElseBranchFails."""
+    else_branch = f"- running: {{name: test_b, ticks: 0, then: {b}}}" if children == 3 else ""
+    text = WHILE_DO_ELSE.format(condition=condition, a=a, ticks=0, else_branch=else_branch)
+    t, runner = build(tmp_path, registry, text)
+    assert ticks_until_done(runner) == (expected, 1)
+    paths = ["while_do_else/test_a", "while_do_else/test_b"][: children - 1]
+    assert [running(t, p).starts for p in paths] == started
+
+
+@pytest.mark.parametrize(("first", "then"), [("failure", "success"), ("success", "failure")])
+def test_while_do_else_condition_changes(
+    tmp_path: Path, registry: Registry, first: str, then: str
+) -> None:
+    """gtest_while_do_else.cpp: WhileDoElseTest.ConditionChanges_HaltsElse and
+    ConditionChanges_HaltsDo, with the branch still RUNNING when the condition turns
+    (while_do_else_node.cpp: haltChild): the condition is ticked on every tick, and the
+    branch it no longer chooses is halted."""
+    t, runner = build(
+        tmp_path,
+        registry,
+        f"""
+        root:
+          while_do_else:
+            - scripted: {{name: condition, results: [{first}, {then}]}}
+            - running: {{name: test_a, ticks: 3}}
+            - running: {{name: test_b, ticks: 3}}
+        """,
+    )
+    assert runner.tick() == Status.RUNNING
+    assert runner.tick() == Status.RUNNING
+    was, now = ("test_b", "test_a") if first == "failure" else ("test_a", "test_b")
+    assert running(t, f"while_do_else/{was}").halts == 1
+    assert t.find(f"while_do_else/{now}").status == Status.RUNNING
+    assert scripted(t, "while_do_else/condition").ticks == 2
+
+
+def test_while_do_else_condition_running(tmp_path: Path, registry: Registry) -> None:
+    """gtest_while_do_else.cpp: WhileDoElseTest.ConditionRunning: a RUNNING condition
+    returns RUNNING and ticks no branch."""
+    t, runner = build(
+        tmp_path,
+        registry,
+        """
+        root:
+          while_do_else:
+            - scripted: {name: condition, results: [running, success]}
+            - scripted: {name: test_a}
+            - scripted: {name: test_b}
+        """,
+    )
+    assert runner.tick() == Status.RUNNING
+    assert counts(t, "while_do_else/test_a", "while_do_else/test_b") == [0, 0]
+    assert runner.tick() == Status.SUCCESS
+    assert counts(t, "while_do_else/test_a", "while_do_else/test_b") == [1, 0]
+
+
+SWITCH = """
+    root:
+      switch:
+        name: simple_switch
+        variable: my_var
+        cases: [1, 42, 666]
+        children:
+          - running: {name: action_1, ticks: 3}
+          - running: {name: action_42, ticks: 3}
+          - running: {name: action_666, ticks: 3}
+          - running: {name: action_default, ticks: 3}
+    """
+ACTIONS = ("action_1", "action_42", "action_666", "action_default")
+
+
+def switch_statuses(tree: CompiledTree) -> list[Status]:
+    return [tree.find(f"simple_switch/{a}").status for a in ACTIONS]
+
+
+@pytest.mark.parametrize(
+    ("value", "chosen"),
+    [(None, 3), (1, 0), (42, 1), (42.0, 1), ("none", 3), ("42", 3), (True, 3)],
+)
+def test_switch_case(tmp_path: Path, registry: Registry, value: object, chosen: int) -> None:
+    """gtest_switch.cpp: SwitchTest.DefaultCase (variable not set), Case1, Case2, CaseNone.
+    A deliberate difference: cases match by value and kind (42.0 matches 42; the text "42"
+    and `true` do not), where BT.CPP compares the text."""
+    t, runner = build(tmp_path, registry, SWITCH)
+    if value is not None:
+        board_set("my_var", value)
+    assert runner.tick() == Status.RUNNING
+    expected = [Status.INVALID] * 4
+    expected[chosen] = Status.RUNNING
+    assert switch_statuses(t) == expected
+    assert ticks_until_done(runner) == (Status.SUCCESS, 3)
+
+
+@pytest.mark.parametrize(("then", "chosen"), [("", 3), (42, 1)])
+def test_switch_changes_case(tmp_path: Path, registry: Registry, then: object, chosen: int) -> None:
+    """gtest_switch.cpp: SwitchTest.CaseSwitchToDefault and CaseSwitchToAction2: the
+    variable is read on each tick; the child RUNNING for the old case is halted."""
+    t, runner = build(tmp_path, registry, SWITCH)
+    board_set("my_var", 1)
+    assert runner.tick() == Status.RUNNING
+    assert runner.tick() == Status.RUNNING
+    board_set("my_var", then)
+    assert runner.tick() == Status.RUNNING
+    assert running(t, "simple_switch/action_1").halts == 1
+    expected = [Status.INVALID] * 4
+    expected[chosen] = Status.RUNNING
+    assert switch_statuses(t) == expected
+    assert ticks_until_done(runner) == (Status.SUCCESS, 3)
+
+
+def test_switch_action_failure(tmp_path: Path, registry: Registry) -> None:
+    """gtest_switch.cpp: SwitchTest.ActionFailure: the chosen child's FAILURE is the
+    switch's."""
+    t, runner = build(tmp_path, registry, SWITCH.replace("ticks: 3}", "ticks: 1, then: failure}"))
+    board_set("my_var", 1)
+    assert ticks_until_done(runner) == (Status.FAILURE, 2)
+    assert running(t, "simple_switch/action_42").starts == 0
+
+
+TRY_CATCH = """
+    root:
+      try_catch:
+        catch_on_halt: {on_halt}
+        children:
+          {tries}
+          - {catch}
+    """
+
+
+def try_catch(
+    tmp_path: Path, registry: Registry, tries: list[str], catch: str, on_halt: bool = False
+) -> tuple[CompiledTree, Runner]:
+    rows = "\n          ".join(f"- {t}" for t in tries)
+    text = TRY_CATCH.format(tries=rows, catch=catch, on_halt=str(on_halt).lower())
+    return build(tmp_path, registry, text)
+
+
+@pytest.mark.parametrize(
+    ("results", "catch", "expected", "ticked"),
+    [
+        (["success", "success"], "success", Status.SUCCESS, [1, 1, 0]),  # AllTryChildrenSucceed
+        (["failure", "success"], "success", Status.FAILURE, [1, 0, 1]),  # FirstChildFails_...
+        (["success", "failure"], "success", Status.FAILURE, [1, 1, 1]),  # SecondChildFails_...
+        (["success", "failure"], "failure", Status.FAILURE, [1, 1, 1]),  # CatchReturnsFailure_...
+        (["success"], "success", Status.SUCCESS, [1, 0]),  # SingleTryChild_Success
+    ],
+)
+def test_try_catch(
+    tmp_path: Path,
+    registry: Registry,
+    results: list[str],
+    catch: str,
+    expected: Status,
+    ticked: list[int],
+) -> None:
+    """gtest_try_catch.cpp: TryCatchTest.AllTryChildrenSucceed, FirstChildFails_CatchExecuted,
+    SecondChildFails_CatchExecuted, CatchReturnsFailure_NodeStillReturnsFAILURE,
+    CatchReturnsSuccess_NodeStillReturnsFAILURE, SingleTryChild_Success: the catch runs in
+    the tick a try child fails, and the node fails whatever the catch returns."""
+    tries = [f"scripted: {{name: try_{i}, results: [{r}]}}" for i, r in enumerate(results)]
+    t, runner = try_catch(
+        tmp_path, registry, tries, f"scripted: {{name: catch, results: [{catch}]}}"
+    )
+    assert ticks_until_done(runner) == (expected, 1)
+    paths = [f"try_catch/try_{i}" for i in range(len(results))] + ["try_catch/catch"]
+    assert counts(t, *paths) == ticked
+
+
+def test_try_catch_running_children(tmp_path: Path, registry: Registry) -> None:
+    """gtest_try_catch.cpp: TryCatchTest.TryChildRunning (the catch never runs) and
+    CatchChildRunning (RUNNING while the catch runs, then FAILURE)."""
+    t, runner = try_catch(
+        tmp_path, registry, ["running: {name: try, ticks: 1}"], "scripted: {name: catch}"
+    )
+    assert ticks_until_done(runner) == (Status.SUCCESS, 2)
+    assert scripted(t, "try_catch/catch").ticks == 0
+    t, runner = try_catch(
+        tmp_path, registry, ["fail: {name: try}"], "running: {name: catch, ticks: 1}"
+    )
+    assert runner.tick() == Status.RUNNING
+    assert ticks_until_done(runner) == (Status.FAILURE, 1)
+
+
+def test_try_catch_re_executes(tmp_path: Path, registry: Registry) -> None:
+    """gtest_try_catch.cpp: TryCatchTest.ReExecuteAfterSuccess and ReExecuteAfterFailure:
+    each run starts again from the first try child."""
+    t, runner = try_catch(
+        tmp_path,
+        registry,
+        ["scripted: {name: a}", "scripted: {name: b, results: [failure, success]}"],
+        "scripted: {name: catch}",
+    )
+    assert runner.tick() == Status.FAILURE
+    assert runner.tick() == Status.SUCCESS
+    assert counts(t, "try_catch/a", "try_catch/b", "try_catch/catch") == [2, 2, 1]
+
+
+@pytest.mark.parametrize(("on_halt", "catches"), [(False, 0), (True, 1)])
+def test_try_catch_on_halt(tmp_path: Path, registry: Registry, on_halt: bool, catches: int) -> None:
+    """gtest_try_catch.cpp: TryCatchTest.CatchOnHalt_Disabled and CatchOnHalt_Enabled: a
+    halt during the try block runs the catch once only with `catch_on_halt`."""
+    t, runner = try_catch(
+        tmp_path,
+        registry,
+        ["running: {name: try, ticks: 100}"],
+        "scripted: {name: catch}",
+        on_halt=on_halt,
+    )
+    assert runner.tick() == Status.RUNNING
+    runner.halt()
+    assert running(t, "try_catch/try").halts == 1
+    assert scripted(t, "try_catch/catch").ticks == catches
+
+
+def test_try_catch_on_halt_not_in_catch(tmp_path: Path, registry: Registry) -> None:
+    """gtest_try_catch.cpp: TryCatchTest.CatchOnHalt_NotTriggeredWhenAlreadyInCatch: halted
+    while the catch runs, the catch is halted, not ticked again."""
+    t, runner = try_catch(
+        tmp_path, registry, ["fail: {name: try}"], "running: {name: catch, ticks: 100}", True
+    )
+    assert runner.tick() == Status.RUNNING
+    runner.halt()
+    catch = running(t, "try_catch/catch")
+    assert (catch.starts, catch.halts) == (1, 1)
+
+
+def test_try_catch_async_catch_inside_sequence(tmp_path: Path, registry: Registry) -> None:
+    """gtest_try_catch.cpp: TryCatchTest.AsyncCatchCompletesInsideSequence."""
+    t, runner = build(
+        tmp_path,
+        registry,
+        """
+        root:
+          sequence:
+            - try_catch:
+                - fail: {name: try}
+                - scripted:
+                    name: cleanup
+                    results: [running, running, running, running, running, success]
+            - scripted: {name: test_a}
+        """,
+    )
+    for i in range(5):
+        assert runner.tick() == Status.RUNNING
+        assert scripted(t, "sequence/try_catch/cleanup").ticks == i + 1
+    assert runner.tick() == Status.FAILURE
+    assert scripted(t, "sequence/try_catch/cleanup").ticks == 6
+    assert scripted(t, "sequence/test_a").ticks == 0
+
+
+def test_try_catch_many_try_children(tmp_path: Path, registry: Registry) -> None:
+    """gtest_try_catch.cpp: TryCatchTest.ManyTryChildren_ThirdFails."""
+    tries = [
+        f"scripted: {{name: t{i}, results: [{'failure' if i == 3 else 'success'}]}}"
+        for i in range(1, 6)
+    ]
+    t, runner = try_catch(tmp_path, registry, tries, "scripted: {name: catch}")
+    assert runner.tick() == Status.FAILURE
+    assert counts(t, *[f"try_catch/t{i}" for i in range(1, 6)], "try_catch/catch") == [
+        1,
+        1,
+        1,
+        0,
+        0,
+        1,
+    ]
+
+
+def test_async_sequence_in_reactive_sequence(tmp_path: Path, registry: Registry) -> None:
+    """gtest_reactive.cpp: Reactive.RunningChildren: the async sequence gives each child its
+    own tick, so the reactive sequence re-ticks its first child three times."""
+    t, runner = build(
+        tmp_path,
+        registry,
+        """
+        root:
+          reactive_sequence:
+            - sequence:
+                name: first
+                children: [{scripted: {name: a}}, {scripted: {name: b}}, {scripted: {name: c}}]
+            - async_sequence:
+                name: second
+                children: [{scripted: {name: d}}, {scripted: {name: e}}, {scripted: {name: f}}]
+        """,
+    )
+    assert ticks_until_done(runner) == (Status.SUCCESS, 3)
+    paths = [f"reactive_sequence/first/{n}" for n in "abc"]
+    assert counts(t, *paths) == [3, 3, 3]
+    paths = [f"reactive_sequence/second/{n}" for n in "def"]
+    assert counts(t, *paths) == [1, 1, 1]
+
+
+def test_retry_a(tmp_path: Path, registry: Registry) -> None:
+    """gtest_decorator.cpp: RetryTest.RetryTestA: three failed attempts fail; a success at
+    the first attempt succeeds. Crux spends one tick per attempt (docs/trees.md)."""
+    t, runner = build(
+        tmp_path,
+        registry,
+        "root: {retry: {attempts: 3, child: {scripted: {name: action, results: [failure]}}}}",
+    )
+    assert ticks_until_done(runner) == (Status.FAILURE, 3)
+    assert scripted(t, "retry/action").ticks == 3
+    scripted(t, "retry/action").results = ["success"]
+    assert ticks_until_done(runner) == (Status.SUCCESS, 1)
+    assert scripted(t, "retry/action").ticks == 4
+
+
+def test_repeat_a(tmp_path: Path, registry: Registry) -> None:
+    """gtest_decorator.cpp: RepeatTest.RepeatTestA (and RepeatTestAsync): a failure fails at
+    once; three successes succeed, one tick per cycle."""
+    t, runner = build(
+        tmp_path,
+        registry,
+        "root: {repeat: {times: 3, child: {scripted: {name: action, results: [failure]}}}}",
+    )
+    assert ticks_until_done(runner) == (Status.FAILURE, 1)
+    scripted(t, "repeat/action").results = ["success"]
+    assert ticks_until_done(runner) == (Status.SUCCESS, 3)
+    assert scripted(t, "repeat/action").ticks == 4
+
+
+def test_retry_and_repeat_forever(tmp_path: Path, registry: Registry) -> None:
+    """gtest_reactive.cpp: Reactive.Issue587 (RetryUntilSuccessful num_attempts="-1" with
+    _skipIf and _onSuccess): `attempts: forever`; the precondition skips it once the script
+    has set `test`, so test_a runs once while the second retry spends its five attempts."""
+    t, runner = build(
+        tmp_path,
+        registry,
+        """
+        root:
+          sequence:
+            - script: {code: "{test} := false"}
+            - reactive_sequence:
+                - precondition:
+                    when: "!{test}"
+                    otherwise: success
+                    child:
+                      retry:
+                        attempts: forever
+                        child:
+                          sequence:
+                            - scripted: {name: test_a}
+                            - script: {code: "{test} = true"}
+                - retry: {name: retry_2, attempts: 5, child: {fail: {name: failure_2}}}
+        """,
+    )
+    assert ticks_until_done(runner) == (Status.FAILURE, 5)
+    assert scripted(t, "sequence/reactive_sequence/precondition/retry/sequence/test_a").ticks == 1
+    t, runner = build(
+        tmp_path,
+        registry,
+        """
+        root:
+          repeat:
+            times: forever
+            child: {scripted: {name: action, results: [success]}}
+        """,
+    )
+    for _ in range(20):
+        assert runner.tick() == Status.RUNNING
+    scripted(t, "repeat/action").results = ["failure"]
+    assert runner.tick() == Status.FAILURE
+
+
+def test_run_once(tmp_path: Path, registry: Registry) -> None:
+    """gtest_decorator.cpp: Decorator.RunOnce: five runs of the sequence tick test_a once
+    (after it, run_once stands for BT.CPP's SKIPPED with `then: success`)."""
+    t, runner = build(
+        tmp_path,
+        registry,
+        """
+        root:
+          sequence:
+            - run_once: {child: {scripted: {name: test_a}}}
+            - scripted: {name: test_b}
+        """,
+    )
+    for _ in range(5):
+        assert ticks_until_done(runner) == (Status.SUCCESS, 1)
+    assert counts(t, "sequence/run_once/test_a", "sequence/test_b") == [1, 5]
+
+
+def test_run_once_then_same(tmp_path: Path, registry: Registry) -> None:
+    """run_once_node.h: then_skip=false returns the child's status forever."""
+    t, runner = build(
+        tmp_path,
+        registry,
+        "root: {run_once: {then: same, child: {scripted: {name: a, results: [failure, success]}}}}",
+    )
+    assert [runner.tick() for _ in range(3)] == [Status.FAILURE] * 3
+    assert scripted(t, "run_once/a").ticks == 1
+
+
+def test_delay(tmp_path: Path, registry: Registry) -> None:
+    """gtest_decorator.cpp: Decorator.DelayWithXML (delay_msec 100): RUNNING for the delay,
+    in tree time (10 Hz: two ticks), then the child succeeds."""
+    t, runner = build(
+        tmp_path, registry, "root: {delay: {seconds: 0.2, child: {scripted: {name: ok}}}}"
+    )
+    assert [runner.tick() for _ in range(2)] == [Status.RUNNING] * 2
+    assert scripted(t, "delay/ok").ticks == 0
+    assert runner.tick() == Status.SUCCESS
+    assert runner.context.now() == pytest.approx(0.2)
+
+
+@pytest.mark.parametrize(
+    ("kind", "child", "expected"),
+    [
+        ("force_failure", "success", Status.FAILURE),  # ForceFailure_ChildSuccess
+        ("force_failure", "failure", Status.FAILURE),  # ForceFailure_ChildFailure
+        ("force_success", "failure", Status.SUCCESS),  # ForceSuccess_ChildFailure
+        ("force_success", "success", Status.SUCCESS),  # ForceSuccess_ChildSuccess
+        ("force_success", "running", Status.RUNNING),  # force_success_node.h: RUNNING stays
+    ],
+)
+def test_force(tmp_path: Path, registry: Registry, kind: str, child: str, expected: Status) -> None:
+    """gtest_decorator.cpp: Decorator.ForceFailure_ChildSuccess, ForceFailure_ChildFailure,
+    ForceSuccess_ChildFailure, ForceSuccess_ChildSuccess."""
+    _t, runner = build(
+        tmp_path, registry, f"root: {{{kind}: {{child: {{scripted: {{results: [{child}]}}}}}}}}"
+    )
+    assert runner.tick() == expected
+
+
+def test_keep_running_until_failure(tmp_path: Path, registry: Registry) -> None:
+    """gtest_decorator.cpp: Decorator.KeepRunningUntilFailure."""
+    t, runner = build(
+        tmp_path,
+        registry,
+        """
+        root:
+          keep_running_until_failure:
+            child: {scripted: {name: action, results: [success, success, failure]}}
+        """,
+    )
+    assert [runner.tick() for _ in range(3)] == [Status.RUNNING, Status.RUNNING, Status.FAILURE]
+    assert scripted(t, "keep_running_until_failure/action").ticks == 3
+
+
+def test_precondition_integers(tmp_path: Path, registry: Registry) -> None:
+    """gtest_preconditions.cpp: PreconditionsDecorator.Integers."""
+    t, runner = build(
+        tmp_path,
+        registry,
+        """
+        root:
+          sequence:
+            - script: {code: "{A} := 1; {B} := 1; {C} := 3"}
+            - precondition: {when: "{A} == {B}", child: {scripted: {name: test_a}}}
+            - precondition:
+                when: "{A} == {C}"
+                otherwise: success
+                child: {scripted: {name: test_b}}
+            - precondition: {when: "{A} != {C}", child: {scripted: {name: test_c}}}
+        """,
+    )
+    assert ticks_until_done(runner) == (Status.SUCCESS, 1)
+    paths = [f"sequence/precondition_{i}/test_{n}" for i, n in zip((1, 2, 3), "abc", strict=True)]
+    assert counts(t, *paths) == [1, 0, 1]
+
+
+def keep_running_while(key: str) -> str:
+    """BT.CPP's `<KeepRunning _while="KEY==0"/>`: RUNNING while KEY is 0; when it is not,
+    BT.CPP's SKIPPED, which the enclosing sequence passes over: here the else branch."""
+    return (
+        f'{{while_do_else: [{{script_condition: {{code: "{{{key}}} == 0"}}}}, '
+        f"{{running: {{name: keep_{key}, ticks: 1000}}}}, succeed]}}"
+    )
+
+
+def test_precondition_checks_once(tmp_path: Path, registry: Registry) -> None:
+    """gtest_preconditions.cpp: PreconditionsDecorator.ChecksConditionOnce: the condition is
+    not re-checked while the child runs."""
+    _t, runner = build(
+        tmp_path,
+        registry,
+        f"""
+        root:
+          sequence:
+            - script: {{code: "{{A}} := 0; {{B}} := 0"}}
+            - precondition:
+                when: " {{A}} == 0 "
+                otherwise: failure
+                child: {keep_running_while("B")}
+        """,
+    )
+    assert runner.tick() == Status.RUNNING
+    board_set("A", 1)
+    assert runner.tick() == Status.RUNNING
+    board_set("B", 1)
+    assert runner.tick() == Status.SUCCESS
+
+
+def test_precondition_runs_children_again(tmp_path: Path, registry: Registry) -> None:
+    """gtest_preconditions.cpp: PreconditionsDecorator.CanRunChildrenMultipleTimes: inside
+    a repeat the condition is evaluated afresh each cycle. One difference, the repeat's
+    timing (docs/trees.md): BT.CPP starts the next cycle in the tick the RUNNING child
+    finished, so the second cycle reads A = 1 and skips test_a (2 runs, SUCCESS in the third
+    tick); Crux starts it in the next tick, after A is back at 0 (3 runs, the fourth)."""
+    t, runner = build(
+        tmp_path,
+        registry,
+        f"""
+        root:
+          sequence:
+            - script: {{code: "{{A}} := 0; {{B}} := 0; {{C}} := 1"}}
+            - repeat:
+                times: 3
+                child:
+                  sequence:
+                    - precondition:
+                        when: " {{A}} == 0 "
+                        otherwise: success
+                        child: {{scripted: {{name: test_a}}}}
+                    - {keep_running_while("C")}
+                    - {keep_running_while("B")}
+        """,
+    )
+    test_a = "sequence/repeat/sequence/precondition/test_a"
+    assert runner.tick() == Status.RUNNING
+    assert scripted(t, test_a).ticks == 1
+    board_set("A", 1)
+    board_set("B", 1)
+    board_set("C", 0)
+    assert runner.tick() == Status.RUNNING
+    assert scripted(t, test_a).ticks == 1
+    board_set("A", 0)
+    board_set("C", 1)
+    assert ticks_until_done(runner) == (Status.SUCCESS, 2)
+    assert scripted(t, test_a).ticks == 3
+
+
+def test_skip_if_in_a_sequence(tmp_path: Path, registry: Registry) -> None:
+    """gtest_skipping.cpp: SkippingLogic.Sequence (`_skipIf="A==1"` on TestA): the skipped
+    node is a precondition whose `otherwise` lets the sequence go on (success); its reason
+    says it was skipped. SkippingLogic.SkipAll's all-SKIPPED sequence has no counterpart:
+    py_trees has no SKIPPED status, so such a sequence succeeds."""
+    t, runner = build(
+        tmp_path,
+        registry,
+        """
+        root:
+          sequence:
+            - script: {code: "{A} := 1"}
+            - precondition:
+                when: "!({A} == 1)"
+                otherwise: success
+                child: {scripted: {name: test_a}}
+            - scripted: {name: test_b}
+        """,
+    )
+    assert ticks_until_done(runner) == (Status.SUCCESS, 1)
+    assert counts(t, "sequence/precondition/test_a", "sequence/test_b") == [0, 1]
+    assert t.find("sequence/precondition").feedback_message == "skipped: '!({A} == 1)' is false"
+
+
+def test_script_condition(tmp_path: Path, registry: Registry) -> None:
+    """actions/script_condition.h: ScriptCondition returns SUCCESS when the code is true,
+    FAILURE when false; Crux's reason names the values it read."""
+    t, runner = build(
+        tmp_path,
+        registry,
+        """
+        root:
+          sequence:
+            - set: {key: attempts, value: 3}
+            - script_condition: {name: few, code: "{attempts} < 3"}
+        """,
+    )
+    assert runner.tick() == Status.FAILURE
+    assert runner.failure is not None
+    assert runner.failure.path == "sequence/few"
+    assert runner.failure.reason == "'{attempts} < 3' is false ({attempts} = 3)"

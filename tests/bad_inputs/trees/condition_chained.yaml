@@ -1,0 +1,5 @@
+tree: chained
+root:
+  precondition:
+    when: "0 < {force} < 20"
+    child: {release: {}}

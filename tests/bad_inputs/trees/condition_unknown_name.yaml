@@ -1,0 +1,5 @@
+tree: bare_key
+root:
+  sequence:
+    - script_condition: {code: "attempts < 3"}
+    - release: {}

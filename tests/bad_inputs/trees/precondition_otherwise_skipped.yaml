@@ -1,0 +1,6 @@
+tree: skipped
+root:
+  precondition:
+    when: "{holding}"
+    otherwise: skipped
+    child: {release: {}}

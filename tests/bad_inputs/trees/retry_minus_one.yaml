@@ -1,0 +1,5 @@
+tree: endless
+root:
+  retry:
+    attempts: -1
+    child: {release: {}}
