@@ -317,6 +317,24 @@ def locate(root: yaml.Node, loc: Location, key: bool = False) -> yaml.Mark:
     return (knode if key and knode is not None else vnode).start_mark
 
 
+def inside(node: yaml.ScalarNode, offset: int) -> yaml.Mark:
+    """The mark of character `offset` of a scalar's value (where an expression's error is),
+    when the file holds the value as written on one line: plain, or quoted without escapes
+    (the lengths agree); otherwise the scalar's own mark."""
+    start, end, text = node.start_mark, node.end_mark, node.value
+    quote = {None: 0, "": 0, "'": 1, '"': 1}.get(node.style)
+    if (
+        quote is None
+        or start.line != end.line
+        or not text.isascii()  # the C loader's marks may count bytes
+        or end.index - start.index != len(text) + 2 * quote
+        or not 0 <= offset <= len(text)
+    ):
+        return start
+    shift = quote + offset
+    return yaml.Mark(start.name, start.index + shift, start.line, start.column + shift, None, None)
+
+
 def deep_merge(base: dict[str, Any], overlay: dict[str, Any]) -> dict[str, Any]:
     """`base` with `overlay` merged in, mappings recursively, lists replaced (inputs untouched)."""
     out = copy.deepcopy(base)

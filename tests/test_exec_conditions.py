@@ -6,6 +6,7 @@ from __future__ import annotations
 from typing import Any
 
 import pytest
+import yaml
 
 from behaviours.conditions import (
     MAX_CHARS,
@@ -16,6 +17,7 @@ from behaviours.conditions import (
     parse_script,
     run_script,
 )
+from crux.yaml_source import Loader, inside
 
 BOARD: dict[str, Any] = {
     "attempts": 2,
@@ -146,3 +148,18 @@ def test_script_errors(text: str, offset: int, message: str) -> None:
         parse_script(text)
     assert message in err.value.message
     assert err.value.offset == offset
+
+
+@pytest.mark.parametrize(
+    ("text", "offset", "column"),
+    [
+        ('a: "{x} <"', 4, 9),  # quoted: past the quote
+        ("a: 3 < {x}", 2, 6),  # plain
+        ("a: 'it''s {x}'", 3, 4),  # an escape: the value is not the text, the scalar's mark
+        ('a: "caf\\u00e9 < {x}"', 2, 4),  # likewise
+    ],
+)
+def test_inside_points_into_the_scalar(text: str, offset: int, column: int) -> None:
+    """An expression's error is reported at its own column when the file holds it as is."""
+    node = yaml.compose(text, Loader=Loader).value[0][1]
+    assert inside(node, offset).column + 1 == column
