@@ -54,11 +54,12 @@ RULES: list[tuple[str, tuple[str, ...]]] = [
     (
         "tree compile",
         (
-            "crux/compiler.py",
+            "crux/compiler/",
             "crux/yaml_source.py",
             "crux/references.py",
             "crux/task.py",
-            "crux/constructs.py",
+            "behaviours/constructs.py",
+            "behaviours/registry.py",
         ),
     ),  # fmt: skip
     ("garbage collection between runs", ("settle_heap",)),

@@ -12,9 +12,16 @@ from pathlib import Path
 import pytest
 from pydantic import BaseModel, ConfigDict
 
-from behaviours.leaf import Leaf, LeafConfig
 from behaviours.constructs import CONSTRUCTS
-from behaviours.registry import Construct, LeafSpec, Registry, RegistryError, load_registry
+from behaviours.leaf import Leaf, LeafConfig
+from behaviours.registry import (
+    Children,
+    Construct,
+    LeafSpec,
+    Registry,
+    RegistryError,
+    load_registry,
+)
 
 CRUX = str(Path(sys.executable).parent / "crux")
 
@@ -28,6 +35,16 @@ def test_constructs_and_leaves_are_one_table() -> None:
     assert registry.names() == sorted(s.name for s in specs)
     assert isinstance(registry.get("guard"), Construct) and registry.leaf("guard") is None
     assert registry.construct("wait") is None and registry.leaf("wait") is not None
+
+
+def test_a_list_slot_checks_its_count() -> None:
+    """A construct declares how many children its list slot takes; the slot says what is
+    wrong, in the words the compiler reports."""
+    assert Children().count_problem("sequence", 0) == "'sequence' needs at least one child"
+    ranged = Children(least=2, most=3)
+    assert ranged.count_problem("switch", 1) == "'switch' needs at least 2 children, found 1"
+    assert ranged.count_problem("switch", 4) == "'switch' takes at most 3 children, found 4"
+    assert [ranged.count_problem("switch", n) for n in (2, 3)] == [None, None]
 
 
 def test_project_leaves_are_registered_with_their_configs() -> None:
