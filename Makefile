@@ -44,9 +44,12 @@ demo: $(STAMP)
 test: $(STAMP)
 	MUJOCO_GL=egl $(PY) -m pytest -q
 
+# Style, then the type gate: mypy over crux/ behaviours/ skills/ sim/ ([tool.mypy] in
+# pyproject.toml) at zero errors.
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/mypy
 
 bench: $(STAMP)
 	MUJOCO_GL=egl $(PY) bench/tick_overhead.py

@@ -38,6 +38,7 @@ from crux.task import load_task
 from crux.workers import pool
 from crux.yaml_source import deep_merge
 from skills.learning.dataset import DatasetWriter, Episode
+from skills.robot import Resettable
 
 
 @dataclass(frozen=True)
@@ -81,6 +82,7 @@ class EpisodeRunner:
         self._seed = 0
 
     def _reset(self) -> dict[str, Any]:
+        assert isinstance(self.robot, Resettable)  # the cell's robot: SimRobot or SafeRobot
         self.robot.reset(self._seed)  # the cell and its envelope (`SafeRobot.reset`)
         truth = self.sim.ground_truth
         return {name: truth.object_pose(name) for name in self.objects}

@@ -65,7 +65,7 @@ def record(task_dir: Path, spec: TaskSpec) -> dict[str, Any]:
     truth = sim.ground_truth
     pick, target = spec.demonstration.pick_object, spec.demonstration.target_object
     robot = RecordingRobot(sim)
-    script = ScriptedInsertion(robot, truth)  # type: ignore[arg-type]  # scene is set
+    script = ScriptedInsertion(robot, truth)
     rows: dict[str, list[Any]] = {k: [] for k in ("t", "ee", "width", "wrench", "phase", "obj")}
     phases: list[str] = []
     marks: dict[str, tuple[Pose, Pose, Pose]] = {}  # phase -> (tcp, pick, target) at its end

@@ -184,9 +184,9 @@ def _check_files(
         )
     robot = data.get("robot")
     description = robot.get("description") if isinstance(robot, dict) else None
-    if isinstance(description, str) and (why := _mjcf_problem(Path(description))):
+    if isinstance(description, str) and (bad := _mjcf_problem(Path(description))):
         at = find(node, ("robot", "description")) or find(node, ("robot",)) or node
-        problems.at(shown, at.start_mark, f"robot description {echo(description)}: {why}",
+        problems.at(shown, at.start_mark, f"robot description {echo(description)}: {bad}",
                     hint="name the arm's MJCF file (e.g. ../../sim/assets/fr3.xml)")  # fmt: skip
 
 
@@ -220,7 +220,7 @@ def _scene_errors(
     `scene.config`; that model). An unknown scene name is reported here."""
     scene = data.get("scene")
     name = scene.get("name") if isinstance(scene, dict) else None
-    if not isinstance(name, str) or not name:
+    if not isinstance(scene, dict) or not isinstance(name, str) or not name:
         return [], None  # no scene, or TaskSpec reports the bad name
     model = SCENE_CONFIGS.get(name)
     if model is None:

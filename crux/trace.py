@@ -134,6 +134,7 @@ class TraceWriter:
         self._own_stream = Blackboard.activity_stream is None  # py_trees' is process-wide
         if self._own_stream:
             Blackboard.enable_activity_stream(STREAM_SIZE)
+        assert Blackboard.activity_stream is not None  # ours, or the one already on
         Blackboard.activity_stream.clear()
 
     def record(self, runner: Runner, state: RobotState | None = None) -> None:

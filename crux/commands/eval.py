@@ -184,7 +184,7 @@ def eval_command(
         def done(row: dict[str, Any]) -> None:
             counts["ok"] += row["success"]
             counts["partial"] += row["partial"]
-            progress.update(bar, advance=1, **counts)
+            progress.update(bar, advance=1, ok=counts["ok"], partial=counts["partial"])
 
         try:
             doc = evaluate(ev, run_dir, done, resume=resume, ray_address=ray)

@@ -29,8 +29,8 @@ def view_image(
     from skills.robot import Pose
 
     base = SimRobotConfig()
-    overview = CameraConfig(round(height * 4 / 3), height, base.overview.fovy)
-    config = SimRobotConfig(overview=overview)
+    camera = CameraConfig(round(height * 4 / 3), height, base.overview.fovy)
+    config = SimRobotConfig(overview=camera)
     robot = SimRobot(make_scene(scene_name), seed=seed, fixture=fixture, config=config)
     try:
         if not home:

@@ -211,6 +211,7 @@ class FaultInjector:
             if isinstance(f, FTSpike) and s.active(t, f.duration):
                 w[:3] += f.force * s.direction
             elif isinstance(f, FTDropout) and s.active(t, f.duration):
+                assert s.stale is not None  # the reading when it fired
                 w = np.full(6, np.nan) if f.mode == "nan" else s.stale.copy()
         return w
 

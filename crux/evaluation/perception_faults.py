@@ -53,7 +53,7 @@ class FaultyPerception:
         if not rgb.any():
             return []  # an empty frame shows nothing
         f = self._hit(lambda f: isinstance(f, PerceptionDropout) and f.mode == "no_mask")
-        if f is not None:
+        if isinstance(f, PerceptionDropout):  # a hit is one (the test above)
             self.log(f.type, f"no mask for '{prompt}'")
             return []
         return self.segmenter.segment(rgb, prompt)

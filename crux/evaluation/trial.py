@@ -20,6 +20,7 @@ from __future__ import annotations
 import gc
 import time
 import traceback
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -35,6 +36,7 @@ from crux.sim_cell import build_cell
 from crux.task import load_task, parse_task, task_path
 from crux.variants import Variant, load_variant
 from crux.yaml_source import deep_merge
+from skills.robot import RobotState
 from skills.safety import RobotEvent, envelope_of
 
 PERCEPTION_STREAM = 1  # SeedSequence key of the perception seed beside the scene's
@@ -147,6 +149,8 @@ def _run(spec: TrialSpec) -> TrialResult:
     cell = build_cell(task, spec.seed, fault_seed(spec.seed))  # the cell `crux run` builds
     robot, sim, injector = cell.robot, cell.sim, cell.injector
     truth = sim.ground_truth
+    if truth.scene is None:
+        raise ValueError(f"{spec.task}: an evaluated task needs a scene (its pick object)")
     start = truth.object_pose(truth.scene.pick_object)
     context = RunContext(robot=robot, task=task)
     envelope = envelope_of(robot)
@@ -168,7 +172,7 @@ def _run(spec: TrialSpec) -> TrialResult:
     runner = Runner(compiled, max_ticks=spec.max_ticks)
     t0 = robot.state().time
     peaks = np.zeros(2)
-    observers = []
+    observers: list[Callable[[Runner, RobotState], None]] = []
     closers = []
     run_dir = Path(spec.run_dir) if spec.run_dir else None
     if run_dir is not None and spec.trace:

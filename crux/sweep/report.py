@@ -24,7 +24,7 @@ from matplotlib.figure import Figure
 
 from crux.evaluation.report import wilson
 from crux.sweep.grid import STAGES, Plan
-from crux.sweep.runners import Outcome
+from crux.sweep.runners import JobOutcome
 
 TARGET = 0.9  # the pose-uncertainty ablation: rollouts needed for 90 % success
 # The paper's MuJoCo findings (its "Data Collection Ablations"), drawn on the plots for comparison.
@@ -33,7 +33,7 @@ PAPER_ROLLOUTS_90 = {6.0: 400, 12.0: 700}  # pose uncertainty mm -> rollouts for
 UNIT = {"collect": "episodes", "train": "steps", "eval": "trials"}
 
 
-def rows(plan: Plan, outcomes: dict[str, Outcome]) -> list[dict[str, Any]]:
+def rows(plan: Plan, outcomes: dict[str, JobOutcome]) -> list[dict[str, Any]]:
     """One row per cell: its axis values, then each stage's metrics (blank if not run)."""
     out = []
     for cell in plan.cells:
@@ -214,7 +214,7 @@ def plots(plan: Plan, merged: list[dict[str, Any]], folder: Path) -> list[Path]:
     return made
 
 
-def _ran(outcome: Outcome) -> int:
+def _ran(outcome: JobOutcome) -> int:
     """Units the job's recorded wall time paid for (a resumed collection: only its new ones)."""
     assert outcome.record is not None
     if outcome.job.kind == "collect":
@@ -222,7 +222,7 @@ def _ran(outcome: Outcome) -> int:
     return outcome.job.units
 
 
-def timing(plan: Plan, outcomes: dict[str, Outcome]) -> dict[str, Any]:
+def timing(plan: Plan, outcomes: dict[str, JobOutcome]) -> dict[str, Any]:
     """Per stage kind: jobs, wall seconds and seconds per unit (episode, step, trial) of
     the jobs that ran (the estimate of a bigger sweep scales these)."""
     out: dict[str, Any] = {}
@@ -238,7 +238,7 @@ def timing(plan: Plan, outcomes: dict[str, Outcome]) -> dict[str, Any]:
 
 def units(plan: Plan) -> dict[str, int]:
     """Episodes, training steps and trials the whole plan needs (distinct jobs)."""
-    total = dict.fromkeys(STAGES, 0)
+    total: dict[str, int] = dict.fromkeys(STAGES, 0)
     for job in plan.jobs.values():
         total[job.kind] += job.units
     return total
@@ -250,7 +250,7 @@ def _write(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-def _invocations(out: Path, outcomes: dict[str, Outcome], wall_s: float) -> list[dict]:
+def _invocations(out: Path, outcomes: dict[str, JobOutcome], wall_s: float) -> list[dict]:
     """Every invocation that ran something, this one appended: a resumed sweep's wall-clock
     is their sum."""
     try:
@@ -264,14 +264,17 @@ def _invocations(out: Path, outcomes: dict[str, Outcome], wall_s: float) -> list
     return earlier
 
 
-def write(plan: Plan, outcomes: dict[str, Outcome], wall_s: float) -> dict[str, Path]:
+def write(plan: Plan, outcomes: dict[str, JobOutcome], wall_s: float) -> dict[str, Path]:
     """results.csv, results.md, timing.json and plots/ in the sweep folder."""
     out = plan.out
     table = rows(plan, outcomes)
     merged = groups(plan, table)
     needed = rollouts_needed(plan, merged)
     made = plots(plan, merged, out / "plots")
-    times = {"stages": timing(plan, outcomes), "invocations": _invocations(out, outcomes, wall_s)}
+    times: dict[str, Any] = {
+        "stages": timing(plan, outcomes),
+        "invocations": _invocations(out, outcomes, wall_s),
+    }
     times["sweep_wall_s"] = round(sum(i["wall_s"] for i in times["invocations"]), 2)
     _write(out / "results.csv", _csv(table))
     _write(out / "timing.json", json.dumps(times, indent=1) + "\n")

@@ -185,7 +185,9 @@ def collect_params(stage: CollectStage, values: dict[str, Any], noise_mm: float 
 
 
 def _noise_values(spec: SweepSpec) -> list[float | None]:
-    return list(spec.grid.noise_mm or [spec.eval.noise_mm])
+    if spec.grid.noise_mm:
+        return list(spec.grid.noise_mm)
+    return [spec.eval.noise_mm]
 
 
 def noise_overrides(stage: EvalStage, noise_mm: float | None) -> dict[str, Any]:
@@ -193,7 +195,7 @@ def noise_overrides(stage: EvalStage, noise_mm: float | None) -> dict[str, Any]:
     if noise_mm is None:
         return {}
     deg = stage.noise_deg if stage.noise_deg is not None else noise_mm
-    noise = {"distribution": stage.noise_dist, "trans_mm": noise_mm, "rot_deg": deg}
+    noise: dict[str, Any] = {"distribution": stage.noise_dist, "trans_mm": noise_mm, "rot_deg": deg}
     if stage.noise_axes != "all":  # absent when "all", so the keys of older sweeps still hold
         noise["axes"] = stage.noise_axes
     return {"perception": {"adapter": "oracle", "noise": noise}}

@@ -52,6 +52,7 @@ def _collect(job: StageJob, work: Path) -> dict[str, Any]:
     resume = (dataset / "data" / "metadata.json").exists()
     grown = not resume and job.upstream is not None
     if grown:  # grow a copy of the next smaller dataset
+        assert job.upstream is not None  # what `grown` says
         copy = work / "dataset.copy"
         shutil.rmtree(copy, ignore_errors=True)
         shutil.copytree(Path(job.upstream) / "dataset", copy)
