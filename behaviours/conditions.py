@@ -361,10 +361,10 @@ def evaluate(node: Node, read: Read) -> Value:
             value = read(key)
         except KeyError:
             raise EvalError(f"blackboard key '{key}' is not set") from None
-        if _kind(value) is None:
+        if not isinstance(value, bool | int | float | str):  # _kind(value) is None
             shown = type(value).__name__
             raise EvalError(f"{{{key}}} holds a {shown}, not a boolean, number or string")
-        return value  # type: ignore[return-value]
+        return value
     if node.op in ("&&", "||"):  # short-circuit, as BT.CPP
         left = _typed(node.args[0], read, "bool", node.op)
         if left == (node.op == "||"):
@@ -402,9 +402,9 @@ def evaluate(node: Node, read: Read) -> Value:
 
 
 def _checked(value: Value, op: str) -> int | float:
-    if _kind(value) != "number":
+    if isinstance(value, bool) or not isinstance(value, int | float):  # not a "number"
         raise EvalError(f"'{_OP_TEXT.get(op, op)}' needs a number, got {value!r}")
-    return value  # type: ignore[return-value]
+    return value
 
 
 def _number(node: Node, read: Read, op: str) -> int | float:

@@ -12,7 +12,8 @@ robust to a shared machine, unlike wall time). Old and new alternate, workload b
 Per trial = the process's CPU / N, start-up (imports, first context) included; the
 marginal column, (CPU(N) - CPU(1)) / (N - 1) from a second 1-trial run, leaves it out.
 
---outcomes N runs N seeds (0..N-1) of the learned Lego and peg trees on both revisions and
+--outcomes N runs N seeds (0..N-1) of the learned Lego and peg trees (or of the --tree ones:
+any of EVALS, the MP & PE trees included, at the same 6 mm protocol) on both revisions and
 compares every row (success, outcome, errors, forces, cycle time: all but wall time).
 """
 
@@ -143,9 +144,10 @@ def main() -> None:
     parser.add_argument("--trials", type=int, default=6, help="per eval workload")
     parser.add_argument("--episodes", type=int, default=6, help="collection episodes")
     parser.add_argument("--mppe", action="store_true", help="also the MP & PE trees")
-    parser.add_argument("--outcomes", type=int, default=0, help="seeds per learned tree")
-    parser.add_argument("--tree", action="append", choices=["learned lego", "learned peg"],
-                        help="--outcomes of this tree only (repeatable; default both)")  # fmt: skip
+    parser.add_argument("--outcomes", type=int, default=0, help="seeds per tree (see --tree)")
+    parser.add_argument("--tree", action="append", choices=list(EVALS),
+                        help="--outcomes of this tree only (repeatable; default: the two "
+                        "learned ones)")  # fmt: skip
     parser.add_argument("--out", type=Path, default=None, help="run folders (--outcomes)")
     parser.add_argument("--work", type=Path, default=Path(tempfile.gettempdir()) / "eval_speed")
     args = parser.parse_args()

@@ -193,9 +193,9 @@ class CartesianCommand:
             object.__setattr__(self, "force_damping", damping)
 
     @staticmethod
-    def hold(state: RobotState, **kwargs: object) -> CartesianCommand:
+    def hold(state: RobotState) -> CartesianCommand:
         """Hold the current TCP pose (the halt path of every motion skill)."""
-        return CartesianCommand(target=state.ee_pose, **kwargs)  # type: ignore[arg-type]
+        return CartesianCommand(target=state.ee_pose)
 
 
 @dataclass(frozen=True)

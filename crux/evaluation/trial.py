@@ -60,9 +60,10 @@ class TrialSpec:
     trace: bool = False
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class TrialResult:
-    """One row of results.json; every field is a function of the trial's seed."""
+    """One row of results.json; every field is a function of the trial's seed. Built by
+    keyword only: 19 fields, several of one type, are too easy to shift by one."""
 
     index: int
     seed: int
@@ -137,9 +138,23 @@ def run_trial(spec: TrialSpec) -> TrialResult:
     except Exception as err:  # a crashing trial must not take the whole evaluation down
         last = traceback.format_exception_only(err)[-1].strip()
         return TrialResult(
-            spec.index, spec.seed, "error", False, False, None, None, None, None, 0.0, 0.0,
-            0.0, 0, None, f"{last} (after {time.perf_counter() - started:.1f} s)", None,
-        )  # fmt: skip
+            index=spec.index,
+            seed=spec.seed,
+            outcome="error",
+            success=False,
+            partial=False,
+            depth_residual_mm=None,
+            xy_error_mm=None,
+            yaw_error_deg=None,
+            tilt_deg=None,
+            max_force_n=0.0,
+            max_torque_nm=0.0,
+            cycle_time_s=0.0,
+            ticks=0,
+            failed_node=None,
+            failure_reason=f"{last} (after {time.perf_counter() - started:.1f} s)",
+            pick_start=None,
+        )
     finally:
         settle_heap()
 

@@ -32,7 +32,7 @@ from skills.robot import Pose
 
 
 @dataclass(frozen=True)
-class Outcome:
+class PlacementCheck:
     """Ground-truth result of an insertion/stacking attempt (paper: success and partial success).
 
     `partial` is true when the object sits on/in its goal but is not fully inserted; it is
@@ -54,7 +54,12 @@ class Scene(ABC):
     config_type: ClassVar[type[SceneConfig]] = SceneConfig
     pick_object: ClassVar[str]  # the object the robot grasps (free joint)
     target_object: ClassVar[str]  # the object it is inserted into / stacked on
-    yaw_symmetry: ClassVar[float]  # rad: the pick object looks the same rotated by this about z
+
+    @property
+    @abstractmethod
+    def yaw_symmetry(self) -> float:
+        """rad: the pick object looks the same rotated by this about z (a class constant, or
+        a property where it depends on the config)."""
 
     def __init__(self, config: SceneConfig | None = None, **overrides: object) -> None:
         base = config.model_dump() if config is not None else {}
@@ -65,7 +70,7 @@ class Scene(ABC):
         """Add the scene's bodies, geoms, sites and free joints to `spec.worldbody`."""
 
     @abstractmethod
-    def outcome(self, model: mujoco.MjModel, data: mujoco.MjData) -> Outcome:
+    def outcome(self, model: mujoco.MjModel, data: mujoco.MjData) -> PlacementCheck:
         """Ground-truth success / partial success of the current state."""
 
     @abstractmethod

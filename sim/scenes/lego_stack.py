@@ -28,7 +28,7 @@ import numpy as np
 import trimesh
 
 from sim.scene_configs import LegoStackConfig
-from sim.scenes.base import Outcome, Scene
+from sim.scenes.base import PlacementCheck, Scene
 from sim.scenes.parts import (
     BOX,
     CYLINDER,
@@ -81,7 +81,7 @@ class LegoStack(Scene):
     config: LegoStackConfig
 
     @property
-    def yaw_symmetry(self) -> float:  # type: ignore[override]
+    def yaw_symmetry(self) -> float:
         """A 2x4 looks the same after a half turn, a 2x2 after a quarter turn."""
         return math.pi / 2 if self.config.brick_size == "2x2" else math.pi
 
@@ -213,7 +213,7 @@ class LegoStack(Scene):
     def grasp_pose(self) -> Pose:
         return Pose((0.0, 0.0, self.config.grasp_height), (0.0, 1.0, 0.0, 0.0))
 
-    def outcome(self, model: mujoco.MjModel, data: mujoco.MjData) -> Outcome:
+    def outcome(self, model: mujoco.MjModel, data: mujoco.MjData) -> PlacementCheck:
         c = self.config
         brick = self.object_pose(model, data, "brick")
         goal = self.goal_pose(model, data)
@@ -233,7 +233,7 @@ class LegoStack(Scene):
         tilt = tilt_between(brick, goal)
         success = bool(click < c.click_tol and gap < c.seat_tol)
         on_top = xy < PITCH / 2 and yaw < 0.25 and -c.seat_tol < gap < STUD_H + 0.001
-        return Outcome(
+        return PlacementCheck(
             success=success,
             partial=bool(on_top and not success),
             depth_residual=max(gap, 0.0),
