@@ -3,25 +3,21 @@ output or the simulator's ground truth, and logged; on the real lego_stack cell.
 
 from __future__ import annotations
 
-import os
+from collections.abc import Iterator
+from typing import Any
 
-os.environ.setdefault("MUJOCO_GL", "egl")
+import numpy as np
+import pytest
+from skills_cell import task
 
-from collections.abc import Iterator  # noqa: E402
-from typing import Any  # noqa: E402
-
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-from skills_cell import task  # noqa: E402
-
-from crux.evaluation.perception_faults import FaultyPerception  # noqa: E402
-from crux.sim_cell import SimCell, build_cell  # noqa: E402
-from crux.task import parse_task  # noqa: E402
-from crux.yaml_source import deep_merge  # noqa: E402
-from skills.perception.oracle import OracleAdapter  # noqa: E402
-from skills.perception.types import Mask  # noqa: E402
-from skills.robot import CartesianCommand, Pose  # noqa: E402
-from skills.safety import envelope_of  # noqa: E402
+from crux.evaluation.perception_faults import FaultyPerception
+from crux.sim_cell import SimCell, build_cell
+from crux.task import parse_task
+from crux.yaml_source import deep_merge
+from skills.perception.oracle import OracleAdapter
+from skills.perception.types import Mask
+from skills.robot import CartesianCommand, Pose
+from skills.safety import envelope_of
 
 OBJECTS = {"red lego brick": "brick", "blue lego brick": "base_brick"}
 NOW = {"phase": "start", "delay": [0.0, 0.0]}

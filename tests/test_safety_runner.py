@@ -3,21 +3,17 @@ through its halt path, the limit named in the result and the trace, the robot ho
 
 from __future__ import annotations
 
-import os
+from pathlib import Path
 
-os.environ.setdefault("MUJOCO_GL", "egl")
+import numpy as np
+from skills_cell import ROOT, task
 
-from pathlib import Path  # noqa: E402
-
-import numpy as np  # noqa: E402
-from skills_cell import ROOT, task  # noqa: E402
-
-from behaviours.context import RunContext  # noqa: E402
-from crux.compiler import compile_tree  # noqa: E402
-from crux.runner import SAFETY_PATH, Runner, RunStatus  # noqa: E402
-from crux.sim_cell import build_cell  # noqa: E402
-from crux.trace import TraceWriter, read_table  # noqa: E402
-from crux.yaml_source import deep_merge  # noqa: E402
+from behaviours.context import RunContext
+from crux.compiler import compile_tree
+from crux.runner import SAFETY_PATH, Runner, RunStatus
+from crux.sim_cell import build_cell
+from crux.trace import TraceWriter, read_table
+from crux.yaml_source import deep_merge
 
 TREE = """\
 tree: press_too_hard
