@@ -91,6 +91,25 @@ def test_unknown_and_invalid_overlay_keys_are_located_in_the_variant(tmp_path: P
     assert "spiral.force" in force.message and "70" in force.message
 
 
+def test_a_value_written_twice_is_located_at_the_copy_that_counts(tmp_path: Path) -> None:
+    """A key written twice is a problem; the value checked is the last copy's (the data holds
+    it), so a problem with that value points there, not at the first copy."""
+    v = write(
+        tmp_path / "twice.yaml",
+        """
+        task:
+          spiral:
+            force: 4.5
+            force: 100
+        """,
+    )
+    _, problems = load(v)
+    twice = [p for p in problems if p.message.startswith("duplicate key 'force'")]
+    force = [p for p in problems if "spiral.force" in p.message]
+    assert len(twice) == 1 and len(force) == 1, [str(p) for p in problems]
+    assert (force[0].line, force[0].col) == line_col(v, "100")
+
+
 def test_a_new_object_missing_fields_is_blamed_on_the_variant(tmp_path: Path) -> None:
     v = write(
         tmp_path / "extra.yaml",
