@@ -75,6 +75,9 @@ class Build:
     paths: list[str] = field(default_factory=list)  # every node path met, built or not
     substituting: bool = False  # inside a replacement: rules do not apply again
     refused: frozenset[str] = frozenset()  # patterns matching the root: not applied
+    types: list[str] = field(init=False)  # every node type, for did-you-mean
+    slot_keys: set[str] = field(init=False)  # keys that hold child nodes in some construct
+    includes: set[str] = field(init=False)  # the constructs that include a tree file
 
     def __post_init__(self) -> None:
         constructs = self.registry.constructs()
