@@ -20,7 +20,7 @@ import pytest
 from ray_cluster import ray_cluster
 
 from crux.sweep.run import SweepResult, prepare, run_sweep
-from crux.sweep.runners import Outcome
+from crux.sweep.runners import JobOutcome
 from crux.sweep.stages import DONE, done_record
 
 SMOKE = Path("sweeps/smoke.yaml")
@@ -40,7 +40,7 @@ class Interrupted:
     out: Path
     kept: int  # episodes of the second cell's dataset on disk when the sweep was killed
     finished: dict[str, bytes]  # the first cell's done.json files before the rerun
-    seen: list[Outcome]  # what the rerun ran
+    seen: list[JobOutcome]  # what the rerun ran
     result: SweepResult
 
 
@@ -74,7 +74,7 @@ def interrupted(tmp_path_factory: pytest.TempPathFactory) -> Interrupted:
     kept = _shards(tmp)
     assert done_record(second_collect.out, second_collect.key) is None
     finished = {k: (Path(plan.jobs[k].out) / DONE).read_bytes() for k in first.jobs.values()}
-    seen: list[Outcome] = []
+    seen: list[JobOutcome] = []
     result = run_sweep(plan, workers=2, on_outcome=seen.append)
     return Interrupted(out, kept, finished, seen, result)
 
@@ -111,7 +111,7 @@ def test_ray_runs_the_stages_in_its_workers_to_the_same_results(
     for folder in (interrupted.out / "collect").iterdir():
         shutil.copytree(folder, out / "collect" / folder.name)
     plan = prepare(SMOKE, out)
-    seen: list[Outcome] = []
+    seen: list[JobOutcome] = []
     result = run_sweep(plan, ray_address=ray_address, on_outcome=seen.append)
     assert not result.failed, [o.error for o in result.failed]
     kinds = sorted(o.job.kind for o in seen)

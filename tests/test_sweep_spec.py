@@ -20,7 +20,7 @@ from crux.problems import Problem, TreeInvalid
 from crux.sweep.grid import Plan, plan
 from crux.sweep.report import groups, rollouts_needed, rows, write
 from crux.sweep.run import locked
-from crux.sweep.runners import Outcome
+from crux.sweep.runners import JobOutcome
 from crux.sweep.spec import load_sweep
 
 GOOD = textwrap.dedent(
@@ -175,9 +175,9 @@ def test_an_invalid_spec_exits_2_with_its_problems(tmp_path: Path) -> None:
     assert f"s.yaml:{at(GOOD, 'sweep')[0]}:" in result.output
 
 
-def _outcomes(p: Plan, success: Callable[[dict[str, Any]], float]) -> dict[str, Outcome]:
+def _outcomes(p: Plan, success: Callable[[dict[str, Any]], float]) -> dict[str, JobOutcome]:
     """Done records as the stages write them, with eval success given per cell."""
-    out: dict[str, Outcome] = {}
+    out: dict[str, JobOutcome] = {}
     for cell in p.cells:
         for kind, key in cell.jobs.items():
             job = p.jobs[key]
@@ -185,7 +185,7 @@ def _outcomes(p: Plan, success: Callable[[dict[str, Any]], float]) -> dict[str, 
                                        "episodes_this_run": job.units}  # fmt: skip
             if kind == "eval":
                 metrics.update(success_rate=success(cell.values), trials=2, success_ci95=[0, 1])
-            out[key] = Outcome(job, {"metrics": metrics, "wall_s": 2.0, "skipped": False})
+            out[key] = JobOutcome(job, {"metrics": metrics, "wall_s": 2.0, "skipped": False})
     return out
 
 

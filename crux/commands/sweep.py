@@ -19,11 +19,11 @@ from crux.problems import TreeInvalid
 from crux.sweep.grid import Plan
 from crux.sweep.report import UNIT, units
 from crux.sweep.run import SweepBusy, SweepResult, prepare, run_sweep
-from crux.sweep.runners import Outcome, pending
+from crux.sweep.runners import JobOutcome, pending
 from crux.workers import ClusterError
 
 
-def _describe(outcome: Outcome) -> str:
+def _describe(outcome: JobOutcome) -> str:
     job = outcome.job
     if outcome.error:
         return f"{job.kind} {job.key} [{job.label}] FAILED: {outcome.error}"
@@ -104,7 +104,7 @@ def sweep_command(
         ) as bar:  # fmt: skip
             task = bar.add_task("sweep", total=len(todo), line="")
 
-            def show(outcome: Outcome) -> None:
+            def show(outcome: JobOutcome) -> None:
                 bar.update(task, advance=1, line=_describe(outcome)[:70])
                 bar.console.print(_describe(outcome), markup=False)
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 from crux.sweep import report
 from crux.sweep.grid import Plan, plan
-from crux.sweep.runners import Outcome, pending, run_plan
+from crux.sweep.runners import JobOutcome, pending, run_plan
 from crux.sweep.spec import SweepSpec, load_sweep
 from crux.workers import pool
 
@@ -42,11 +42,11 @@ def locked(out: Path) -> Iterator[None]:
 @dataclass(frozen=True)
 class SweepResult:
     plan: Plan
-    outcomes: dict[str, Outcome]
+    outcomes: dict[str, JobOutcome]
     files: dict[str, Path]
 
     @property
-    def failed(self) -> list[Outcome]:
+    def failed(self) -> list[JobOutcome]:
         return [o for o in self.outcomes.values() if o.error]
 
 
@@ -60,7 +60,7 @@ def run_sweep(
     the_plan: Plan,
     workers: int = 1,
     ray_address: str | None = None,
-    on_outcome: Callable[[Outcome], None] | None = None,
+    on_outcome: Callable[[JobOutcome], None] | None = None,
 ) -> SweepResult:
     """Run the plan's pending jobs and write results.csv / results.md / timing.json / plots."""
     started = time.perf_counter()

@@ -20,7 +20,7 @@ from crux.sweep.stages import done_record, run_stage
 
 
 @dataclass(frozen=True)
-class Outcome:
+class JobOutcome:
     """A job's end: its done record, or the error that stopped it."""
 
     job: StageJob
@@ -43,14 +43,14 @@ def pending(plan: Plan) -> list[StageJob]:
 
 
 def run_plan(
-    plan: Plan, pool: Executor, capacity: int, on_outcome: Callable[[Outcome], None]
-) -> dict[str, Outcome]:
+    plan: Plan, pool: Executor, capacity: int, on_outcome: Callable[[JobOutcome], None]
+) -> dict[str, JobOutcome]:
     """Run every pending job of `plan`; returns each job's outcome, done ones included."""
-    outcomes: dict[str, Outcome] = {}
+    outcomes: dict[str, JobOutcome] = {}
     for job in plan.jobs.values():
         record = done_record(job.out, job.key)
         if record is not None:
-            outcomes[job.key] = Outcome(job, {**record, "skipped": True})
+            outcomes[job.key] = JobOutcome(job, {**record, "skipped": True})
     priority = _priority(plan)
     waiting = sorted((j for j in plan.jobs.values() if j.key not in outcomes),
                      key=lambda j: priority[j.key])  # fmt: skip
@@ -65,7 +65,7 @@ def run_plan(
             waiting.remove(job)
             upstream = outcomes.get(need) if need is not None else None
             if upstream is not None and upstream.record is None:
-                outcome = Outcome(job, None, f"not run: its {upstream.job.kind} stage failed")
+                outcome = JobOutcome(job, None, f"not run: its {upstream.job.kind} stage failed")
                 outcomes[job.key] = outcome
                 on_outcome(outcome)
                 continue
@@ -76,10 +76,10 @@ def run_plan(
         for future in finished:
             job = flying.pop(future)
             try:
-                outcome = Outcome(job, future.result())
+                outcome = JobOutcome(job, future.result())
             except Exception as err:
                 last = traceback.format_exception_only(err)[-1].strip()
-                outcome = Outcome(job, None, last)
+                outcome = JobOutcome(job, None, last)
             outcomes[job.key] = outcome
             on_outcome(outcome)
     return outcomes
