@@ -18,7 +18,7 @@ import mujoco
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from sim.scenes.base import Outcome, Scene
+from sim.scenes.base import PlacementCheck, Scene
 from skills.robot import CartesianCommand, Pose, Robot
 
 DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # TCP z pointing down, x along base x
@@ -79,7 +79,7 @@ class ScriptedInsertion:
         t = self.truth
         return self.scene.object_pose(t.model, t.data, name)
 
-    def outcome(self) -> Outcome:
+    def outcome(self) -> PlacementCheck:
         t = self.truth
         return self.scene.outcome(t.model, t.data)
 
@@ -237,7 +237,7 @@ class ScriptedInsertion:
             for _ in phase():
                 yield name
 
-    def run(self) -> Outcome:
+    def run(self) -> PlacementCheck:
         """Run every phase and return the ground-truth outcome."""
         for _ in self.steps():
             pass

@@ -23,7 +23,7 @@ from sim.sensors import CameraRig, FTConfig, FTSensor
 from skills.robot import CartesianCommand, Pose, RGBDFrame, RobotState
 
 if TYPE_CHECKING:
-    from sim.scenes.base import Outcome, Scene
+    from sim.scenes.base import PlacementCheck, Scene
 
 GRIPPER_MAX_WIDTH = 0.08  # m between the pads
 GRIPPER_MAX_FORCE = 70.0  # N, Franka hand continuous grasp force
@@ -57,7 +57,7 @@ class GroundTruth:
             raise LookupError("this cell has no scene, hence no objects")
         return self.scene.object_pose(self.model, self.data, name)
 
-    def outcome(self) -> Outcome:
+    def outcome(self) -> PlacementCheck:
         if self.scene is None:
             raise LookupError("this cell has no scene, hence no outcome")
         return self.scene.outcome(self.model, self.data)

@@ -18,13 +18,13 @@ from typer.testing import CliRunner
 import sim.envs  # noqa: F401  (registers the env ids)
 from crux.cli import app
 from sim.scenes import ShelfStock, make_scene
-from sim.scenes.base import Outcome
+from sim.scenes.base import PlacementCheck
 from sim.scenes.standalone import standalone_model
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _dropped(dx: float) -> tuple[ShelfStock, mujoco.MjModel, mujoco.MjData, Outcome]:
+def _dropped(dx: float) -> tuple[ShelfStock, mujoco.MjModel, mujoco.MjData, PlacementCheck]:
     """The salt box let go 3 mm above the neighbours' tops, `dx` along the row from the gap."""
     scene = ShelfStock()
     model, data = standalone_model(scene)

@@ -14,7 +14,7 @@ from skills_cell import ROOT, robot, task
 from behaviours.context import RunContext
 from crux.compiler import compile_tree
 from crux.runner import Runner, RunStatus
-from sim.scenes.base import Outcome as SceneOutcome
+from sim.scenes.base import PlacementCheck
 from sim.sim_robot import SimRobot
 
 CRUX = str(ROOT / ".venv" / "bin" / "crux")
@@ -227,7 +227,7 @@ def test_spiral_centred_here_starts_where_the_part_is_not_at_the_goal(tmp_path: 
     assert turn < 0.03, f"the spiral turned the part by {turn:.3f} rad"
 
 
-def _spiral_into_square_hole(tmp_path: Path, search: str) -> tuple[Any, SceneOutcome, float]:
+def _spiral_into_square_hole(tmp_path: Path, search: str) -> tuple[Any, PlacementCheck, float]:
     """Peg picked, carried over the hole and touched down with the hole's yaw estimated 1.2 deg
     off (an oracle bias), then spiral_search with `search` (extra YAML lines); returns (result,
     the ground truth's outcome, the TCP's yaw turn during the search in deg)."""

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from sim.scenes.base import Outcome, Scene, SceneConfig
+from sim.scenes.base import PlacementCheck, Scene, SceneConfig
 from sim.scenes.fan_cover import FanCover, FanCoverConfig
 from sim.scenes.lego_stack import LegoStack, LegoStackConfig
 from sim.scenes.peg_in_hole import PegInHole, PegInHoleConfig
@@ -31,9 +31,9 @@ __all__ = [
     "FanCoverConfig",
     "LegoStack",
     "LegoStackConfig",
-    "Outcome",
     "PegInHole",
     "PegInHoleConfig",
+    "PlacementCheck",
     "Scene",
     "SceneConfig",
     "ShelfStock",

@@ -28,7 +28,7 @@ import numpy as np
 import trimesh
 
 from sim.scene_configs import FanCoverConfig
-from sim.scenes.base import Outcome, Scene
+from sim.scenes.base import PlacementCheck, Scene
 from sim.scenes.parts import BOX, add_part_geom, box_mesh, merged, tilt_between, yaw_quat
 from skills.robot import Pose
 
@@ -158,7 +158,7 @@ class FanCover(Scene):
         """How far (m) each hook is pushed out from its stop."""
         return np.array([data.joint(f"hook{k}_slide").qpos[0] for k in range(2)])
 
-    def outcome(self, model: mujoco.MjModel, data: mujoco.MjData) -> Outcome:
+    def outcome(self, model: mujoco.MjModel, data: mujoco.MjData) -> PlacementCheck:
         c = self.config
         cover = self.object_pose(model, data, "cover")
         goal = self.goal_pose(model, data)
@@ -171,7 +171,7 @@ class FanCover(Scene):
         success = bool(depth < c.depth_tol and xy < 1e-3 and closed)
         # Placed: both studs in their holes (the plate below the stud tops, over the studs).
         studs_in = xy < c.clearance + 1e-3 and yaw < 0.05 and depth < c.stud_height
-        return Outcome(
+        return PlacementCheck(
             success=success,
             partial=bool(studs_in and not success),
             depth_residual=max(depth, 0.0),

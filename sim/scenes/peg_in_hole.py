@@ -17,7 +17,7 @@ import numpy as np
 import trimesh
 
 from sim.scene_configs import PegInHoleConfig
-from sim.scenes.base import Outcome, Scene
+from sim.scenes.base import PlacementCheck, Scene
 from sim.scenes.parts import (
     BOX,
     CYLINDER,
@@ -153,7 +153,7 @@ class PegInHole(Scene):
     def grasp_pose(self) -> Pose:
         return Pose((0.0, 0.0, self.config.grasp_height), (0.0, 1.0, 0.0, 0.0))
 
-    def outcome(self, model: mujoco.MjModel, data: mujoco.MjData) -> Outcome:
+    def outcome(self, model: mujoco.MjModel, data: mujoco.MjData) -> PlacementCheck:
         c = self.config
         peg = self.object_pose(model, data, "peg")
         goal = self.goal_pose(model, data)
@@ -165,7 +165,7 @@ class PegInHole(Scene):
         # On or in the hole: the peg's axis over the opening and its tip at most 2 mm above the rim.
         over = max(abs(local[0]), abs(local[1])) < c.peg_side / 2 + c.clearance + c.chamfer
         near = depth < c.hole_depth + 0.002
-        return Outcome(
+        return PlacementCheck(
             success=success,
             partial=bool(over and near and not success),
             depth_residual=max(depth, 0.0),

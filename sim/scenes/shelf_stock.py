@@ -22,7 +22,7 @@ import numpy as np
 import trimesh
 
 from sim.scene_configs import ShelfStockConfig
-from sim.scenes.base import Outcome, Scene
+from sim.scenes.base import PlacementCheck, Scene
 from sim.scenes.parts import BOX, add_part_geom, box_mesh, merged, tilt_between, yaw_quat
 from skills.robot import Pose
 
@@ -113,7 +113,7 @@ class ShelfStock(Scene):
     def grasp_pose(self) -> Pose:
         return Pose((0.0, 0.0, self.config.grasp_height), (0.0, 1.0, 0.0, 0.0))
 
-    def outcome(self, model: mujoco.MjModel, data: mujoco.MjData) -> Outcome:
+    def outcome(self, model: mujoco.MjModel, data: mujoco.MjData) -> PlacementCheck:
         c = self.config
         box = self.object_pose(model, data, "salt_box")
         goal = self.goal_pose(model, data)
@@ -127,7 +127,7 @@ class ShelfStock(Scene):
         over_shelf = abs(local[0]) < board_half[0] and abs(local[1]) < board_half[1]
         # Off the table, at most on top of a neighbour (its bottom is below the frame when tipped).
         lifted = -c.board / 2 < depth < c.neighbour_height + 0.01
-        return Outcome(
+        return PlacementCheck(
             success=success,
             partial=bool(over_shelf and lifted and not success),
             depth_residual=max(depth, 0.0),
