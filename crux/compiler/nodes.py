@@ -18,8 +18,7 @@ import yaml
 from py_trees.behaviour import Behaviour
 from pydantic import ValidationError
 
-from behaviours.constructs import SubtreeConfig
-from behaviours.registry import Children, Construct
+from behaviours.registry import Children, Construct, ConstructConfig
 from crux.compiler import sources, values
 from crux.compiler.build import Build, Entry, Origin, Site
 from crux.problems import did_you_mean, echo
@@ -317,7 +316,7 @@ def _include(
     b: Build, c: Construct, name: str, fields: dict[str, Entry], at: Site, key_node: yaml.Node
 ) -> Behaviour | None:
     """Build an include: the tree file it names, compiled with the params it passes."""
-    allowed = list(SubtreeConfig.model_fields)
+    allowed = list(c.config.model_fields)  # `file` and `params`
     for key, (knode, _v) in fields.items():
         if key not in allowed:
             hint = did_you_mean(key, allowed)
@@ -336,7 +335,7 @@ def _include(
     if passed is None:
         return None
     given, marks, origins = passed
-    config = _include_config(b, fnode.value, given, fields, at, key_node, c.name)
+    config = _include_config(b, c, fnode.value, given, fields, at, key_node)
     _name, child = tree_file(
         b, real, shown, given, marks, (at.file, key_node.start_mark, at.path), at.path, origins
     )
@@ -349,20 +348,20 @@ def _include(
 
 def _include_config(
     b: Build,
+    c: Construct,
     text: str,
     given: dict[str, Any],
     fields: dict[str, Entry],
     at: Site,
     key_node: yaml.Node,
-    typ: str,
-) -> SubtreeConfig | None:
+) -> ConstructConfig | None:
     """The include's validated config (NaN or inf passed as a param is reported here);
     params whose references failed are left out: they are reported already."""
     params = {k: v for k, v in given.items() if v is not UNRESOLVED}
     try:
-        return SubtreeConfig(file=text, params=params)
+        return c.config.model_validate({"file": text, "params": params})
     except ValidationError as err:
-        values.report(b, err, fields, set(), at, key_node, typ, SubtreeConfig)
+        values.report(b, err, fields, set(), at, key_node, c.name, c.config)
         return None
 
 
