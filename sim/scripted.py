@@ -12,27 +12,15 @@ can record each step, stop at the critical segment, or run it to the end with `r
 from __future__ import annotations
 
 from collections.abc import Iterator
-from typing import Protocol
 
-import mujoco
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from sim.scenes.base import PlacementCheck, Scene
+from sim.sim_robot import GroundTruth
 from skills.robot import CartesianCommand, Pose, Robot
 
 DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # TCP z pointing down, x along base x
-
-
-class GroundTruth(Protocol):
-    """What the scripted routine reads from the simulator (SimRobot.ground_truth)."""
-
-    @property
-    def model(self) -> mujoco.MjModel: ...
-    @property
-    def data(self) -> mujoco.MjData: ...
-    @property
-    def scene(self) -> Scene | None: ...
 
 
 class ScriptedConfig(BaseModel):
