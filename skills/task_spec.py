@@ -18,8 +18,8 @@ import numpy as np
 from pydantic import BeforeValidator, ConfigDict, Field, model_validator
 from pydantic_core import PydanticCustomError
 
-from skills.perception.registry import ADAPTERS, unknown_adapter
 from skills.critical_segment import CriticalSegment
+from skills.perception.registry import ADAPTERS, unknown_adapter
 from skills.robot import Pose
 from skills.safety import SafetyLimits
 from skills.user_model import Quaternion, UserModel
