@@ -21,7 +21,7 @@ from behaviours.leaf import TaskName
 from crux.compiler.build import Build, Entry, Site
 from crux.problems import did_you_mean, echo
 from crux.references import UNRESOLVED, resolve
-from crux.yaml_source import STR, to_python, walk
+from crux.yaml_source import STR, inside, to_python, walk
 from skills.task_spec import TaskSpec
 
 PARAM_REF = re.compile(r"^\$\{\s*params\.([A-Za-z_][A-Za-z0-9_]*)\s*\}$")
@@ -113,6 +113,9 @@ def report(
         entry = fields.get(str(loc[0])) if loc else None
         if entry is not None and e["type"] != "extra_forbidden":
             written, mark, note = origin(b, entry[1], file)
+            offset = (e.get("ctx") or {}).get("offset")  # an error inside a condition's text
+            if isinstance(offset, int) and not note and isinstance(entry[1], yaml.ScalarNode):
+                mark = inside(entry[1], offset)
         if note:
             subject = f"'{typ}' {subject} (given {note})"
         key = (written, mark.line, mark.column)

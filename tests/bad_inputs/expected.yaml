@@ -96,9 +96,9 @@ trees:
   if_then_else_four_children.yaml: {at: "4:5", message: "'if_then_else' takes at most 3 children, found 4"}
   switch_cases_children.yaml: {at: "5:12", message: "3 cases take 4 children (one per case, the default last), found 3"}
   switch_duplicate_case.yaml: {at: "5:12", message: "param 'cases': Value error, case 1.0 is given twice"}
-  condition_unknown_name.yaml: {at: "4:32", message: "param 'code': unknown name 'attempts': a blackboard key is written {attempts}"}
-  condition_chained.yaml: {at: "4:11", message: "param 'when': comparisons do not chain: join them with && (at character 13)"}
-  condition_attribute.yaml: {at: "4:42", message: "param 'code': unexpected character '.' (at character 7)"}
+  condition_unknown_name.yaml: {at: "4:33", message: "param 'code': unknown name 'attempts': a blackboard key is written {attempts}"}
+  condition_chained.yaml: {at: "4:24", message: "param 'when': comparisons do not chain: join them with && (at character 13)"}
+  condition_attribute.yaml: {at: "4:49", message: "param 'code': unexpected character '.' (at character 7)"}
   retry_minus_one.yaml: {at: "4:15", message: "param 'attempts': Input should be greater than or equal to 1, got -1; or Input should be 'forever'"}
   precondition_otherwise_skipped.yaml: {at: "5:16", message: "param 'otherwise': Input should be 'failure' or 'success', got 'skipped'"}
 tasks:
