@@ -30,7 +30,7 @@ import math
 import re
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, TypeVar
 
 MAX_CHARS = 1000  # a condition is one line of logic, not a program
 MAX_DEPTH = 32  # nesting of parentheses and unary operators
@@ -382,14 +382,9 @@ def evaluate(node: Node, read: Read) -> Value:
         ka, kb = _kind(a), _kind(b)
         if ka != kb or ka == "bool":
             raise EvalError(f"'{node.op}' cannot combine {a!r} and {b!r}")
-        if node.op == "+":
-            return a + b  # type: ignore[operator]
-        return {
-            "<": lambda: a < b,  # type: ignore[operator]
-            "<=": lambda: a <= b,  # type: ignore[operator]
-            ">": lambda: a > b,  # type: ignore[operator]
-            ">=": lambda: a >= b,  # type: ignore[operator]
-        }[node.op]()
+        if isinstance(a, str) and isinstance(b, str):
+            return _combine(node.op, a, b)
+        return _combine(node.op, _checked(a, node.op), _checked(b, node.op))  # two numbers
     x = _checked(a, node.op)
     y = _checked(b, node.op)
     if node.op == "-":
@@ -399,6 +394,16 @@ def evaluate(node: Node, read: Read) -> Value:
     if y == 0:
         raise EvalError(f"'{node.op}' by zero")
     return x / y if node.op == "/" else x % y
+
+
+Same = TypeVar("Same", str, float)  # both operands strings, or both numbers
+
+
+def _combine(op: str, a: Same, b: Same) -> Value:
+    """`+` or an order comparison of two values of one kind."""
+    if op == "+":
+        return a + b
+    return {"<": a < b, "<=": a <= b, ">": a > b, ">=": a >= b}[op]
 
 
 def _checked(value: Value, op: str) -> int | float:
