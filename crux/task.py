@@ -24,7 +24,7 @@ from typing import Any, get_origin
 import yaml
 from pydantic import BaseModel, Field, ValidationError
 
-from crux.evaluation.fault_models import FAULT_TYPES, Fault
+from crux.evaluation.fault_models import Fault, untagged
 from crux.meshes import mesh_problem
 from crux.problems import Problems, did_you_mean, echo
 from crux.variants import Variant, check_removals, check_tightens, in_overlay
@@ -59,16 +59,6 @@ def _compose_mapping(path: Path, shown: str, problems: Problems) -> yaml.Mapping
         problems.at(shown, node.start_mark, f"{path.name} must be a mapping")
         return None
     return node
-
-
-def untagged(loc: tuple[str | int, ...]) -> tuple[str | int, ...]:
-    """`loc` without the tags pydantic puts after a list index of a tagged union (`faults.0.slip`
-    is item 0 of `faults`, a slip): they are not keys in the file."""
-    return tuple(
-        p
-        for i, p in enumerate(loc)
-        if not (i > 0 and isinstance(loc[i - 1], int) and p in FAULT_TYPES)
-    )
 
 
 def _report(

@@ -10,7 +10,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from crux.evaluation.faults import fault_class, fault_counts
+from crux.evaluation.audit import fault_class, fault_counts
 from crux.trace import read_table
 
 ROOT = Path(__file__).resolve().parents[1]

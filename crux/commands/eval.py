@@ -124,7 +124,7 @@ def eval_command(
     )
     problems = Problems()
     if faults is not None:
-        from crux.evaluation.faults import load_faults
+        from crux.evaluation.fault_models import load_faults
 
         fault_list = load_faults(faults, problems)
         if fault_list is None:

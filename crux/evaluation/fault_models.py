@@ -4,15 +4,19 @@
 Skills never read faults: the task spec (`skills.task_spec.TaskSpec`) carries them as plain
 data, and `crux.task.TaskFile` validates them against these models when the file is loaded.
 The injectors read the parsed models: `crux.evaluation.fault_injection` (sensors, the cell,
-commands) and `crux.evaluation.perception_faults`.
+commands) and `crux.evaluation.perception_faults`. A fault file has the `faults:` section as
+its only key; `load_faults` reads it with the safe loader and reports `file:line:col`.
 """
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from pathlib import Path
+from typing import Annotated, Any, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, ValidationError, model_validator
 
+from crux.problems import Problems
+from crux.yaml_source import compose_file, locate, to_python
 from skills.task_spec import Strict
 
 Phase = Literal["start", "transport", "insertion"]
@@ -125,3 +129,40 @@ FAULT_TYPES = (
     "target_push",
     "bad_action",
 )
+
+
+def untagged(loc: tuple[str | int, ...]) -> tuple[str | int, ...]:
+    """`loc` without the tags pydantic puts after a list index of a tagged union (`faults.0.slip`
+    is item 0 of `faults`, a slip): they are not keys in the file."""
+    return tuple(
+        p
+        for i, p in enumerate(loc)
+        if not (i > 0 and isinstance(loc[i - 1], int) and p in FAULT_TYPES)
+    )
+
+
+class FaultFile(Strict):
+    faults: list[Fault] = Field(min_length=1, max_length=32)
+
+
+def load_faults(path: Path, problems: Problems) -> list[dict[str, Any]] | None:
+    """The validated `faults` list of a fault file (plain data); None with problems."""
+    shown = str(path)
+    if not path.is_file():
+        problems.at(shown, None, f"no fault spec {shown}")
+        return None
+    node = compose_file(path, shown, problems)
+    if node is None:
+        return None
+    data = to_python(node, lambda s: s.value)
+    try:
+        parsed = FaultFile.model_validate(data)
+    except ValidationError as err:
+        for e in err.errors(include_url=False):
+            loc = untagged(tuple(e["loc"]))
+            extra = e["type"] == "extra_forbidden"
+            where = ".".join(str(p) for p in loc)
+            message = f"unknown key '{where}'" if extra else f"'{where}': {e['msg']}"
+            problems.at(shown, locate(node, loc, extra), message)
+        return None
+    return [f.model_dump(mode="json") for f in parsed.faults]

@@ -16,7 +16,7 @@ from typing import Any
 
 import matplotlib
 
-from crux.evaluation.faults import fault_counts
+from crux.evaluation.audit import fault_counts
 
 matplotlib.use("Agg")  # files only, no display
 import matplotlib.pyplot as plt  # noqa: E402

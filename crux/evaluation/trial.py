@@ -11,7 +11,7 @@ read from the bare simulator (true readings, whatever faults the sensors were gi
 Every trial runs under the task's safety envelope; with a `faults` section (the task's or
 `crux eval --faults`) the faults are drawn from a third seed stream and injected
 (`crux.evaluation.fault_injection`, `crux.evaluation.perception_faults`), each injection is
-logged in the row and the trace, and `crux.evaluation.faults.Audit` judges whether the trial
+logged in the row and the trace, and `crux.evaluation.audit.Audit` judges whether the trial
 stayed safe.
 """
 
@@ -29,7 +29,7 @@ import numpy as np
 
 from behaviours.context import RunContext
 from crux.compiler import compile_tree
-from crux.evaluation.faults import Audit
+from crux.evaluation.audit import Audit
 from crux.problems import Problems, TreeInvalid
 from crux.runner import Runner
 from crux.sim_cell import build_cell

@@ -1,8 +1,4 @@
-"""Faults in evaluations: the `--faults SPEC.yaml` file, the safety audit of a trial, the counts.
-
-The fault file has the task spec's `faults:` section as its only key (same models,
-`crux.evaluation.fault_models.Fault`), is loaded with the safe loader and reported as
-`file:line:col`.
+"""The safety audit of a trial, and per fault type how the trials that had it ended.
 
 The audit judges a trial on the TRUE readings (the bare simulator's, without injected
 sensor faults), independently of what the envelope saw: a trial is unsafe when a limit of
@@ -16,48 +12,15 @@ or, reported apart, a silent failure (the tree said SUCCESS, ground truth denies
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 from numpy.typing import NDArray
-from pydantic import Field, ValidationError
 
-from crux.evaluation.fault_models import FAULT_TYPES, Fault
-from crux.problems import Problems
-from crux.task import untagged
-from crux.yaml_source import compose_file, locate, to_python
+from crux.evaluation.fault_models import FAULT_TYPES
 from skills.robot import RobotState
 from skills.safety import SafetyLimits, SafetyStop, check_state
-from skills.task_spec import Strict
 
 GRACE_S = 0.5  # s after a stop for the hold to bring force and torque back within limits
-
-
-class FaultFile(Strict):
-    faults: list[Fault] = Field(min_length=1, max_length=32)
-
-
-def load_faults(path: Path, problems: Problems) -> list[dict[str, Any]] | None:
-    """The validated `faults` list of a fault file (plain data); None with problems."""
-    shown = str(path)
-    if not path.is_file():
-        problems.at(shown, None, f"no fault spec {shown}")
-        return None
-    node = compose_file(path, shown, problems)
-    if node is None:
-        return None
-    data = to_python(node, lambda s: s.value)
-    try:
-        parsed = FaultFile.model_validate(data)
-    except ValidationError as err:
-        for e in err.errors(include_url=False):
-            loc = untagged(tuple(e["loc"]))
-            extra = e["type"] == "extra_forbidden"
-            where = ".".join(str(p) for p in loc)
-            message = f"unknown key '{where}'" if extra else f"'{where}': {e['msg']}"
-            problems.at(shown, locate(node, loc, extra), message)
-        return None
-    return [f.model_dump(mode="json") for f in parsed.faults]
 
 
 class Audit:
