@@ -96,8 +96,7 @@ class Node:
 class Statement:
     key: str
     op: str  # one of _ASSIGN
-    expr: Node
-    offset: int
+    expr: Node  # a compound assignment's whole right side: `{n} + x` for `{n} += x`
 
 
 def tokens(text: str) -> list[Token]:
@@ -324,10 +323,9 @@ def parse_script(text: str) -> tuple[Statement, ...]:
             )
         parser.take()
         expr = parser.expression()
-        if op.text != ":=" and op.text != "=":
-            kind = combine(op.text[0], Node("key", t.offset, "any", value=t.text), expr, op.offset)
-            expr = kind
-        found.append(Statement(t.text, op.text, expr, t.offset))
+        if op.text not in (":=", "="):  # `{n} += x` is `{n} := {n} + x`, checked as such
+            expr = combine(op.text[0], Node("key", t.offset, "any", value=t.text), expr, op.offset)
+        found.append(Statement(t.text, op.text, expr))
         if parser.token.text == ";":
             parser.take()
         else:
