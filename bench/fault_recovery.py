@@ -4,7 +4,7 @@ One evaluation per row of `FAULTS` (a single fault type each) of `trees/lego_sta
 under the oracle at 0 noise, seeds 0..N-1, `--workers` processes (1); every run folder (report.md,
 results.json) lands under `--out`, and the table (markdown, for bench/RESULTS.md) on stdout.
 
-    MUJOCO_GL=egl nice -n 10 .venv/bin/python bench/faults.py --trials 200 --workers 2
+    MUJOCO_GL=egl nice -n 10 .venv/bin/python bench/fault_recovery.py --trials 200 --workers 2
 """
 
 from __future__ import annotations
@@ -49,7 +49,7 @@ def run_row(
     label: str, fault: dict[str, Any], trials: int, out: Path, workers: int = 1
 ) -> dict[str, Any]:
     base = TrialSpec(TREE, TASK, seed=0, overrides={"perception": ORACLE, "faults": [fault]})
-    command = f"bench/faults.py --trials {trials} --workers {workers} (row {label!r})"
+    command = f"bench/fault_recovery.py --trials {trials} --workers {workers} (row {label!r})"
     ev = Evaluation(base, trials, workers, ORACLE, command, faults=[fault])
     folder = out / label.split(" ")[0] / fault.get("mode", "")
     started = time.perf_counter()
