@@ -13,6 +13,7 @@ from pydantic import Field, JsonValue, model_validator
 
 from behaviours.context import RunContext
 from behaviours.leaf import Leaf, LeafConfig, NoParams, log
+from behaviours.ports import Input, Output, Port
 from behaviours.registry import leaf
 
 # A blackboard key: identifiers, optionally namespaced with '/'. No dots: py_trees reads
@@ -74,6 +75,7 @@ class Set(Leaf[SetConfig]):
     """Write `value` under `key` on the blackboard and succeed."""
 
     Config = SetConfig
+    ports = (Output("output", "{key}", "the key written"),)
 
     def update(self) -> Status:
         self.write(self.config.key, self.config.value)
@@ -105,6 +107,13 @@ class Check(Leaf[CheckConfig]):
     """SUCCESS if the blackboard value passes the comparison, FAILURE (with why) if not."""
 
     Config = CheckConfig
+
+    @classmethod
+    def ports_of(cls, config: LeafConfig) -> tuple[Port, ...]:
+        """Without a comparison `check` tests whether the key is set: it may be unset."""
+        assert isinstance(config, CheckConfig)
+        compares = any(c in config.model_fields_set for c in _COMPARISONS)
+        return (Input("input", "{key}", "the key compared", required=compares),)
 
     def update(self) -> Status:
         key = self.config.key

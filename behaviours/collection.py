@@ -25,8 +25,10 @@ from pydantic import Field, model_validator
 from behaviours.context import RunContext
 from behaviours.leaf import Leaf, LeafConfig, NoParams, ObjectName
 from behaviours.manipulation import Approach
+from behaviours.ports import ANY, Input, Output, Port
 from behaviours.registry import leaf
 from behaviours.skill_leaf import (
+    HELD_GOAL,
     MoveLeaf,
     SkillLeaf,
     frame_matches,
@@ -59,6 +61,11 @@ def episode_rng(context: RunContext) -> np.random.Generator:
 class ResetScene(SkillLeaf[NoParams]):
     """Back to the fixture state and write the fixture poses as the objects' poses."""
 
+    ports = (
+        Output("poses", pose_key(ANY), "every object's fixture pose"),
+        Output("scores", score_key(ANY), "1.0 for every object"),
+    )
+
     def update(self) -> Status:
         reset = self.context.reset_scene
         if reset is None:
@@ -81,6 +88,7 @@ class DrawGraspOffset(Leaf[GraspOffsetConfig]):
     """Draw ds_grasp (dx, dy, dyaw in the part frame) for this episode's grasp."""
 
     Config = GraspOffsetConfig
+    ports = (Output("ds_grasp", ds_key("{object}"), "dx, dy, dyaw in the part frame"),)
 
     def update(self) -> Status:
         c = self.config
@@ -108,6 +116,11 @@ class PerturbEstimate(Leaf[PerturbConfig]):
     the object has no pose yet (run `reset_scene` first)."""
 
     Config = PerturbConfig
+    ports = (
+        Input("truth", pose_key("{object}"), "the object's pose before"),
+        Output("estimate", pose_key("{object}"), "the perturbed pose"),
+        Output("fixture_pose", fixture_key("{object}"), "the pose before"),
+    )
 
     def update(self) -> Status:
         c = self.config
@@ -133,6 +146,8 @@ def offset_pose(ds: np.ndarray) -> Pose:
 @leaf("approach_offset")
 class ApproachOffset(Approach):
     """`approach`, with the waypoint shifted by the drawn ds_grasp (part frame)."""
+
+    ports = (*Approach.ports, Input("ds_grasp", ds_key("{object}"), "the drawn grasp shift"))
 
     def place(self) -> Pose | str:
         c = self.config
@@ -197,6 +212,11 @@ class ExploreInsert(MoveLeaf[ExploreInsertConfig, Explore]):
     """pi_explore over the critical segment: SUCCESS on reaching the goal, FAILURE truncated."""
 
     Config: ClassVar[type[ExploreInsertConfig]] = ExploreInsertConfig  # learned_insert's too
+    ports: ClassVar[tuple[Port, ...]] = (
+        *HELD_GOAL,
+        Input("fixture_pose", fixture_key("{target}"), "the goal's frame when set", required=False),
+        Input("ds_grasp", ds_key("{held}"), "the grasp shift when drawn", required=False),
+    )
 
     def make(self) -> Explore:
         return Explore(self.robot)

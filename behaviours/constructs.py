@@ -19,6 +19,7 @@ from py_trees.behaviour import Behaviour
 from py_trees.common import Status
 from pydantic import Field, JsonValue, field_validator
 
+from behaviours import ports
 from behaviours.basic import KEY_PATTERN
 from behaviours.collection import Record
 from behaviours.conditions import Value, parse_condition
@@ -111,6 +112,9 @@ class SwitchConfig(ConstructConfig):
                 raise ValueError(f"case {case!r} is given twice (a case matches once)")
         return cases
 
+    def reads(self) -> list[tuple[str, str]]:
+        return [("variable", self.variable)]
+
     def child_problems(self, children: int) -> list[tuple[str, str]]:
         """One child per case and the default: len(cases) + 1 children."""
         n = len(self.cases)
@@ -144,6 +148,9 @@ class PreconditionConfig(ConstructConfig):
         default="failure", description="returned without ticking the child when `when` is false"
     )
 
+    def reads(self) -> list[tuple[str, str]]:
+        return [("when", key) for key in parse_condition(self.when).reads()]
+
 
 class SubtreeConfig(ConstructConfig):
     file: str = Field(min_length=1, description="tree file, relative to this file")
@@ -175,6 +182,10 @@ def _parallel_all(
     return ParallelAll(name, kids, threshold(cfg.failure, len(kids)))
 
 
+_PARALLEL = ports.concurrent(lambda c, n: threshold(c.success, n) == n)
+_PARALLEL_ALL = ports.concurrent(lambda c, n: threshold(c.failure, n) == 1, all_finish=True)
+_PRECONDITION = ports.unless(lambda c: c.otherwise == "success")
+
 CONSTRUCTS: tuple[Construct, ...] = (
     Construct(
         "sequence",
@@ -183,6 +194,7 @@ CONSTRUCTS: tuple[Construct, ...] = (
         "Children in order until one fails; resumes at the RUNNING child, restarts "
         "from the first after a failure or halt (BT.CPP's Sequence).",
         lambda n, _c, k, _x: py_trees.composites.Sequence(n, memory=True, children=k),
+        flow=ports.sequence,
     ),
     Construct(
         "sequence_with_memory",
@@ -191,6 +203,7 @@ CONSTRUCTS: tuple[Construct, ...] = (
         "Children in order until one fails; after a failure or halt resumes at that "
         "child (BT.CPP's SequenceWithMemory).",
         lambda n, _c, k, _x: SequenceWithMemory(n, k),
+        flow=ports.sequence,
     ),
     Construct(
         "reactive_sequence",
@@ -198,6 +211,7 @@ CONSTRUCTS: tuple[Construct, ...] = (
         NoConfig,
         "Children in order, re-checked from the first on every tick (no memory).",
         lambda n, _c, k, _x: py_trees.composites.Sequence(n, memory=False, children=k),
+        flow=ports.sequence,
     ),
     Construct(
         "fallback",
@@ -205,6 +219,7 @@ CONSTRUCTS: tuple[Construct, ...] = (
         NoConfig,
         "Children in order until one succeeds; resumes at the RUNNING child (memory).",
         lambda n, _c, k, _x: py_trees.composites.Selector(n, memory=True, children=k),
+        flow=ports.fallback,
     ),
     Construct(
         "reactive_fallback",
@@ -212,6 +227,7 @@ CONSTRUCTS: tuple[Construct, ...] = (
         NoConfig,
         "Higher-priority children re-tried every tick; a success halts the running one.",
         lambda n, _c, k, _x: py_trees.composites.Selector(n, memory=False, children=k),
+        flow=ports.fallback,
     ),
     Construct(
         "parallel",
@@ -220,6 +236,7 @@ CONSTRUCTS: tuple[Construct, ...] = (
         "Unfinished children in order every tick; finishes at the child that meets a "
         "threshold (BT.CPP's Parallel).",
         _parallel(synchronise=True),
+        flow=_PARALLEL,
     ),
     Construct(
         "parallel_all",
@@ -228,6 +245,7 @@ CONSTRUCTS: tuple[Construct, ...] = (
         "Unfinished children every tick until all finished; fails if `failure` of them "
         "failed (BT.CPP's ParallelAll).",
         _parallel_all,
+        flow=_PARALLEL_ALL,
     ),
     Construct(
         "reactive_parallel",
@@ -235,6 +253,7 @@ CONSTRUCTS: tuple[Construct, ...] = (
         ParallelConfig,
         "All children every tick, finished ones restarted, until a threshold is met.",
         _parallel(synchronise=False),
+        flow=_PARALLEL,
     ),
     Construct(
         "if_then_else",
@@ -243,6 +262,7 @@ CONSTRUCTS: tuple[Construct, ...] = (
         "The first child until it finishes; then the second if it succeeded, else the "
         "third (BT.CPP's IfThenElse).",
         lambda n, _c, k, _x: IfThenElse(n, k),
+        flow=ports.branches,
     ),
     Construct(
         "while_do_else",
@@ -251,6 +271,7 @@ CONSTRUCTS: tuple[Construct, ...] = (
         "The first child every tick; the second while it succeeds, else the third, halting "
         "the other (BT.CPP's WhileDoElse).",
         lambda n, _c, k, _x: WhileDoElse(n, k),
+        flow=ports.branches,
     ),
     Construct(
         "switch",
@@ -258,6 +279,7 @@ CONSTRUCTS: tuple[Construct, ...] = (
         SwitchConfig,
         "The child of the case the blackboard `variable` equals, else the last (BT.CPP's Switch).",
         lambda n, c, k, _x: Switch(n, k, c.variable, c.cases),
+        flow=ports.alternatives,
     ),
     Construct(
         "try_catch",
@@ -266,6 +288,7 @@ CONSTRUCTS: tuple[Construct, ...] = (
         "All but the last child as a sequence; if one fails, the last (the catch), then "
         "FAILURE (BT.CPP's TryCatch).",
         lambda n, c, k, _x: TryCatch(n, k, c.catch_on_halt),
+        flow=ports.try_catch,
     ),
     Construct(
         "async_sequence",
@@ -273,6 +296,7 @@ CONSTRUCTS: tuple[Construct, ...] = (
         NoConfig,
         "A sequence that gives every child a tick of its own to start in (BT.CPP's AsyncSequence).",
         lambda n, _c, k, _x: AsyncSequence(n, k),
+        flow=ports.sequence,
     ),
     Construct(
         "retry",
@@ -284,6 +308,7 @@ CONSTRUCTS: tuple[Construct, ...] = (
             if c.attempts == "forever"
             else py_trees.decorators.Retry(n, k[0], num_failures=c.attempts)
         ),
+        flow=ports.passes,
     ),
     Construct(
         "timeout",
@@ -291,6 +316,7 @@ CONSTRUCTS: tuple[Construct, ...] = (
         TimeoutConfig,
         "Halt the child and fail when `seconds` of tree time pass, even while RUNNING.",
         lambda n, c, k, x: Timeout(n, k[0], c.seconds, x),
+        flow=ports.may_cut,
     ),
     Construct(
         "repeat",
@@ -300,6 +326,7 @@ CONSTRUCTS: tuple[Construct, ...] = (
         lambda n, c, k, _x: py_trees.decorators.Repeat(
             n, k[0], num_success=-1 if c.times == "forever" else c.times
         ),
+        flow=ports.passes,
     ),
     Construct(
         "inverter",
@@ -307,6 +334,7 @@ CONSTRUCTS: tuple[Construct, ...] = (
         NoConfig,
         "Swap the child's SUCCESS and FAILURE.",
         lambda n, _c, k, _x: py_trees.decorators.Inverter(n, k[0]),
+        flow=ports.swaps,
     ),
     Construct(
         "force_success",
@@ -314,6 +342,7 @@ CONSTRUCTS: tuple[Construct, ...] = (
         NoConfig,
         "SUCCESS when the child finishes, whatever it returned (BT.CPP's ForceSuccess).",
         lambda n, _c, k, _x: py_trees.decorators.FailureIsSuccess(n, k[0]),
+        flow=ports.ends_either,
     ),
     Construct(
         "force_failure",
@@ -321,6 +350,7 @@ CONSTRUCTS: tuple[Construct, ...] = (
         NoConfig,
         "FAILURE when the child finishes, whatever it returned (BT.CPP's ForceFailure).",
         lambda n, _c, k, _x: py_trees.decorators.SuccessIsFailure(n, k[0]),
+        flow=ports.ends_either,
     ),
     Construct(
         "keep_running_until_failure",
@@ -328,6 +358,7 @@ CONSTRUCTS: tuple[Construct, ...] = (
         NoConfig,
         "RUNNING while the child succeeds, restarting it; FAILURE when it fails.",
         lambda n, _c, k, _x: py_trees.decorators.SuccessIsRunning(n, k[0]),
+        flow=ports.ends_either,
     ),
     Construct(
         "run_once",
@@ -335,6 +366,7 @@ CONSTRUCTS: tuple[Construct, ...] = (
         RunOnceConfig,
         "Tick the child until it finishes once; afterwards return `then` without it.",
         lambda n, c, k, _x: RunOnce(n, k[0], STATUS.get(c.then)),
+        flow=ports.ends_either,
     ),
     Construct(
         "delay",
@@ -342,6 +374,7 @@ CONSTRUCTS: tuple[Construct, ...] = (
         DelayConfig,
         "RUNNING for `seconds` of tree time, then tick the child (BT.CPP's Delay).",
         lambda n, c, k, x: Delay(n, k[0], c.seconds, x),
+        flow=ports.passes,
     ),
     Construct(
         "precondition",
@@ -352,6 +385,7 @@ CONSTRUCTS: tuple[Construct, ...] = (
         lambda n, c, k, _x: Precondition(
             n, k[0], parse_condition(c.when), c.when, STATUS[c.otherwise]
         ),
+        flow=_PRECONDITION,
     ),
     Construct(
         "guard",
@@ -359,6 +393,7 @@ CONSTRUCTS: tuple[Construct, ...] = (
         NoConfig,
         "Tick the condition leaf every tick; the tick it fails, halt the child and fail.",
         lambda n, _c, k, _x: Guard(n, k[0], k[1]),
+        flow=ports.guarded,
     ),
     Construct(
         "record",
@@ -366,6 +401,7 @@ CONSTRUCTS: tuple[Construct, ...] = (
         NoConfig,
         "Record the child's exploration episode into the collection's dataset when it ends.",
         lambda n, _c, k, x: Record(n, k[0], x),
+        flow=ports.passes,
     ),
     Construct(
         "subtree",
@@ -374,5 +410,6 @@ CONSTRUCTS: tuple[Construct, ...] = (
         "Include another tree file with parameters.",
         lambda n, c, k, _x: Subtree(n, k[0], c.file),
         include=True,
+        flow=ports.passes,
     ),
 )

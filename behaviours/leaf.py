@@ -21,7 +21,7 @@ against the task at load time, with did-you-mean.
 from __future__ import annotations
 
 import logging
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Annotated, Any, ClassVar, Generic, TypeVar
 
@@ -30,6 +30,7 @@ from py_trees.common import Access, Status
 from pydantic import ConfigDict, Field
 
 from behaviours.context import RunContext
+from behaviours.ports import Bound, Port, absolute
 from skills.user_model import UserModel
 
 log = logging.getLogger("crux.tree")
@@ -83,10 +84,18 @@ class Leaf(py_trees.behaviour.Behaviour, Generic[C]):
 
     `path` is the node's unique path in the compiled tree (`main/retry/grasp`), set by the
     compiler; use it in log lines and reasons. Blackboard access goes through `read`/`write`
-    so that py_trees' activity stream attributes every access to this leaf.
+    so that py_trees' activity stream attributes every access to this leaf, and so that a
+    tree's remapping of a port (`bind`) sends the port's default key to the tree's key.
+    `ports` declares every key the leaf reads or writes (`behaviours.ports`).
     """
 
     Config: ClassVar[type[LeafConfig]] = NoParams
+    ports: ClassVar[tuple[Port, ...]] = ()
+
+    @classmethod
+    def ports_of(cls, config: LeafConfig) -> tuple[Port, ...]:
+        """The ports of a leaf with `config`: `ports`, unless the keys are in its params' text."""
+        return cls.ports
 
     def __init__(self, name: str, config: C, context: RunContext) -> None:
         super().__init__(name)
@@ -94,6 +103,14 @@ class Leaf(py_trees.behaviour.Behaviour, Generic[C]):
         self.context = context
         self.path = name
         self._board: py_trees.blackboard.Client | None = None  # attached on first use
+        self._remap: dict[tuple[Access, str], str] = {}  # (access, default key) -> tree's key
+
+    def bind(self, ports: Sequence[Bound]) -> None:
+        """Read and write the remapped ports at the tree's keys (the compiler calls this)."""
+        for b in ports:
+            if b.remapped:
+                access = Access.READ if b.port.direction == "input" else Access.WRITE
+                self._remap[(access, b.default)] = b.key
 
     def halt(self) -> None:
         """Preempted while RUNNING: stop what was started (hold the pose). Called once."""
@@ -139,10 +156,12 @@ class Leaf(py_trees.behaviour.Behaviour, Generic[C]):
 
     def read(self, key: str) -> Any:
         """Blackboard value of `key`; raises KeyError when it was never written."""
+        key = self._remap.get((Access.READ, absolute(key)), key)
         return self._client(key, Access.READ).get(key)
 
     def write(self, key: str, value: Any) -> None:
         """Write `key` on the blackboard."""
+        key = self._remap.get((Access.WRITE, absolute(key)), key)
         self._client(key, Access.WRITE).set(key, value)
 
     def _client(self, key: str, access: Access) -> py_trees.blackboard.Client:

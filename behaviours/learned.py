@@ -22,6 +22,7 @@ from pydantic import Field, field_validator, model_validator
 
 from behaviours.collection import Crop, ExploreInsert, ExploreInsertConfig
 from behaviours.leaf import Leaf, LeafConfig, ObjectName
+from behaviours.ports import Input, Output
 from behaviours.registry import leaf
 from skills.explore import Explore
 from skills.learning.policy import Policy
@@ -85,6 +86,11 @@ class LearnedInsert(ExploreInsert):
 
     Config = LearnedInsertConfig
     config: LearnedInsertConfig  # the base's config type, narrowed
+    ports = (
+        *ExploreInsert.ports,
+        Output("q", q_key("{held}"), "Q(s, pi(s)), the ensemble mean, every tick"),
+        Output("q_spread", spread_key("{held}"), "the critics' std of it"),
+    )
 
     def make(self) -> PolicyInsert:
         path = self.config.policy
@@ -172,6 +178,10 @@ class QSuccess(Leaf[QSuccessConfig]):
     never fails: the insert it watches ends the attempt by timing out."""
 
     Config = QSuccessConfig
+    ports = (  # RUNNING until learned_insert (beside it in a parallel) writes them
+        Input("q", q_key("{held}"), "the learned insert's Q", required=False),
+        Input("q_spread", spread_key("{held}"), "its critics' std", required=False),
+    )
 
     def initialise(self) -> None:
         c = self.config

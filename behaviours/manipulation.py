@@ -13,8 +13,17 @@ from py_trees.common import Status
 from pydantic import Field, model_validator
 
 from behaviours.leaf import LeafConfig, ObjectName
+from behaviours.ports import Input, Output, Port
 from behaviours.registry import leaf
-from behaviours.skill_leaf import MoveLeaf, SkillLeaf, frame_matches, nearest_twin, offset_key
+from behaviours.skill_leaf import (
+    HELD_GOAL,
+    MoveLeaf,
+    SkillLeaf,
+    frame_matches,
+    nearest_twin,
+    offset_key,
+    pose_key,
+)
 from skills.contact import GuardedApproach
 from skills.critical_segment import CriticalSegment
 from skills.grasp import Grasp, Release
@@ -43,6 +52,9 @@ class Approach(MoveLeaf[ApproachConfig, CartesianMove]):
     """Smooth Cartesian move to a waypoint relative to a detected object (IK-checked)."""
 
     Config = ApproachConfig
+    ports: ClassVar[tuple[Port, ...]] = (
+        Input("pose", pose_key("{object}"), "the object's estimated pose"),
+    )
 
     def make(self) -> CartesianMove:
         return CartesianMove(self.robot, self.checker)
@@ -84,6 +96,7 @@ class Transport(MoveLeaf[TransportConfig, CartesianMove]):
     """Carry the held object to a waypoint relative to the target (grasp offset applied)."""
 
     Config = TransportConfig
+    ports = HELD_GOAL
 
     def make(self) -> CartesianMove:
         return CartesianMove(self.robot, self.checker)
@@ -129,6 +142,10 @@ class GraspLeaf(MoveLeaf[GraspConfig, Grasp]):
     """Close with a force; FAILURE when the fingers close on nothing. Writes the grasp offset."""
 
     Config = GraspConfig
+    ports = (
+        Input("pose", pose_key("{object}"), "the object's estimated pose"),
+        Output("grasp_offset", offset_key("{object}"), "the object's pose in the TCP frame"),
+    )
 
     def make(self) -> Grasp:
         return Grasp(self.robot)
@@ -190,6 +207,7 @@ class ApproachUntilContact(MoveLeaf[GuardedConfig, GuardedApproach]):
     for `seated`), FAILURE when the travel is exhausted."""
 
     Config = GuardedConfig
+    ports = (Output("contact", CONTACT_KEY, "the TCP pose at contact"),)
 
     def make(self) -> GuardedApproach:
         return GuardedApproach(self.robot)
@@ -218,6 +236,7 @@ class Seated(SkillLeaf[SeatedConfig]):
     premature success reads ~0.7 mm of travel for 1.7 mm studs. FAILURE without a contact."""
 
     Config = SeatedConfig
+    ports = (Input("contact", CONTACT_KEY, "the TCP pose at the last contact"),)
 
     def update(self) -> Status:
         try:
@@ -263,6 +282,7 @@ class PlannedInsertLeaf(MoveLeaf[InsertConfig, PlannedInsert]):
     """The baseline insert: to the goal from the pose estimates, under hybrid force control."""
 
     Config = InsertConfig
+    ports = HELD_GOAL
 
     def make(self) -> PlannedInsert:
         return PlannedInsert(self.robot)
@@ -318,6 +338,7 @@ class SpiralSearchLeaf(MoveLeaf[SpiralConfig, SpiralSearch]):
     """Classic fallback: press and spiral around the planned goal until the part drops in."""
 
     Config = SpiralConfig
+    ports = HELD_GOAL
 
     def make(self) -> SpiralSearch:
         return SpiralSearch(self.robot)

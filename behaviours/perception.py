@@ -8,6 +8,7 @@ from py_trees.common import Status
 from pydantic import Field
 
 from behaviours.leaf import CameraName, LeafConfig, ObjectName
+from behaviours.ports import Output
 from behaviours.registry import leaf
 from behaviours.skill_leaf import SkillLeaf, pose_key, score_key
 from skills.detect import Detect
@@ -29,6 +30,10 @@ class DetectLeaf(SkillLeaf[DetectConfig, Detect]):
     """Find an object with a coarse then a fine wrist view; FAILURE when nothing is found."""
 
     Config = DetectConfig
+    ports = (
+        Output("pose", pose_key("{object}"), "the object's estimated pose"),
+        Output("score", score_key("{object}"), "the estimate's score"),
+    )
 
     def initialise(self) -> None:
         spec = self.spec

@@ -26,6 +26,7 @@ from pydantic import ConfigDict
 
 from behaviours.context import RunContext
 from behaviours.leaf import Leaf, LeafConfig
+from behaviours.ports import Flow
 from skills.user_model import UserModel
 
 ENTRY_POINT_GROUP = "crux.behaviours"
@@ -80,6 +81,11 @@ class ConstructConfig(UserModel):
         """(param, message) for each param that does not fit `children` children."""
         return []
 
+    def reads(self) -> list[tuple[str, str]]:
+        """(param, blackboard key) for each key the construct itself reads before its
+        children run (a precondition's condition, a switch's variable)."""
+        return []
+
 
 Builder = Callable[[str, Any, list[Behaviour], RunContext], Behaviour]
 
@@ -95,6 +101,9 @@ class Construct:
     summary: str
     build: Builder
     include: bool = False  # `file` + `params`: another tree file, compiled in as its child
+    # How keys written by its children reach the others and its parent (`behaviours.ports`);
+    # None: `crux validate` assumes nothing is passed on.
+    flow: Flow | None = None
 
     @property
     def list_slot(self) -> Children | None:
@@ -138,8 +147,9 @@ def _check_leaf(name: str, cls: type[Leaf]) -> None:
         raise RegistryError(f"leaf '{name}': Config must subclass behaviours.leaf.LeafConfig")
     if config.model_config.get("extra") != "forbid":
         raise RegistryError(f"leaf '{name}': Config must forbid extra keys")
-    if "name" in config.model_fields:
-        raise RegistryError(f"leaf '{name}': 'name' is reserved for the node name")
+    for reserved, what in (("name", "the node name"), ("ports", "the tree's port remapping")):
+        if reserved in config.model_fields:
+            raise RegistryError(f"leaf '{name}': '{reserved}' is reserved for {what}")
 
 
 class Registry:

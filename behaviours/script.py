@@ -5,6 +5,7 @@ so a typo is a load-time error at its column, never a run-time surprise."""
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 from typing import Annotated, Any
 
 from py_trees.common import Status
@@ -24,6 +25,7 @@ from behaviours.conditions import (
 )
 from behaviours.context import RunContext
 from behaviours.leaf import Leaf, LeafConfig
+from behaviours.ports import Input, Output, Port
 from behaviours.registry import leaf
 
 
@@ -72,11 +74,25 @@ def shown(node: Node, read: Callable[[str], Any]) -> str:
     return ", ".join(parts)
 
 
+def _fixed(port: Port) -> Port:
+    return replace(port, remappable=False)
+
+
+def _output(key: str) -> Port:
+    return Output(key, key)
+
+
 @leaf("script_condition")
 class ScriptCondition(Leaf[ScriptConditionConfig]):
     """SUCCESS if the condition holds on the blackboard, FAILURE (saying why) if not."""
 
     Config = ScriptConditionConfig
+
+    @classmethod
+    def ports_of(cls, config: LeafConfig) -> tuple[Port, ...]:
+        """An input per key the condition reads (its keys are in its text: not remappable)."""
+        assert isinstance(config, ScriptConditionConfig)
+        return tuple(_fixed(Input(k, k)) for k in parse_condition(config.code).reads())
 
     def __init__(self, name: str, config: ScriptConditionConfig, context: RunContext) -> None:
         super().__init__(name, config, context)
@@ -103,6 +119,17 @@ class Script(Leaf[ScriptConfig]):
     statements before it have been written)."""
 
     Config = ScriptConfig
+
+    @classmethod
+    def ports_of(cls, config: LeafConfig) -> tuple[Port, ...]:
+        """An input per key read before the script writes it, an output per key written."""
+        assert isinstance(config, ScriptConfig)
+        reads: list[str] = []
+        writes: list[str] = []
+        for statement in parse_script(config.code):
+            reads += [k for k in statement.expr.reads() if k not in writes and k not in reads]
+            writes += [statement.key] if statement.key not in writes else []
+        return tuple(_fixed(p) for p in [*(Input(k, k) for k in reads), *map(_output, writes)])
 
     def __init__(self, name: str, config: ScriptConfig, context: RunContext) -> None:
         super().__init__(name, config, context)

@@ -17,6 +17,7 @@ from py_trees.common import Status
 from typing_extensions import TypeVar
 
 from behaviours.leaf import C, Leaf
+from behaviours.ports import Input
 from skills.robot import Pose, Robot
 from skills.skill import Result, Skill
 from skills.skill import Status as SkillStatus
@@ -39,6 +40,11 @@ def offset_key(name: str) -> str:
 
 
 S = TypeVar("S", bound=Skill, default=Skill)
+# The inputs of a move of the held object relative to a target (transport, the inserts).
+HELD_GOAL = (
+    Input("target_pose", pose_key("{target}"), "the target's estimated pose"),
+    Input("grasp_offset", offset_key("{held}"), "the held object's grasp offset"),
+)
 
 
 class SkillLeaf(Leaf[C], Generic[C, S]):

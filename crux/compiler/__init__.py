@@ -16,7 +16,8 @@ construct's SLOTs are its declared children (`children`, `child`, `condition`, .
 `compile_tree` raises `TreeInvalid` with all problems, or returns a `CompiledTree` whose
 nodes map back to file and line. By concern: `sources` reads files, headers, params and
 includes; `nodes` builds leaves and constructs; `values` validates params and locates their
-problems; `build` holds one compilation's state and the `Site` each node passes down.
+problems; `build` holds one compilation's state and the `Site` each node passes down;
+`dataflow` binds the leaves' ports and checks that every input is written before it is read.
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from py_trees.behaviour import Behaviour
 from behaviours.context import RunContext
 from behaviours.leaf import Leaf
 from behaviours.registry import Registry, load_registry
+from crux.compiler import dataflow
 from crux.compiler.build import Build, NodeInfo
 from crux.compiler.nodes import tree_file
 from crux.problems import Problem, TreeInvalid, did_you_mean
@@ -99,10 +101,14 @@ def compile_tree(
     return CompiledTree(name, root, context, b.nodes, b.files, label)
 
 
-def validate_tree(file: str | Path, **kwargs: Any) -> list[Problem]:
-    """Every problem in `file` (empty when valid); same arguments as `compile_tree`."""
+def validate_tree(file: str | Path, *, flow: bool = True, **kwargs: Any) -> list[Problem]:
+    """Every problem in `file` (empty when valid); same arguments as `compile_tree`. With
+    `flow`, a tree that compiles is also checked for inputs read before they are written
+    (a run would fail there, so `crux validate` says so; `compile_tree` leaves it be)."""
     try:
-        compile_tree(file, **kwargs)
+        tree = compile_tree(file, **kwargs)
     except TreeInvalid as err:
         return err.problems
-    return []
+    if not flow:
+        return []
+    return dataflow.check(tree.root, tree.nodes, kwargs.get("registry") or load_registry())

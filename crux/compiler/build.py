@@ -19,6 +19,7 @@ from py_trees.behaviour import Behaviour
 from pydantic import BaseModel
 
 from behaviours.context import RunContext
+from behaviours.ports import Bound
 from behaviours.registry import Registry
 from crux.problems import Problems
 from crux.references import Scope
@@ -39,6 +40,8 @@ class NodeInfo:
     col: int
     params: dict[str, Any]  # validated params that differ from their defaults
     replaced: str = ""  # type of the node a variant's substitution rule replaced here
+    ports: tuple[Bound, ...] = ()  # the keys it reads and writes (behaviours.ports)
+    config: BaseModel | None = field(default=None, compare=False, repr=False)  # validated
 
 
 @dataclass(frozen=True)
@@ -99,8 +102,10 @@ class Build:
         file: str,
         key: yaml.Node,
         config: BaseModel,
+        ports: tuple[Bound, ...] = (),
     ) -> None:
         """Remember where `behaviour` came from (`CompiledTree.nodes`)."""
         mark = key.start_mark
         params = config.model_dump(exclude_defaults=True)
-        self.nodes[behaviour.id] = NodeInfo(path, typ, file, mark.line + 1, mark.column + 1, params)
+        line, col = mark.line + 1, mark.column + 1
+        self.nodes[behaviour.id] = NodeInfo(path, typ, file, line, col, params, "", ports, config)

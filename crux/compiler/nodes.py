@@ -19,7 +19,7 @@ from py_trees.behaviour import Behaviour
 from pydantic import ValidationError
 
 from behaviours.registry import Children, Construct, ConstructConfig
-from crux.compiler import sources, values
+from crux.compiler import dataflow, sources, values
 from crux.compiler.build import Build, Entry, Origin, Site
 from crux.problems import did_you_mean, echo
 from crux.references import UNRESOLVED, Scope
@@ -142,8 +142,12 @@ def node_at(b: Build, node: yaml.Node, parent: Site, name: str) -> Behaviour | N
     if construct is not None:
         return _construct(b, construct, name, fields, at, key_node)
     assert spec is not None
-    config = values.config(b, spec.config, fields, at, key_node, typ, ())
+    remap = fields.pop("ports", None)
+    config = values.config(b, spec.config, fields, at, key_node, typ, ("ports",))
     if config is None:
+        return None
+    ports = dataflow.bound_ports(b, spec, config, remap, at)
+    if ports is None:
         return None
     try:
         behaviour = spec.cls(name, config, b.context)
@@ -151,7 +155,8 @@ def node_at(b: Build, node: yaml.Node, parent: Site, name: str) -> Behaviour | N
         b.problems.at(file, key_node.start_mark, f"'{typ}' cannot be built: {err}", path)
         return None
     behaviour.path = path
-    b.record(behaviour, path, typ, file, key_node, config)
+    behaviour.bind(ports)
+    b.record(behaviour, path, typ, file, key_node, config, ports)
     return behaviour
 
 
@@ -308,7 +313,7 @@ def _construct(
     if not ok or config is None or len(built) < len(kids):
         return None
     behaviour = c.build(name, config, built, b.context)
-    b.record(behaviour, path, typ, file, key_node, config)
+    b.record(behaviour, path, typ, file, key_node, config, dataflow.construct_reads(config))
     return behaviour
 
 
