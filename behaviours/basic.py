@@ -6,6 +6,7 @@ a guard) and are the building blocks of the executive's own tests.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any, Literal
 
 from py_trees.common import Status
@@ -107,13 +108,14 @@ class Check(Leaf[CheckConfig]):
     """SUCCESS if the blackboard value passes the comparison, FAILURE (with why) if not."""
 
     Config = CheckConfig
+    ports = (Input("input", "{key}", "the key compared"),)
 
     @classmethod
     def ports_of(cls, config: LeafConfig) -> tuple[Port, ...]:
         """Without a comparison `check` tests whether the key is set: it may be unset."""
         assert isinstance(config, CheckConfig)
         compares = any(c in config.model_fields_set for c in _COMPARISONS)
-        return (Input("input", "{key}", "the key compared", required=compares),)
+        return (replace(cls.ports[0], required=compares),)
 
     def update(self) -> Status:
         key = self.config.key

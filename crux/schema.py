@@ -15,6 +15,7 @@ from typing import Any
 from pydantic import BaseModel
 from pydantic.json_schema import models_json_schema
 
+from behaviours.ports import Port
 from behaviours.registry import Children, Construct, Registry
 from crux.task import TaskFile
 from crux.variants import VARIANT_KEYS
@@ -45,7 +46,9 @@ def tree_schema(registry: Registry) -> dict[str, Any]:
     variants = []
     for name, model in models.items():
         construct = registry.construct(name)
-        body = _node_body(construct, refs[(model, "validation")]["$ref"], defs)
+        leaf = registry.leaf(name)
+        ports = leaf.cls.ports if leaf is not None else ()
+        body = _node_body(construct, refs[(model, "validation")]["$ref"], defs, ports)
         defs[f"node.{name}"] = {
             "type": "object",
             "description": summaries[name],
@@ -90,12 +93,16 @@ def _required(defs: dict[str, Any], model: type[BaseModel]) -> bool:
     return bool(defs.get(model.__name__, {}).get("required"))
 
 
-def _node_body(construct: Construct | None, ref: str, defs: dict[str, Any]) -> dict[str, Any]:
+def _node_body(
+    construct: Construct | None, ref: str, defs: dict[str, Any], ports: tuple[Port, ...] = ()
+) -> dict[str, Any]:
     """The value under a node's type key: its params plus name and, for a construct, its
-    slots (`construct` is None for a leaf)."""
+    slots (`construct` is None for a leaf), for a leaf with `ports` their remapping."""
     params = defs[ref.rsplit("/", 1)[1]]
     properties = dict(params.get("properties", {}))
     properties["name"] = {"type": "string", "minLength": 1, "pattern": "^[^/]+$"}
+    if any(p.remappable for p in ports):
+        properties["ports"] = _ports_schema(ports)
     required = list(params.get("required", []))
     for slot in construct.slots if construct is not None else ():
         properties[slot.key] = _slot_schema(slot) if isinstance(slot, Children) else NODE
@@ -112,6 +119,21 @@ def _node_body(construct: Construct | None, ref: str, defs: dict[str, Any]) -> d
     if not required:
         return {"anyOf": [body, {"type": "null"}]}
     return body
+
+
+def _ports_schema(ports: tuple[Port, ...]) -> dict[str, Any]:
+    """A leaf's `ports:` remapping: its remappable ports, each to a key in braces."""
+    key = {"type": "string", "pattern": r"^\{.+\}$", "description": 'a blackboard key, "{key}"'}
+    return {
+        "type": "object",
+        "description": "remap ports to other blackboard keys (docs/trees.md, Dataflow)",
+        "properties": {
+            p.name: {"anyOf": [{**key, "description": f"{p.direction} {p.key}"}, REFERENCE]}
+            for p in ports
+            if p.remappable
+        },
+        "additionalProperties": False,
+    }
 
 
 def _slot_schema(slot: Children) -> dict[str, Any]:

@@ -1,4 +1,5 @@
-"""`crux show TREE --format ascii|dot|svg|png [-o FILE]`: render a validated tree."""
+"""`crux show TREE --format ascii|dot|svg|png [-o FILE]`: render a validated tree, with
+the blackboard keys each node reads and writes (text) or their edges (the drawings)."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ import typer
 
 from crux.commands.loading import ParamOption, TaskOption, VariantOption, load
 from crux.compiler import CompiledTree
-from crux.render import text_tree
+from crux.render import add_dataflow, text_tree
 
 
 class Format(StrEnum):
@@ -27,6 +28,7 @@ def render(tree: CompiledTree, fmt: Format) -> bytes:
     if fmt == Format.ascii:
         return text_tree(tree).encode()
     graph = py_trees.display.dot_tree(tree.root)
+    add_dataflow(graph, tree)
     if fmt == Format.dot:
         return graph.to_string().encode()
     data = graph.create(format=fmt.value)  # runs Graphviz `dot`; bytes, whatever pydot's hints say
