@@ -15,6 +15,7 @@ import py_trees
 import pytest
 
 from behaviours.leaf import Leaf
+from behaviours.manipulation import Approach
 from behaviours.registry import LeafSpec, load_registry
 from crux.compiler import compile_tree, validate_tree
 from crux.problems import Problem
@@ -113,6 +114,7 @@ def test_a_remapped_port_is_read_and_written_at_the_trees_key(tmp_path: Path) ->
     board = py_trees.blackboard.Blackboard
     assert board.get("/target/value") == 3 and not board.exists("/a") and not board.exists("/b")
     approach = tree.find("sequence/approach")
+    assert isinstance(approach, Approach)
     assert [(b.port.name, b.key, b.default) for b in tree.info(approach).ports] == [
         ("pose", "/target_pose", "/objects/hole/pose")
     ]
