@@ -101,6 +101,11 @@ trees:
   condition_attribute.yaml: {at: "4:49", message: "param 'code': unexpected character '.' (at character 7)"}
   retry_minus_one.yaml: {at: "4:15", message: "param 'attempts': Input should be greater than or equal to 1, got -1; or Input should be 'forever'"}
   precondition_otherwise_skipped.yaml: {at: "5:16", message: "param 'otherwise': Input should be 'failure' or 'success', got 'skipped'"}
+  # issue 29, item 3: ports remapped, inputs read before they are written
+  port_unknown.yaml: {at: "8:17", message: "unknown port 'pos' for 'approach' [at sequence/approach] (did you mean 'pose'?)"}
+  port_not_braced.yaml: {at: "4:44", message: "port 'pose' of 'detect' is remapped to 'hole_pose', not a blackboard key in braces"}
+  read_before_write.yaml: {at: "7:7", message: "'approach' reads /objects/hole/pose (port 'pose') before it is written on some path [at sequence/approach] (written by sequence/fallback/detect, but not on every path before this read)"}
+  read_before_write_remapped.yaml: {at: "4:7", message: "'approach' reads /hole_pose (port 'pose' remapped from /objects/hole/pose) before it is written on some path"}
 tasks:
   syntax_error.yaml: {at: "46:11", message: "YAML syntax error: did not find expected ',' or ']' (a flow sequence opened at 44:12)"}
   empty.yaml: {at: "1:1", message: "file is empty"}
