@@ -115,7 +115,7 @@ class Check(Leaf[CheckConfig]):
         """Without a comparison `check` tests whether the key is set: it may be unset."""
         assert isinstance(config, CheckConfig)
         compares = any(c in config.model_fields_set for c in _COMPARISONS)
-        return (replace(cls.ports[0], required=compares),)
+        return (replace(cls.ports[0], required=compares, proven=True),)
 
     def update(self) -> Status:
         key = self.config.key

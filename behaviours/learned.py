@@ -179,7 +179,7 @@ class QSuccess(Leaf[QSuccessConfig]):
 
     Config = QSuccessConfig
     ports = (  # RUNNING until learned_insert (beside it in a parallel) writes them
-        Input("q", q_key("{held}"), "the learned insert's Q", required=False),
+        Input("q", q_key("{held}"), "the learned insert's Q", required=False, proven=True),
         Input("q_spread", spread_key("{held}"), "its critics' std", required=False),
     )
 

@@ -36,11 +36,21 @@ class Port:
     description: str = ""
     required: bool = True  # inputs only: the leaf fails when the key is not set
     remappable: bool = True
+    proven: bool = True  # inputs only: the leaf succeeds only with the key set
+
+    @property
+    def set_on_success(self) -> bool:
+        """Once the node succeeded, this port's key is set (written, or read and found)."""
+        return self.direction == "output" or self.required or self.proven
 
 
-def Input(name: str, key: str, description: str = "", *, required: bool = True) -> Port:  # noqa: N802
-    """A port the leaf reads (BT.CPP's InputPort)."""
-    return Port(name, key, "input", description, required, ANY not in key.split("/"))
+def Input(  # noqa: N802
+    name: str, key: str, description: str = "", *, required: bool = True, proven: bool = False
+) -> Port:
+    """A port the leaf reads (BT.CPP's InputPort); one it can do without is not `required`,
+    and `proven` when the leaf still cannot succeed without it (`check` asking if it is set)."""
+    remappable = ANY not in key.split("/")
+    return Port(name, key, "input", description, required, remappable, required or proven)
 
 
 def Output(name: str, key: str, description: str = "") -> Port:  # noqa: N802

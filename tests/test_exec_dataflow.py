@@ -155,9 +155,13 @@ def test_a_fallback_path_that_skips_the_write(tmp_path: Path) -> None:
                 - set: {key: both, value: 2}
             - check: {name: fine, key: both, greater_than: 0}
             - check: {name: exists, key: never}
+            - fallback: [{check: {key: n}}, {script: {code: "{n} := 0"}}]
+            - script: {code: "{n} += 1"}
         """,
     )
-    p = only(found)  # `both` is written on every path; `exists` only asks whether it is set
+    # `both` is written on every path; `exists` only asks whether `never` is set; `n` is set
+    # either way the fallback succeeds (asked and found, or written)
+    p = only(found)
     assert (p.line, p.col) == at(text, "check: {key: flag")
 
 

@@ -137,8 +137,8 @@ def check(
             problems.append(_unwritten(info, b, writers, registry))
         construct = registry.construct(info.type)
         if construct is None:  # a leaf: its outputs are written once it succeeds
-            outputs = frozenset(b.key for b in info.ports if b.port.direction == "output")
-            return Outcome(written | outputs, written)
+            done = frozenset(b.key for b in info.ports if b.port.set_on_success)
+            return Outcome(written | done, written)
         kids = node.children
         flow = construct.flow
         if flow is None:  # nothing known: each child on its own, nothing passed on
