@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from crux.compiler import compile_tree
+from crux.compiler import compile_tree, validate_tree
 from crux.problems import TreeInvalid
 from crux.runner import Runner, RunStatus
 
@@ -58,6 +58,10 @@ def test_every_example(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
             assert lang_next == "text", f"{name}: an invalid example is followed by its output"
             assert str(err.value).splitlines() == expected.strip().splitlines()
             continue
+        if attrs.get("check") == "flow":  # it compiles; validation reports its dataflow
+            lang_next, _attrs, expected = items[i + 1]
+            found = validate_tree(name, task=task, task_file="task.yaml")
+            assert [str(p) for p in found] == expected.strip().splitlines()
         tree = compile_tree(name, task=task, task_file="task.yaml")
         result = Runner(tree, rate=15, max_ticks=2000).run()
         assert result.outcome == RunStatus(attrs.get("run", "success")), (name, result.failure)
@@ -77,7 +81,7 @@ def test_the_leaf_example_registers_and_runs(tmp_path: Path) -> None:
             """
             import doc_press  # registers `press` through @leaf
             import py_trees
-            from crux.compiler import compile_tree
+            from crux.compiler import compile_tree, validate_tree
             from crux.runner import Runner
 
             done = Runner(compile_tree("t.yaml"), rate=10).run()
