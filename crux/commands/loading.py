@@ -107,6 +107,7 @@ def load(
                     task_file=task_file,
                     params=parse_params(params),
                     variant=chosen,
+                    flow=False,  # what stops the run; `crux validate` adds the dataflow
                 )
             )
         report(problems)

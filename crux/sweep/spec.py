@@ -214,8 +214,8 @@ def _check_stages(spec: SweepSpec, root: yaml.Node, shown: str, problems: Proble
             problems.at(shown, locate(root, (stage, "tree"), key=True), f"no tree file {tree}")
             continue
         overrides = noise_overrides(spec.eval, spec.eval.noise_mm) if stage == "eval" else {}
-        found = validate_tree(
-            tree, task=deep_merge(task, overrides), task_file=task_file, params=params
+        found = validate_tree(  # flow=False: the stages run a tree with a dataflow finding
+            tree, task=deep_merge(task, overrides), task_file=task_file, params=params, flow=False
         )
         # The policy is what the train stage will make: its file is checked when eval runs.
         problems.extend(p for p in found if POLICY_TO_BE not in p.message)
