@@ -3,7 +3,7 @@
 // wide top-down layout shrank it or pushed the root off-screen); the drawing fits the pane on load.
 "use strict";
 const SVG_NS = "http://www.w3.org/2000/svg";
-const ROW_H = 30, INDENT = 22, BOX_H = 24, BOX_W = 300;
+const ROW_H = 30, INDENT = 22, BOX_H = 24, BOX_W = 300, FLOW_W = 60;  // FLOW_W: room for drawFlow's arcs
 
 // an HTML element whose content is `text` set as text, never as markup (names and reasons
 // in a trace are user data)
@@ -28,7 +28,7 @@ function drawTree(svg, nodes, note, onClick) {
   svg.replaceChildren();
   const row = new Map(nodes.map((n, i) => [n.path, i]));
   const depth = Math.max(0, ...nodes.map((n) => n.depth));
-  const width = depth * INDENT + BOX_W + 10, height = nodes.length * ROW_H + 6;
+  const width = depth * INDENT + BOX_W + FLOW_W, height = nodes.length * ROW_H + 6;
   svg.setAttribute("viewBox", `0 0 ${width} ${height}`);
   svg.setAttribute("width", width);
   svg.setAttribute("height", height);
@@ -50,5 +50,35 @@ function drawTree(svg, nodes, note, onClick) {
     type.textContent = [n.type, note ? note(n) : ""].filter(Boolean).join(" · ");
     svgEl("title", {}, node).textContent = n.path;
     node.addEventListener("click", () => onClick(n));
+  }
+}
+
+// The dataflow of the node at `path`: an arc right of the boxes from each node that writes a
+// key it reads, and to each node that reads a key it writes (nodes' `reads`/`writes`: JSON
+// lists of keys, as the trace records them). Each arc is <path class="flow in|out"> titled
+// with its keys; drawing again replaces the last node's arcs.
+function drawFlow(svg, nodes, path) {
+  svg.querySelector("g.flow")?.remove();
+  const keys = (n, field) => new Set(n[field] ? JSON.parse(n[field]) : []);
+  const me = nodes.find((n) => n.path === path);
+  const g = svg.querySelector("g");
+  if (!me || !g) return;
+  const row = new Map(nodes.map((n, i) => [n.path, i]));
+  const right = Math.max(0, ...nodes.map((n) => n.depth)) * INDENT + BOX_W;
+  const layer = svgEl("g", { class: "flow" }, g);
+  const arc = (from, to, cls, shared) => {
+    const y1 = row.get(from.path) * ROW_H + BOX_H / 2, y2 = row.get(to.path) * ROW_H + BOX_H / 2;
+    const x1 = from.depth * INDENT + BOX_W, x2 = to.depth * INDENT + BOX_W;
+    const bulge = right + 8 + Math.min(FLOW_W - 14, Math.abs(y2 - y1) / 6);
+    const line = svgEl("path", { class: `flow ${cls}`, d: `M${x1},${y1} C${bulge},${y1} ${bulge},${y2} ${x2 + 4},${y2}` }, layer);
+    svgEl("title", {}, line).textContent = `${from.path} → ${to.path}: ${shared.join(", ")}`;
+  };
+  const reads = keys(me, "reads"), writes = keys(me, "writes");
+  for (const n of nodes) {
+    if (n.path === path) continue;
+    const given = [...keys(n, "writes")].filter((k) => reads.has(k));
+    if (given.length) arc(n, me, "in", given);
+    const taken = [...keys(n, "reads")].filter((k) => writes.has(k));
+    if (taken.length) arc(me, n, "out", taken);
   }
 }

@@ -174,6 +174,7 @@ function render() {
     g.setAttribute("class", `node ${s}${g.dataset.path === state.selected ? " selected" : ""}${mark}${here}`);
     g.dataset.status = s;
   }
+  drawFlow($("tree"), state.nodes, state.selected);  // tree.js
   showDebug();
   moveCursors();
   showWrist(tick);
