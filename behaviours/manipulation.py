@@ -335,20 +335,35 @@ class SpiralConfig(LeafConfig):
 
 @leaf("spiral_search")
 class SpiralSearchLeaf(MoveLeaf[SpiralConfig, SpiralSearch]):
-    """Classic fallback: press and spiral around the planned goal until the part drops in."""
+    """Classic fallback: press and spiral around the planned goal until the part drops in.
+
+    On SUCCESS it writes the TCP pose it started pressing from to `/contact/tcp`, the pose
+    its own seat travel counts from, so a later `seated` measures from there; before, a
+    spiral that seated the part after an insert that never touched left `seated` with no
+    contact, and the settle fallback spiralled on a seated part."""
 
     Config = SpiralConfig
-    ports = HELD_GOAL
+    ports = (
+        *HELD_GOAL,
+        Output("contact", CONTACT_KEY, "the TCP pose it pressed from, written on SUCCESS"),
+    )
+    _pressed_from: Pose  # set in `begin`
 
     def make(self) -> SpiralSearch:
         return SpiralSearch(self.robot)
+
+    def update(self) -> Status:
+        status = super().update()
+        if status is Status.SUCCESS:
+            self.write(CONTACT_KEY, self._pressed_from)
+        return status
 
     def begin(self) -> str:
         c = self.config
         goal = self.held_goal(c.target, c.held, c.waypoint.pose)
         if isinstance(goal, str):
             return goal
-        now = self.robot.state().ee_pose
+        now = self._pressed_from = self.robot.state().ee_pose
         if c.centre == "here":  # jumping back to the goal's yaw turned a jammed peg > 3 rad/s
             goal = Pose(np.r_[now.p[:2], goal.p[2]], goal.q if c.yaw_offsets else now.q)
         self.skill.start(

@@ -263,3 +263,32 @@ def test_ports_that_cannot_be_remapped(tmp_path: Path) -> None:
 
 def test_every_construct_declares_its_flow() -> None:
     assert all(c.flow is not None for c in REGISTRY.constructs())
+
+
+SHIPPED = {  # every shipped top-level tree that needs a task, with the task it runs on
+    "fan_cover": "fan_cover",
+    "lego_stack": "lego_stack",
+    "peg_insert": "peg_in_hole",
+    "shelf_stock": "shelf_stock",
+}
+
+
+TREES = sorted((Path(__file__).resolve().parents[1] / "trees").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("tree", TREES, ids=lambda p: p.stem)
+def test_every_shipped_tree_writes_what_it_reads_on_every_path(tree: Path) -> None:
+    """The check over the trees users start from: a read before its write there is a path on
+    which a shipped tree cannot do what it says (the spiral that seats a part writes the
+    contact `seated` measures from, so the settle fallback judges that part too)."""
+    from crux.problems import Problems
+    from crux.task import load_task
+
+    name = next((t for prefix, t in SHIPPED.items() if tree.stem.startswith(prefix)), None)
+    task = None
+    if name is not None:
+        found = Problems()
+        task, _ = load_task(name, found)
+        assert task is not None, found
+    problems = validate_tree(tree, registry=REGISTRY, task=task, task_file=name or "")
+    assert problems == [], "\n".join(map(str, problems))
