@@ -50,7 +50,7 @@ def main() -> None:
         result = Runner(compiled, max_ticks=1800).run()
         wall = time.perf_counter() - t0
         gt = robot.ground_truth.outcome()
-        robot.close()  # before the next cell: see tests/skills_cell.py
+        robot.close()  # before the next cell: see tests/support/skills_cell.py
         successes += gt.success
         partial += gt.partial
         tree_ok += result.outcome == RunStatus.SUCCESS

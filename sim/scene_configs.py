@@ -3,7 +3,8 @@
 `crux validate` checks a task's `scene.config` against the model of the named scene
 (`SCENE_CONFIGS`) with file:line:col errors, without importing MuJoCo or building a robot:
 this module needs pydantic only. Each scene in `sim/scenes/` names its model as
-`Scene.config_type`; `tests/test_scene_configs.py` checks the two registries agree.
+`Scene.config_type`; `tests/crux/compiler/test_exec_semantic_checks.py` checks the two
+registries agree.
 """
 
 from __future__ import annotations

@@ -132,7 +132,7 @@ class CameraRig:
 
     With `cull` (the default) geoms whose bounding sphere lies wholly outside the camera's
     view frustum are left out of the scene: they give no fragment, so colour and depth are
-    the same to the bit (tests/test_sim_render_cull.py), at ~60 % of the render time in the
+    the same to the bit (tests/sim/test_sim_render_cull.py), at ~60 % of the render time in the
     cell's close wrist views.
     """
 

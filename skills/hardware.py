@@ -13,7 +13,7 @@ Sources (Franka Robotics):
 - libfranka `franka::Robot::setCartesianImpedance`: the arm's own Cartesian impedance takes
   10-3000 N/m and 1-300 Nm/rad.
 `sim/assets/fr3.xml` carries the same joint ranges and torque limits
-(tests/test_safety_hardware.py checks that they agree, and re-derives the force and torque
+(tests/skills/test_safety_hardware.py checks that they agree, and re-derives the force and torque
 bounds from the model).
 """
 

@@ -1,5 +1,5 @@
 # A tiny sweep: two cells (p = 0.6 and 0.8), each collect -> train -> eval at toy sizes, in
-# about a minute on two cores. Used by tests/test_sweep_runs.py and docs/results.md; its
+# about a minute on two cores. Used by tests/crux/sweep/test_sweep_runs.py and docs/results.md; its
 # numbers measure the machinery and the per-stage costs, not the method (an eval trial
 # stops at 600 ticks, before a slow learned insert could finish).
 # Run: MUJOCO_GL=egl crux sweep sweeps/smoke.yaml

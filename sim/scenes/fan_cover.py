@@ -14,9 +14,9 @@ hook positions directly; an equality that engages past a depth would snap withou
 Armature on the joint keeps the hook's period (~27 ms) well above the 1 ms step; damping makes
 it overdamped, so the snap does not slam the cover onto the base (see `hook_damping`).
 
-Measured (`tests/test_scene_fan_cover.py`): the cover rests on the ramps ~6 mm proud with its
-holes on the studs (partial); a force ramp snaps it at ~16 N. Through the fingers a 30 N press
-(what 4000 N/m hooks needed) slid the cover ~1 mm up the hub; 15-20 N does not.
+Measured (`tests/sim/scenes/test_scene_fan_cover.py`): the cover rests on the ramps ~6 mm proud
+with its holes on the studs (partial); a force ramp snaps it at ~16 N. Through the fingers a
+30 N press (what 4000 N/m hooks needed) slid the cover ~1 mm up the hub; 15-20 N does not.
 """
 
 from __future__ import annotations

@@ -11,7 +11,7 @@ that centres the tubes onto the studs. With flat cylinder tops the tube rims cau
 edges and the press force was erratic (11-22 N); a narrower tip cylinder only moved the step.
 
 Measured in the standalone world (friction 0.3, upward force ramp 5 N/s until the brick rises
-1 mm; `tests/test_scene_objects.py`): separation 1.4 / 1.7 / 2.4 / 3.3 / 4.8 N at
+1 mm; `tests/sim/scenes/test_scene_objects.py`): separation 1.4 / 1.7 / 2.4 / 3.3 / 4.8 N at
 5 / 10 / 20 / 30 / 50 um interference (about 1.2 N + 0.07 N per um), documented range
 1.5-3.5 N at the default 20 um; pressing a brick resting on the studs home takes 3-9 N at
 10-40 um. The brick weighs 0.023 N. Friction 0.5 made the press jam, hence 0.3. Pressed

@@ -2,7 +2,7 @@
 # a problem `FILE:LINE:COL: ...MESSAGE...`. `at` is LINE:COL in the file itself, or
 # OTHER_FILE:LINE:COL when the problem lives in a file it includes. Trees are checked with
 # --task peg_in_hole; task specs as --task FILE; variants as --task peg_in_hole --variant FILE,
-# both against trees/peg_insert_mppe.yaml. tests/test_bad_inputs.py runs them. `also` lists
+# both against trees/peg_insert_mppe.yaml. tests/crux/test_bad_inputs.py runs them. `also` lists
 # the other places (LINE:COL) a file with several problems must be reported at in the same run.
 trees:
   syntax_unclosed_flow.yaml: {at: "6:16", message: "YAML syntax error: did not find expected ',' or '}' (a flow mapping opened at 5:18)"}
