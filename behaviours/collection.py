@@ -32,6 +32,7 @@ from behaviours.skill_leaf import (
     MoveLeaf,
     SkillLeaf,
     frame_matches,
+    moved_into_segment,
     pose_key,
     score_key,
 )
@@ -179,20 +180,17 @@ class ExploreInsertConfig(LeafConfig):
     crop_radius: float | None = Field(
         None, gt=0.0, le=0.2, description="m about the target the crop shows; None: safe radius"
     )
-    renamed_params: ClassVar[dict[str, str]] = {
-        old: f"segment.{new} (pass the block whole: segment: ${{task.critical_segment}})"
-        for old, new in (
-            ("safe_centre", "safe_sphere.centre"),
-            ("safe_radius", "safe_sphere.radius"),
-            ("epsilon", "success_epsilon"),
-            ("velocity", "velocity"),
-            ("translation_bound", "action_bounds.translation"),
-            ("rotation_bound", "action_bounds.rotation"),
-            ("force_threshold", "force_threshold"),
-            ("insert_force", "insert_force"),
-            ("press_speed", "press_speed"),
-        )
-    }
+    renamed_params: ClassVar[dict[str, str]] = moved_into_segment(
+        ("safe_centre", "safe_sphere.centre"),
+        ("safe_radius", "safe_sphere.radius"),
+        ("epsilon", "success_epsilon"),
+        ("velocity", "velocity"),
+        ("translation_bound", "action_bounds.translation"),
+        ("rotation_bound", "action_bounds.rotation"),
+        ("force_threshold", "force_threshold"),
+        ("insert_force", "insert_force"),
+        ("press_speed", "press_speed"),
+    )
 
     @model_validator(mode="after")
     def _frame(self) -> ExploreInsertConfig:

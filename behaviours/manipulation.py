@@ -20,6 +20,7 @@ from behaviours.skill_leaf import (
     MoveLeaf,
     SkillLeaf,
     frame_matches,
+    moved_into_segment,
     nearest_twin,
     offset_key,
     pose_key,
@@ -260,16 +261,13 @@ class InsertConfig(LeafConfig):
         description='the task\'s critical segment, whole: "${task.critical_segment}"'
     )
     timeout: float = Field(4.0, gt=0.0, le=60.0, description="s")
-    renamed_params: ClassVar[dict[str, str]] = {
-        old: f"segment.{new} (pass the block whole: segment: ${{task.critical_segment}})"
-        for old, new in (
-            ("force", "insert_force"),
-            ("speed", "velocity"),
-            ("contact_force", "force_threshold"),
-            ("epsilon", "success_epsilon"),
-            ("seat_travel", "seat_travel"),
-        )
-    }
+    renamed_params: ClassVar[dict[str, str]] = moved_into_segment(
+        ("force", "insert_force"),
+        ("speed", "velocity"),
+        ("contact_force", "force_threshold"),
+        ("epsilon", "success_epsilon"),
+        ("seat_travel", "seat_travel"),
+    )
 
     @model_validator(mode="after")
     def _frame(self) -> InsertConfig:

@@ -136,6 +136,15 @@ class MoveLeaf(SkillLeaf[C, S]):
         return nearest_twin(frame, sym, place, lambda obj: obj @ offset.inv(), now)
 
 
+def moved_into_segment(*moves: tuple[str, str]) -> dict[str, str]:
+    """`renamed_params` for a leaf that takes the critical segment whole: each old param
+    (left) names its field of the segment (right) in the error an old tree gets."""
+    return {
+        old: f"segment.{new} (pass the block whole: segment: ${{task.critical_segment}})"
+        for old, new in moves
+    }
+
+
 def frame_matches(object_name: str, waypoint: Waypoint, role: str) -> None:
     """Config check: a waypoint must be relative to the object the leaf names."""
     if waypoint.frame != object_name:

@@ -12,23 +12,10 @@ import urllib.error
 import urllib.request
 from pathlib import Path
 
+from live_job import LAST_TICK, LIVE_TREE
 from playwright.sync_api import Page, expect
 
 CRUX = str(Path(sys.executable).with_name("crux"))
-TREE = """\
-tree: debug_job
-root:
-  sequence:
-    name: job
-    children:
-      - running: {name: approach, ticks: 15}
-      - fallback:
-          name: seat
-          children:
-            - running: {name: insert_policy, ticks: 10, then: failure}
-            - running: {name: push_down, ticks: 35}
-"""
-LAST_TICK = 15 + 10 + 35
 
 
 def post(url: str, body: bytes, headers: dict[str, str]) -> int:
@@ -41,7 +28,7 @@ def post(url: str, body: bytes, headers: dict[str, str]) -> int:
 
 
 def test_breakpoint_pauses_steps_and_continues_to_the_end(tmp_path: Path, page: Page) -> None:
-    (tmp_path / "job.yaml").write_text(TREE)
+    (tmp_path / "job.yaml").write_text(LIVE_TREE)
     proc = subprocess.Popen(
         [CRUX, "run", "job.yaml", "--fast", "--live", "--break", "job/seat"],
         cwd=tmp_path,
@@ -99,7 +86,7 @@ def test_breakpoint_pauses_steps_and_continues_to_the_end(tmp_path: Path, page: 
 
 
 def test_break_names_a_node_of_the_tree_and_needs_live(tmp_path: Path) -> None:
-    (tmp_path / "job.yaml").write_text(TREE)
+    (tmp_path / "job.yaml").write_text(LIVE_TREE)
     for extra, said in [
         (["--live", "--break", "job/nope"], "no node job/nope in the tree"),
         (["--break", "job/seat"], "in the --live page"),

@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from live_job import LAST_TICK, LIVE_TREE
 from playwright.sync_api import Page, expect
 from project import ROOT
 
@@ -21,20 +22,6 @@ from crux.viewer.server import ViewerServer
 
 CRUX = [str(Path(sys.executable).with_name("crux"))]  # the installed entry point
 DEMO_FAILING = "pick_insert/insert/seat_and_confirm/seat/learned_insert/insert_policy"
-LIVE_TREE = """\
-tree: live_job
-root:
-  sequence:
-    name: job
-    children:
-      - running: {name: approach, ticks: 15}
-      - fallback:
-          name: seat
-          children:
-            - running: {name: insert_policy, ticks: 10, then: failure}
-            - running: {name: push_down, ticks: 35}
-"""
-LAST_TICK = 15 + 10 + 35  # push_down's 35 RUNNING ticks start in the tick insert_policy fails
 
 
 def crux_env() -> dict[str, str]:
