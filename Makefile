@@ -42,7 +42,8 @@ demo: $(STAMP)
 		--trials 1 --seed 0 --video --trace
 
 test: $(STAMP)
-	MUJOCO_GL=egl $(PY) -m pytest -q
+	# Two pytest-xdist workers, one per core; tests/conftest.py keeps each file on one worker.
+	MUJOCO_GL=egl $(PY) -m pytest -q -n 2 --dist loadgroup
 
 # Style, then the type gate: mypy over crux/ behaviours/ skills/ sim/ ([tool.mypy] in
 # pyproject.toml) at zero errors.

@@ -1,6 +1,7 @@
 """Set-up shared by every test: headless MuJoCo rendering, and for the viewer tests Debian's
 headless chromium through Playwright (never a browser of Playwright's own), with the flags that
-keep it off the closed network.
+keep it off the closed network; and the grouping that lets `make test` run the suite on two
+pytest-xdist workers (`-n 2 --dist loadgroup`).
 
 pytest imports this file before any test module, so MUJOCO_GL is set before anything imports
 mujoco (it picks its GL backend on import); the test modules need no set-up of their own."""
@@ -43,3 +44,12 @@ def page(browser: Browser) -> Iterator[Page]:
     pg = context.new_page()
     yield pg
     context.close()
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Under xdist, keep each test file on one worker (its module-scoped fixtures, a rendered
+    cell or a started server, are built once), unless the file names a group of its own:
+    the files that start a Ray cluster share `xdist_group("ray")`, so two never run at once."""
+    for item in items:
+        if item.get_closest_marker("xdist_group") is None:
+            item.add_marker(pytest.mark.xdist_group(item.path.as_posix()))

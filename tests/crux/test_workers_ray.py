@@ -20,6 +20,8 @@ from ray_cluster import AUTH_VARS, ray_cluster
 
 from skills.learning.dataset import load
 
+pytestmark = pytest.mark.xdist_group("ray")  # one Ray cluster at a time (conftest.py)
+
 EVAL = ["eval", "trees/lego_stack_mppe.yaml", "--task", "lego_stack", "--seed", "3",
         "--noise", "4,2", "--max-ticks", "240"]  # fmt: skip
 COLLECT = ["collect", "trees/lego_stack_collect.yaml", "-p", "p=0.3", "-p", "max_steps=20",

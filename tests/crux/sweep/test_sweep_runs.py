@@ -23,6 +23,8 @@ from crux.sweep.run import SweepResult, prepare, run_sweep
 from crux.sweep.runners import JobOutcome
 from crux.sweep.stages import DONE, done_record
 
+pytestmark = pytest.mark.xdist_group("ray")  # one Ray cluster at a time (conftest.py)
+
 SMOKE = Path("sweeps/smoke.yaml")
 BIN = Path(sys.executable).parent
 ENV = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
