@@ -17,8 +17,9 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
+from control.impedance import N_ARM, ControllerConfig
 from sim.cell import TIMESTEP, CameraConfig, build_model
-from sim.controller import N_ARM, CartesianImpedanceController, ControllerConfig
+from sim.controller import CartesianImpedanceController
 from sim.sensors import CameraRig, FTConfig, FTSensor
 from skills.robot import CartesianCommand, Pose, RGBDFrame, RobotState
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim.controller import ControllerConfig
+from control.impedance import ControllerConfig
 from sim.sim_robot import SimRobot, SimRobotConfig
 from skills.robot import CartesianCommand, Pose, Robot
 
