@@ -166,6 +166,22 @@ class QSuccessConfig(LeafConfig):
             )
         return self
 
+    def success_check(self) -> QSuccessCheck:
+        """A fresh check with the thresholds these params resolve to (the policy's calibrated
+        lambdas and veto when given): what the leaf runs and the trace records."""
+        lam = {"lambda_success": self.lambda_success, "lambda_high": self.lambda_high,
+               "lambda_low": self.lambda_low}  # fmt: skip
+        veto, max_spread = bool(self.ensemble_veto), self.max_spread
+        if self.policy is not None:
+            info = read_sidecar(self.policy)
+            calibrated = info.get("q_success_calibrated") or {}
+            lam = {k: float(calibrated.get(k, v)) for k, v in lam.items()}
+            if self.ensemble_veto is None:
+                veto = bool(info.get("config", {}).get("ensemble_veto", False))
+            if max_spread is None:
+                max_spread = (calibrated.get("ensemble_veto") or {}).get("max_spread")
+        return QSuccessCheck(self.reward, **lam, max_spread=max_spread if veto else None)
+
 
 @leaf("q_success")
 class QSuccess(Leaf[QSuccessConfig]):
@@ -184,19 +200,7 @@ class QSuccess(Leaf[QSuccessConfig]):
     )
 
     def initialise(self) -> None:
-        c = self.config
-        lam = {"lambda_success": c.lambda_success, "lambda_high": c.lambda_high,
-               "lambda_low": c.lambda_low}  # fmt: skip
-        veto, max_spread = bool(c.ensemble_veto), c.max_spread
-        if c.policy is not None:
-            info = read_sidecar(c.policy)
-            calibrated = info.get("q_success_calibrated") or {}
-            lam = {k: float(calibrated.get(k, v)) for k, v in lam.items()}
-            if c.ensemble_veto is None:
-                veto = bool(info.get("config", {}).get("ensemble_veto", False))
-            if max_spread is None:
-                max_spread = (calibrated.get("ensemble_veto") or {}).get("max_spread")
-        self.check = QSuccessCheck(c.reward, **lam, max_spread=max_spread if veto else None)
+        self.check = self.config.success_check()
 
     def update(self) -> Status:
         held = self.config.held

@@ -44,6 +44,7 @@ from py_trees.blackboard import ActivityType, Blackboard
 from py_trees.common import Status
 
 from crux.runner import Runner, preorder
+from crux.trace_limits import limits
 from skills.robot import RobotState
 
 SCHEMA_VERSION = 2
@@ -111,7 +112,7 @@ class TraceWriter:
         self._db.executescript(_SCHEMA)
         for table in _TRIAL_TABLES:  # recorded again (a resumed evaluation): the new replaces it
             self._db.execute(f"DELETE FROM {table} WHERE trial = ?", (trial,))
-        rows = {"schema_version": SCHEMA_VERSION, **(meta or {})}
+        rows = {"schema_version": SCHEMA_VERSION, **limits(runner), **(meta or {})}
         self._db.executemany(
             "INSERT OR REPLACE INTO meta VALUES (?, ?)", [(k, str(v)) for k, v in rows.items()]
         )
