@@ -3,6 +3,7 @@
 import typer
 
 from crux.commands import data, demo, perception, sim, trace
+from crux.commands.btcpp import export_app, import_app
 from crux.commands.collect import collect_command
 from crux.commands.diff import diff
 from crux.commands.eval import eval_command
@@ -30,6 +31,8 @@ app.command(name="collect")(collect_command)
 app.add_typer(data.app, name="data")
 app.command(name="train")(train_command)
 app.command(name="sweep")(sweep_command)
+app.add_typer(export_app, name="export")
+app.add_typer(import_app, name="import")
 
 
 @app.callback()
