@@ -6,6 +6,7 @@ validates task files and builds nothing.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -27,9 +28,16 @@ class SimCell:
     injector: FaultInjector | None
 
 
-def build_cell(data: dict[str, Any], seed: int | None, fault_seed: int | None = None) -> SimCell:
+def build_cell(
+    data: dict[str, Any],
+    seed: int | None,
+    fault_seed: int | None = None,
+    drive: Callable[[SimRobot], Robot] | None = None,
+) -> SimCell:
     """The task's scene in a SimRobot under the task's safety envelope; with `fault_seed`,
-    the task's `faults` injected (drawn from that seed)."""
+    the task's `faults` injected (drawn from that seed). `drive` puts another backend between
+    the envelope and the scene (fr3.standin.standin_robot: the FR3 backend's 1 kHz loop with
+    the scene as its plant); faults are injected into the simulated cell's own only."""
     from sim.controller import ARM_JOINTS
     from sim.scenes import make_scene  # the simulator only when a run needs it
     from sim.sim_robot import SimRobot
@@ -42,8 +50,10 @@ def build_cell(data: dict[str, Any], seed: int | None, fault_seed: int | None = 
     sim = SimRobot(scene, seed=seed, fixture=spec.scene.fixture)
     joint_range = sim.model.jnt_range[[sim.model.joint(j).id for j in ARM_JOINTS]]
     injector = None
-    robot: Robot = sim
+    robot: Robot = sim if drive is None else drive(sim)
     if fault_seed is not None and spec.faults:
+        if drive is not None:
+            raise ValueError(f"task '{spec.task}' injects faults: the simulated cell only")
         from crux.evaluation.fault_injection import FaultInjector
 
         injector = FaultInjector(sim, spec.faults, fault_seed)

@@ -90,6 +90,20 @@ class CartesianImpedanceController:
         self._cmd: CartesianCommand | None = None
         self._setpoint: Setpoint | None = None
 
+    def release(self) -> None:
+        """Switch the law's actuators off and the motors to zero: the arm then moves by what
+        its motors are given (the stand-in plant, fr3/standin.py) and gravcomp alone; the next
+        `relinearise` switches the law back on."""
+        acts = [*self._task_act, self._null_act]
+        self.model.actuator_biasprm[acts, 1:3] = 0.0
+        self.data.ctrl[acts] = 0.0
+        self.data.ctrl[self._motors] = 0.0
+
+    @property
+    def motors(self) -> NDArray:
+        """The arm's joint motors' actuator ids (joint order)."""
+        return self._motors
+
     def _wrap_indices(self, tendon: str) -> NDArray:
         m = self.model
         t = m.tendon(tendon).id

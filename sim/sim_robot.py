@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
+from numpy.typing import NDArray
 
 from control.impedance import N_ARM, ControllerConfig
 from sim.cell import TIMESTEP, CameraConfig, build_model
@@ -204,6 +205,23 @@ class SimRobot:
     def close(self) -> None:
         """Free the rendering context."""
         self._cameras.close()
+
+    # ---- torque mode: the stand-in plant for the FR3 (fr3/standin.py) ----------------------
+    def release_controller(self) -> None:
+        """From now on only `torque_step` drives the arm (gravity stays compensated, as the
+        FR3 compensates its own); `reset` brings the cell's own law back."""
+        self._controller.release()
+
+    def torque_step(self, tau: NDArray) -> None:
+        """One 1 ms physics step with joint torques `tau` (7,) on the arm's motors (clamped
+        to their ctrlrange, the FR3's torque limits)."""
+        m, d = self.model, self.data
+        d.ctrl[self._controller.motors] = tau
+        mujoco.mj_step(m, d)
+        if self._ft.per_step:
+            self._ft.sample()
+        self._synced = False
+        self._state = None
 
     # ---- internals -------------------------------------------------------------------------
     def _physics(self, n: int) -> None:

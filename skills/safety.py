@@ -333,7 +333,13 @@ class SafeRobot(RobotWrapper):
         previous, self._previous = self._previous, state
         if self.stop is not None:
             return
-        violation = check_state(self.limits, state, previous, self.joint_range)
+        # a hardware backend's own stop (fr3/robot.py: a missed cycle, a reflex, a signal)
+        fault = getattr(self.inner, "fault", None)
+        violation = (
+            fault
+            if isinstance(fault, SafetyStop)
+            else check_state(self.limits, state, previous, self.joint_range)
+        )
         if violation is not None:
             self._trip(violation)
             return

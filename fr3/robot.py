@@ -1,0 +1,375 @@
+"""`FR3Robot`: the Franka Research 3 behind the `Robot` protocol, a 1 kHz torque loop below it.
+
+The 15 Hz tree and the 1 kHz loop meet in two references, each swapped whole (a Python
+assignment is atomic): the tree's latest command (`_goal`) and the loop's latest snapshot
+(`_snap`). Every cycle the loop reads the arm (`readOnce`), computes the model terms
+(pinocchio, fr3/model.py) and the law (control/impedance.py: the function the simulated cell
+evaluates), limits the torque rate as libfranka's `limit_rate` does, and writes the torques
+(`writeOnce`). Gravity is left out: the FR3 compensates its own (so does the stand-in plant,
+through MuJoCo's gravcomp, as the simulated cell does).
+
+Where the loop runs. On the robot, `start()` runs it in a thread: libfranka's readOnce waits
+for the robot's 1 kHz packet in C++, so the loop is paced by the robot's clock; the tree's
+thread holds the GIL at most `sys.setswitchinterval` (set to 0.2 ms here, 5 ms by default) at
+a time between bytecodes, and the loop's own Python work is ~0.2 ms. A separate process
+with shared memory would also take a long C call (a render, a network inference) off the
+loop; the measured jitter (bench/fr3_loop.py) decides when that is needed. With the stand-in
+in lock-step (`lockstep=True`), `step()` runs the period's cycles on the caller's thread, so
+a seed gives the same trial; the cycle, law, rate limit and checks are the same code.
+
+Stops, each latched as `fault` (a `SafetyStop` the envelope in skills/safety.py adopts, so the
+run ends `safety_stop` through the tree's halt path): a readOnce reporting more than
+`max_cycle_s` since the last one (a missed cycle), a loop that has not produced a state for
+`stale_after_s` of wall time (a stale state), an exception from the connection (libfranka's
+reflexes and its own communication checks arrive as ControlException), SIGINT or SIGTERM.
+A stop holds the pose the arm has when it is seen, decelerates for `stop_hold_s`, then calls
+the arm's `stop()`; the gripper is never commanded by a stop (what it holds stays held).
+
+While the tree is paused (`crux run --break`: no `step()` for `pause_hold_s` of wall time) the
+loop holds the current pose, the same hold as the envelope's watchdog
+(`CartesianCommand.hold`); the next command resumes.
+"""
+
+from __future__ import annotations
+
+import math
+import signal
+import sys
+import threading
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from control.impedance import ControllerConfig, Setpoint, impedance_torques, pose_error
+from fr3.connection import ActiveControl, Arm, Hand, WrenchSensor
+from fr3.model import N_ARM, Fr3Model
+from skills import hardware as hw
+from skills.robot import CartesianCommand, Pose, RGBDFrame, RobotState
+from skills.safety import SafetyStop
+
+CYCLE_S = 0.001  # the FR3's control period
+TAU_MAX = np.array(hw.TAU_MAX)
+SWITCH_INTERVAL_S = 2e-4  # the GIL hand-over the loop thread waits for at most
+STATS_CYCLES = 600_000  # the loop statistics' window: the last 10 minutes of cycles
+
+
+@dataclass(frozen=True)
+class CollisionBehavior:
+    """libfranka's setCollisionBehavior: external torque or force above `lower_*` is
+    reported, above `upper_*` the arm stops itself (a reflex). Defaults: lower as libfranka's
+    examples' default behaviour, upper as its force-control example (100): the examples' 20 Nm
+    tripped on joint 2 while the Lego brick was pressed home (21.9 Nm, stand-in seed 0)."""
+
+    lower_torque: tuple[float, ...] = (20.0, 20.0, 18.0, 18.0, 16.0, 14.0, 12.0)  # Nm
+    upper_torque: tuple[float, ...] = (100.0,) * 7  # Nm
+    lower_force: tuple[float, ...] = (20.0, 20.0, 20.0, 25.0, 25.0, 25.0)  # N, Nm
+    upper_force: tuple[float, ...] = (100.0,) * 6  # N, Nm
+
+
+@dataclass(frozen=True)
+class LoopConfig:
+    """The 1 kHz loop's limits (a cell file's `robot` section sets them)."""
+
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    collision: CollisionBehavior = field(default_factory=CollisionBehavior)
+    torque_rate: float = 1000.0  # Nm/s per joint: libfranka's kMaxTorqueRate (limit_rate)
+    max_cycle_s: float = 0.0015  # a readOnce reporting more since the last: a missed cycle
+    stale_after_s: float = 0.1  # wall time without a fresh state: the loop is stuck
+    pause_hold_s: float = 0.2  # wall time without a step(): the tree paused, hold the pose
+    stop_hold_s: float = 0.2  # robot time the stop's hold decelerates before arm.stop()
+    gripper_speed: float = 0.05  # m/s
+    handle_signals: bool = True  # SIGINT/SIGTERM stop the arm (main thread only)
+
+
+@dataclass
+class _Snapshot:
+    """The loop's latest reading, consistent with itself."""
+
+    time: float
+    q: NDArray
+    dq: NDArray
+    tcp: Pose
+    twist: NDArray
+
+
+class LoopStats:
+    """Per-cycle wall-clock period and compute time, and the TCP's translation tracking error
+    (|target - TCP|), over the last STATS_CYCLES cycles."""
+
+    def __init__(self) -> None:
+        self._period = np.zeros(STATS_CYCLES)
+        self._compute = np.zeros(STATS_CYCLES)
+        self._error = np.zeros(STATS_CYCLES)
+        self.cycles = 0
+        self._last: int | None = None
+
+    def record(self, t_read: int, t_written: int, error: float) -> None:
+        i = self.cycles % STATS_CYCLES
+        self._period[i] = np.nan if self._last is None else (t_read - self._last) * 1e-9
+        self._compute[i] = (t_written - t_read) * 1e-9
+        self._error[i] = error
+        self._last = t_read
+        self.cycles += 1
+
+    def summary(self) -> dict[str, Any]:
+        """p50/p99/max of the period and compute time (ms) and the tracking error (mm)."""
+        n = min(self.cycles, STATS_CYCLES)
+
+        def pcts(a: NDArray, scale: float) -> dict[str, float]:
+            a = a[:n][np.isfinite(a[:n])]
+            if a.size == 0:
+                return {"p50": math.nan, "p99": math.nan, "max": math.nan}
+            p50, p99 = np.percentile(a, [50, 99])
+            return {
+                "p50": round(float(p50) * scale, 4),
+                "p99": round(float(p99) * scale, 4),
+                "max": round(float(a.max()) * scale, 4),
+            }
+
+        return {
+            "cycles": self.cycles,
+            "period_ms": pcts(self._period, 1e3),
+            "compute_ms": pcts(self._compute, 1e3),
+            "tracking_error_mm": pcts(self._error, 1e3),
+        }
+
+
+class FR3Robot:
+    """The FR3 (or the stand-in plant) as a `Robot`; see the module docstring."""
+
+    def __init__(
+        self,
+        arm: Arm,
+        hand: Hand,
+        make_torques: Callable[[list[float]], Any],
+        *,
+        ft: WrenchSensor | None = None,
+        cameras: Mapping[str, Callable[[], RGBDFrame]] | None = None,
+        config: LoopConfig | None = None,
+        rate_hz: float = 15.0,
+        lockstep: bool = False,
+    ) -> None:
+        """`make_torques` builds the connection's torque command (pylibfranka.Torques);
+        `cameras` maps each camera's name to its capture; `lockstep`: see the module
+        docstring (the stand-in only: a robot's clock does not wait)."""
+        self.arm, self.hand, self.ft = arm, hand, ft
+        self._make_torques = make_torques
+        self._cameras = dict(cameras or {})
+        self.config = config or LoopConfig()
+        self._period = 1.0 / rate_hz
+        self._lockstep = lockstep
+        self._model = Fr3Model()
+        self._gains = self.config.controller.gains()
+        self.stats = LoopStats()
+        self.fault: SafetyStop | None = None
+        self._ctl: ActiveControl | None = None
+        self._thread: threading.Thread | None = None
+        self._running = False
+        self._cond = threading.Condition()
+        self._cycles = 0  # robot time in cycles
+        self._k = 0  # periods stepped
+        self._tau = np.zeros(N_ARM)  # last commanded (the rate limit's reference)
+        self._stop_at: int | None = None  # cycle at which the stop's hold ends in arm.stop()
+        self._last_step = time.monotonic()
+        self._old_handlers: dict[int, Any] = {}
+        self._finger_width = float(hand.read_once().width)
+        c = self.config.collision
+        arm.set_collision_behavior(c.lower_torque, c.upper_torque, c.lower_force, c.upper_force)
+        s = arm.read_once()
+        q, dq = np.asarray(s.q, dtype=float), np.asarray(s.dq, dtype=float)
+        terms = self._model.terms(q, dq, self._finger_width)
+        self._snap = _Snapshot(0.0, q, dq, terms.tcp, terms.jacobian @ dq)
+        self._goal = self._goal_of(CartesianCommand(target=terms.tcp))
+        self._pause_goal: tuple[CartesianCommand, Setpoint] | None = None
+
+    # ---- lifecycle ---------------------------------------------------------------------------
+    def start(self) -> FR3Robot:
+        """Enter torque control (holding the pose read at connect); on the robot, the loop's
+        thread starts. SIGINT/SIGTERM handlers go in when `handle_signals` and this is the
+        main thread."""
+        self._ctl = self.arm.start_torque_control()
+        self._running = True
+        if self.config.handle_signals and threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._old_handlers[sig] = signal.signal(sig, self._on_signal)
+        if not self._lockstep:
+            sys.setswitchinterval(SWITCH_INTERVAL_S)
+            self._thread = threading.Thread(target=self._run, name="fr3-loop", daemon=True)
+            self._thread.start()
+        return self
+
+    def close(self) -> None:
+        """Stop the loop in the controlled way (hold, decelerate, arm.stop) if it still runs,
+        and put the signal handlers back."""
+        if self._running and self.fault is None:
+            self._latch("closed", 0.0, 0.0, "the backend was closed")
+        if self._lockstep:
+            while self._running:
+                self._cycle()
+        elif self._thread is not None:
+            self._thread.join(timeout=self.config.stop_hold_s + 1.0)
+        for sig, old in self._old_handlers.items():
+            signal.signal(sig, old)
+        self._old_handlers.clear()
+
+    # ---- Robot protocol ---------------------------------------------------------------------
+    @property
+    def period(self) -> float:
+        return self._period
+
+    @property
+    def cameras(self) -> tuple[str, ...]:
+        return tuple(self._cameras)
+
+    def state(self) -> RobotState:
+        snap, (cmd, _) = self._snap, self._goal
+        hand = self.hand.read_once()
+        return RobotState(
+            time=snap.time,
+            q=snap.q.copy(),
+            dq=snap.dq.copy(),
+            ee_pose=snap.tcp,
+            ee_twist=snap.twist.copy(),
+            wrench=np.zeros(6) if self.ft is None else self.ft.wrench(),
+            gripper_width=float(hand.width),
+            gripper_grasping=bool(hand.is_grasped),
+            ctrl_error=pose_error(cmd.target, snap.tcp),
+        )
+
+    def command(self, cmd: CartesianCommand) -> None:
+        if self.fault is None:
+            self._goal = self._goal_of(cmd)
+            self._pause_goal = None
+
+    def gripper(self, width: float, force: float) -> None:
+        """Closing grasps with `force` (libfranka's grasp, any final width counts); opening
+        moves. The hand's calls block until the fingers stop: on the robot they run on a
+        thread of their own, with the stand-in they return at once."""
+        width = float(np.clip(width, 0.0, 0.08))
+        speed = self.config.gripper_speed
+        closing = width < float(self.hand.read_once().width)
+
+        def act() -> None:
+            if closing:
+                self.hand.grasp(width, speed, force, 0.08, 0.08)
+            else:
+                self.hand.move(width, speed)
+
+        if self._lockstep:
+            act()
+        else:
+            threading.Thread(target=act, name="fr3-gripper", daemon=True).start()
+
+    def capture(self, camera: str) -> RGBDFrame:
+        if camera not in self._cameras:
+            raise KeyError(f"no camera {camera!r}; this cell has {sorted(self._cameras)}")
+        return self._cameras[camera]()
+
+    def tare(self) -> None:
+        if self.ft is not None:
+            self.ft.tare()
+
+    def step(self) -> None:
+        """Until the robot clock reaches the next period boundary (66/67 cycles)."""
+        self._k += 1
+        until = round(self._k * self._period / CYCLE_S)
+        self._last_step = time.monotonic()
+        if self._lockstep:
+            while self._running and self._cycles < until:
+                self._cycle()
+            return
+        deadline = time.monotonic() + self._period + self.config.stale_after_s
+        with self._cond:
+            while self._running and self._cycles < until:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    self._latch("stale_state", left, 0.0, "the 1 kHz loop produced no state")
+                    break
+                self._cond.wait(left)
+
+    # ---- the loop ---------------------------------------------------------------------------
+    def _goal_of(self, cmd: CartesianCommand) -> tuple[CartesianCommand, Setpoint]:
+        return cmd, Setpoint.of(cmd)
+
+    def _run(self) -> None:
+        while self._running:
+            self._cycle()
+
+    def _cycle(self) -> None:
+        """One readOnce / law / writeOnce; an exception from the connection stops the arm."""
+        ctl = self._ctl
+        if ctl is None:
+            raise RuntimeError("start() the backend first")
+        cfg = self.config
+        try:
+            s, dt = ctl.readOnce()
+            t_read = time.perf_counter_ns()
+            dt_s = float(dt.to_sec())
+            self._cycles += max(1, round(dt_s / CYCLE_S))
+            if dt_s > cfg.max_cycle_s and self.fault is None and self.stats.cycles > 0:
+                self._latch(
+                    "missed_cycle", dt_s, cfg.max_cycle_s, f"{dt_s * 1e3:.1f} ms between states"
+                )
+            q, dq = np.asarray(s.q, dtype=float), np.asarray(s.dq, dtype=float)
+            terms = self._model.terms(q, dq, self._finger_width)
+            snap = _Snapshot(self._cycles * CYCLE_S, q, dq, terms.tcp, terms.jacobian @ dq)
+            if self._pause_goal is None and self._paused(cfg.pause_hold_s):
+                # the tree paused: hold here until it commands
+                self._pause_goal = self._goal_of(CartesianCommand(target=terms.tcp))
+            cmd, sp = self._pause_goal or self._goal
+            error = pose_error(cmd.target, terms.tcp)
+            tau = impedance_torques(
+                terms.jacobian, q, dq, error, sp, self._gains, terms.coriolis, TAU_MAX, terms.jmj
+            )
+            step = cfg.torque_rate * CYCLE_S
+            tau = np.clip(tau, self._tau - step, self._tau + step)
+            self._tau = tau
+            torques = self._make_torques(tau.tolist())
+            self.stats.record(t_read, time.perf_counter_ns(), float(np.linalg.norm(error[:3])))
+            ctl.writeOnce(torques)
+        except Exception as exc:  # libfranka's reflexes and network errors: stop at once
+            self._latch("arm_error", 0.0, 0.0, f"{type(exc).__name__}: {exc}")
+            self._finish()
+            return
+        with self._cond:
+            self._snap = snap
+            self._cond.notify_all()
+        if self._stop_at is not None and self._cycles >= self._stop_at:
+            self._finish()
+
+    def _paused(self, after_s: float) -> bool:
+        """No step() for `after_s` of wall time on a running robot (a lock-step plant's clock
+        stops with the tree, so it never pauses under the loop)."""
+        if self._lockstep or self.fault is not None:
+            return False
+        return time.monotonic() - self._last_step > after_s
+
+    def _latch(self, limit: str, value: float, bound: float, detail: str) -> None:
+        """The first stop wins: hold the pose the arm has now, arm.stop() after the hold."""
+        if self.fault is not None:
+            return
+        snap = self._snap
+        self.fault = SafetyStop(limit, value, bound, snap.time, detail)
+        self._goal = self._goal_of(CartesianCommand(target=snap.tcp))
+        self._pause_goal = None
+        self._stop_at = self._cycles + round(self.config.stop_hold_s / CYCLE_S)
+
+    def _finish(self) -> None:
+        self._running = False
+        try:
+            self.arm.stop()
+        finally:
+            with self._cond:
+                self._cond.notify_all()
+
+    def _on_signal(self, signum: int, frame: object) -> None:
+        name = signal.Signals(signum).name
+        self._latch("signal", float(signum), 0.0, f"{name}: stopping the arm, the gripper holds")
+
+    def loop_report(self) -> dict[str, Any]:
+        """The loop's jitter and tracking error (for a run's report)."""
+        return self.stats.summary()
