@@ -3,8 +3,12 @@ PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
+# The franka-sim protocol server (the Franka network protocol over MuJoCo) pins numpy 1.26 and
+# mujoco<3.3: it gets a venv of its own and runs as a separate process, as a robot would.
+FS_VENV  := .venv-franka-sim
+FS_STAMP := $(FS_VENV)/.installed
 
-.PHONY: demo test lint bench clean lock
+.PHONY: demo test lint bench clean lock franka-sim
 
 # Every version comes from requirements.lock (`make lock` rewrites it); the project itself is
 # installed without resolving anything, against the lock's own setuptools.
@@ -19,6 +23,18 @@ $(STAMP): pyproject.toml requirements.lock
 	# Viewer tests drive Debian's chromium through Playwright (never `playwright install`).
 	@test -x /usr/bin/chromium || (apt-get update -qq && apt-get install -y -qq chromium >/dev/null)
 	touch $(STAMP)
+
+$(FS_STAMP): requirements-franka-sim.lock
+	$(PYTHON) -m venv $(FS_VENV)
+	$(FS_VENV)/bin/python -m pip install --quiet --no-deps -r requirements-franka-sim.lock
+	$(FS_VENV)/bin/python -m pip check
+	touch $(FS_STAMP)
+
+# The franka-sim server in the foreground on loopback, for `--cell cells/franka_sim.yaml`
+# (ports 1337 and 1338; Ctrl-C stops it). The model is the cell's FR3 (sim/franka_sim_model.py).
+franka-sim: $(STAMP) $(FS_STAMP)
+	$(PY) -m sim.franka_sim_model $(FS_VENV)/fr3.xml
+	FR3_MJCF=$(FS_VENV)/fr3.xml $(FS_VENV)/bin/python tests/support/franka_sim_serve.py
 
 # Re-resolve every dependency (after a change to pyproject.toml, or to take newer releases):
 # a throw-away venv gets the CPU torch and the project with all its extras, and its exact
@@ -41,7 +57,7 @@ demo: $(STAMP)
 	MUJOCO_GL=egl $(VENV)/bin/crux eval trees/lego_stack.yaml --task lego_stack \
 		--trials 1 --seed 0 --video --trace
 
-test: $(STAMP)
+test: $(STAMP) $(FS_STAMP)
 	# Two pytest-xdist workers, one per core; tests/conftest.py keeps each file on one worker.
 	MUJOCO_GL=egl $(PY) -m pytest -q -n 2 --dist loadgroup
 
@@ -56,4 +72,4 @@ bench: $(STAMP)
 	MUJOCO_GL=egl $(PY) bench/tick_overhead.py
 
 clean:
-	rm -rf $(VENV)
+	rm -rf $(VENV) $(FS_VENV)
