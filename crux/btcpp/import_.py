@@ -13,7 +13,6 @@ written while there is one.
 from __future__ import annotations
 
 import re
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 from typing import Any
@@ -54,11 +53,13 @@ class Imported:
 
 
 class Importer:
-    def __init__(self, registry: Registry, file: str) -> None:
+    def __init__(self, registry: Registry, real: Path, shown: str) -> None:
         self.registry = registry
-        self.file = file
+        self.file = shown  # the file of the element being read, as messages show it
+        self.top = real.resolve().parent  # includes stay inside it
         self.problems: list[Problem] = []
-        self.trees: dict[str, Element] = {}
+        self.trees: dict[str, tuple[str, Element]] = {}  # ID -> (file shown, element)
+        self.read: list[Path] = [real.resolve()]
         self.meta_files: dict[str, str] = {}  # subtree ID -> `file` from its model
         self.written: dict[str, dict[str, Any]] = {}  # path -> tree document
         self.where: dict[tuple[str, str], str] = {}  # (ID, includer's folder) -> path
@@ -68,49 +69,29 @@ class Importer:
     def problem(self, el: Element, message: str, path: str = "", hint: str = "") -> None:
         self.problems.append(Problem(self.file, el.line, el.col, message, path, hint))
 
-    def run(self, root: Element, out_name: str) -> Imported:
-        if root.tag != "root":
-            self.problem(root, f"the root element is <{root.tag}>, BT.CPP's is <root>")
+    def run(self, root: Element, out_name: str, main: str | None = None) -> Imported:
+        """The files for the tree `main` (default: the root's main_tree_to_execute, or the
+        only tree)."""
+        if not self._collect(root, self.read[0]):
             return Imported({}, self.problems)
-        fmt = root.attrs.get("BTCPP_format")
-        if fmt != "4":
-            said = f"BTCPP_format={fmt!r}" if fmt is not None else "no BTCPP_format"
-            self.problem(
-                root,
-                f"{said}: only BehaviorTree.CPP 4 XML is read",
-                hint="convert it with BT.CPP 4",
-            )
-            return Imported({}, self.problems)
-        for el in root.children:
-            if el.tag == "BehaviorTree":
-                tree_id = el.attrs.get("ID", "")
-                if tree_id in self.trees:
-                    self.problem(el, f"a second <BehaviorTree ID={tree_id!r}>")
-                self.trees[tree_id] = el
-            elif el.tag == "TreeNodesModel":
-                self._model(el)
-            elif el.tag == "include":
-                self.problem(
-                    el,
-                    f"<include path={el.attrs.get('path', '')!r}> is not followed",
-                    hint="import the included file's trees into this one",
-                )
-            else:
-                self.problem(el, f"<{el.tag}> is no part of a BT.CPP 4 <root>")
-        main = root.attrs.get("main_tree_to_execute")
+        main = main or root.attrs.get("main_tree_to_execute")
         if main is None:
             if len(self.trees) != 1:
                 self.problem(
                     root,
                     f"{len(self.trees)} <BehaviorTree>s and no main_tree_to_execute",
-                    hint="name the main tree in <root main_tree_to_execute=...>",
+                    hint="name the main tree: crux import bt-xml FILE --main ID",
                 )
                 return Imported({}, self.problems)
             main = next(iter(self.trees))
         if main not in self.trees:
-            self.problem(root, f"main_tree_to_execute={main!r} names no <BehaviorTree>")
+            self.problem(
+                root,
+                f"the main tree {main!r} is no <BehaviorTree>",
+                hint=did_you_mean(main, list(self.trees)),
+            )
             return Imported({}, self.problems)
-        body = self._body(self.trees[main], main, ".")
+        body = self._body(main, ".")
         doc: dict[str, Any] = {"tree": _name(main) or "imported"}
         if body is not None:
             doc["root"] = body
@@ -128,6 +109,62 @@ class Importer:
         }
         return Imported(files, [])
 
+    def _collect(self, root: Element, real: Path) -> bool:
+        """The trees and models of one file and of the files it includes; False when the
+        file is no BT.CPP 4 XML."""
+        if root.tag != "root":
+            self.problem(root, f"the root element is <{root.tag}>, BT.CPP's is <root>")
+            return False
+        fmt = root.attrs.get("BTCPP_format", "4")  # BT.CPP 4 only warns when it is missing
+        if fmt != "4":
+            self.problem(
+                root,
+                f"BTCPP_format={fmt!r}: only BehaviorTree.CPP 4 XML is read",
+                hint="convert it with BT.CPP 4's script for version 3 files",
+            )
+            return False
+        for el in root.children:
+            if el.tag == "BehaviorTree":
+                tree_id = el.attrs.get("ID", "")
+                if tree_id in self.trees:
+                    self.problem(el, f"a second <BehaviorTree ID={tree_id!r}>")
+                self.trees[tree_id] = (self.file, el)
+            elif el.tag == "TreeNodesModel":
+                self._model(el)
+            elif el.tag == "include":
+                self._include(el, real)
+            else:
+                self.problem(el, f"<{el.tag}> is no part of a BT.CPP 4 <root>")
+        return True
+
+    def _include(self, el: Element, real: Path) -> None:
+        """Read an `<include path=...>`: relative to its file, inside the first file's
+        folder, an .xml file, read once."""
+        text = el.attrs.get("path", "")
+        target = (real.parent / text).resolve()
+        why = ""
+        if "ros_pkg" in el.attrs:
+            why = "a ROS package path is not looked up"
+        elif Path(text).is_absolute() or not target.is_relative_to(self.top):
+            why = f"it leaves {self.top}"
+        elif target.suffix != ".xml":
+            why = "an include reads .xml files only"
+        elif target in self.read:
+            return  # BT.CPP reads a file once too
+        elif not target.is_file():
+            why = "no such file"
+        if why:
+            self.problem(el, f"<include path={text!r}>: {why}")
+            return
+        self.read.append(target)
+        shown, self.file = self.file, str(Path(self.file).parent / text)
+        try:
+            self._collect(parse(target.read_bytes()), target)
+        except XmlError as err:
+            self.problems.append(Problem(self.file, err.line, err.col, err.message))
+        finally:
+            self.file = shown
+
     def _model(self, model: Element) -> None:
         for el in model.children:
             if el.tag != "SubTree":
@@ -136,14 +173,18 @@ class Importer:
                 if "file" in meta.attrs:
                     self.meta_files[el.attrs.get("ID", "")] = meta.attrs["file"]
 
-    def _body(self, tree: Element, tree_id: str, folder: str) -> Yaml | None:
+    def _body(self, tree_id: str, folder: str) -> Yaml | None:
+        shown, self.file = self.file, self.trees[tree_id][0]
+        tree = self.trees[tree_id][1]
         nodes = [c for c in tree.children if c.tag != "MetadataFields"]
+        body = None
         if len(nodes) != 1:
             self.problem(tree, f"<BehaviorTree ID={tree_id!r}> holds {len(nodes)} nodes, not one")
-            return None
-        self.stack.append(tree_id)
-        body = self.node(nodes[0], "", tree_id, folder)
-        self.stack.pop()
+        else:
+            self.stack.append(tree_id)
+            body = self.node(nodes[0], "", tree_id, folder)
+            self.stack.pop()
+        self.file = shown
         return body
 
     def node(self, el: Element, parent: str, path: str, folder: str) -> Yaml | None:
@@ -367,7 +408,7 @@ class Importer:
             return None, {}
         if path not in self.written:
             self.written[path] = {"tree": _name(tree_id) or "subtree"}
-            body = self._body(self.trees[tree_id], tree_id, str(PurePosixPath(path).parent))
+            body = self._body(tree_id, str(PurePosixPath(path).parent))
             if body is not None:
                 self.written[path]["root"] = body
         self.ports.setdefault(path, [])
@@ -434,9 +475,10 @@ def _params_first(doc: dict[str, Any]) -> dict[str, Any]:
     return {k: doc[k] for k in order if k in doc}
 
 
-def import_file(file: Path, registry: Registry, out_name: str, shown: str = "") -> Imported:
-    """The tree files (relative path -> YAML) for the BT.CPP XML in `file`, or its problems."""
-    shown = shown or str(file)
+def import_file(file: Path, registry: Registry, out_name: str, main: str | None = None) -> Imported:
+    """The tree files (relative path -> YAML) for the BT.CPP XML in `file` (its tree `main`,
+    by default the one the file names), or its problems."""
+    shown = str(file)
     try:
         data = file.read_bytes()
         root = parse(data)
@@ -444,7 +486,4 @@ def import_file(file: Path, registry: Registry, out_name: str, shown: str = "") 
         return Imported({}, [Problem(shown, 1, 1, f"cannot read it: {err.strerror}")])
     except XmlError as err:
         return Imported({}, [Problem(shown, err.line, err.col, err.message)])
-    return Importer(registry, shown).run(root, out_name)
-
-
-Callback = Callable[[str], None]
+    return Importer(registry, file, shown).run(root, out_name, main)

@@ -44,6 +44,7 @@ def import_bt_xml(
     output: Annotated[
         Path | None, typer.Option("--output", "-o", help="tree file [default: FILE.yaml]")
     ] = None,
+    main: Annotated[str | None, typer.Option(help="the tree to import, by its ID")] = None,
     force: Annotated[bool, typer.Option(help="overwrite files that exist")] = False,
 ) -> None:
     """A tree file (and one per subtree, beside it) from BT.CPP XML; every node that does
@@ -52,7 +53,7 @@ def import_bt_xml(
     from crux.btcpp.import_ import import_file
 
     out = output if output is not None else file.with_suffix(".yaml")
-    done = import_file(file, load_registry(), out.name)
+    done = import_file(file, load_registry(), out.name, main)
     if done.problems:
         report(done.problems)
         raise typer.Exit(EXIT_INVALID)
