@@ -18,6 +18,7 @@ from crux.problems import Problems, did_you_mean
 
 REFERENCE = re.compile(r"\$\{([^}]*)\}")
 ROOTS = ("task", "params")
+NO_TASK_HINT = "pass --task TASK"  # the hint of a `${task...}` read with no task spec given
 
 
 class Unresolved:
@@ -79,9 +80,7 @@ def _lookup(expression: str, scope: Scope) -> Any:
         )
     if root == "task":
         if scope.task is None:
-            return _Miss(
-                f"'${{{expression}}}' needs a task spec, but none was given", "pass --task TASK"
-            )
+            return _Miss(f"'${{{expression}}}' needs a task spec, but none was given", NO_TASK_HINT)
         value: Any = scope.task
         where = f"task spec {scope.task_file}".rstrip()
     else:

@@ -8,9 +8,11 @@ what it passes to the others (`reads /objects/hole/pose`).
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
+from typing import Any
 
 import pydot
+from py_trees import composites, decorators
 from py_trees.behaviour import Behaviour
 
 from crux.compiler import CompiledTree, NodeInfo
@@ -49,30 +51,156 @@ def ports_text(info: NodeInfo) -> str:
     return "".join(parts)
 
 
-def add_dataflow(graph: pydot.Dot, tree: CompiledTree) -> None:
-    """Draw each blackboard key as a box, an edge from every node that writes it and to
-    every node that reads it (dashed: an input the node does without)."""
-    names = {tree.root.id: tree.root.name}  # py_trees.display.dot_tree's node names
+# How each kind of node is drawn (py_trees' shapes and colours) and what the legend says.
+_STYLES: dict[str, tuple[str, str, str]] = {
+    "sequence": ("box", "orange", "sequence: children in order until one fails"),
+    "fallback": ("octagon", "cyan", "fallback: children in order until one succeeds"),
+    "parallel": ("parallelogram", "gold", "parallel: children side by side"),
+    "control": ("hexagon", "lightskyblue", "control node (if_then_else, switch, try_catch ...)"),
+    "decorator": ("ellipse", "ghostwhite", "decorator (retry, timeout, subtree ...)"),
+    "leaf": ("box", "lightgray", "leaf (a skill, a check, a blackboard write ...)"),
+}
+_MEMORY = (
+    "keeps its place between ticks: resumes at the RUNNING child "
+    "(a parallel: does not re-run finished ones)"
+)
+_KEY = "blackboard key: writer -> key -> reader (dashed: an input the reader does without)"
+MAX_PARAMS = 5  # param lines on a node; the rest are counted
+MAX_PARAM_TEXT = 40  # characters of one param line
 
-    def name(node: Behaviour) -> None:
+
+def _kind(node: Behaviour) -> str:
+    if isinstance(node, composites.Selector):
+        return "fallback"
+    if isinstance(node, composites.Sequence):
+        return "sequence"
+    if isinstance(node, composites.Parallel):
+        return "parallel"
+    if isinstance(node, composites.Composite):
+        return "control"
+    if isinstance(node, decorators.Decorator):
+        return "decorator"
+    return "leaf"
+
+
+def _keeps_place(node: Behaviour) -> bool:
+    """py_trees' memory (sequence, fallback) or synchronised policy (parallel), which its own
+    drawing marks with glyphs that most fonts lack."""
+    if isinstance(node, composites.Parallel):
+        return bool(node.policy.synchronise)
+    return bool(getattr(node, "memory", False))
+
+
+def _short(value: Any) -> str:
+    """A param value in a few characters: a mapping by its keys, a list by its length."""
+    if isinstance(value, Mapping):
+        return "{" + ", ".join(str(k) for k in value) + "}"
+    if isinstance(value, list | tuple) and len(value) > 3:
+        return f"[{len(value)} values]"
+    return repr(value)
+
+
+def _html(text: str) -> str:
+    return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+
+
+def _label(node: Behaviour, info: NodeInfo) -> str:
+    """Graphviz HTML label: the name in bold, the type in italics (both at once for a node
+    its type names), then the params the tree sets, one a line."""
+    if info.type == node.name:
+        lines = [f"<b><i>{_html(node.name)}</i></b>"]
+    else:
+        lines = [f"<b>{_html(node.name)}</b>", f"<i>{_html(info.type)}</i>"]
+    params = [f"{k}={_short(v)}" for k, v in info.params.items()]
+    if len(params) > MAX_PARAMS:
+        params[MAX_PARAMS - 1 :] = [f"+{len(params) - MAX_PARAMS + 1} more params"]
+    for line in params:
+        cut = line if len(line) <= MAX_PARAM_TEXT else line[: MAX_PARAM_TEXT - 3] + "..."
+        lines.append(f'<font point-size="8">{_html(cut)}</font>')
+    return "<" + "<br/>".join(lines) + ">"
+
+
+def dot_graph(tree: CompiledTree) -> pydot.Dot:
+    """The tree as a Graphviz graph: each node with its name, type and set params, shaped by
+    its kind, a double border where it keeps its place; its blackboard keys and their
+    edges; a legend of what the drawing uses."""
+    graph = pydot.Dot("tree", graph_type="digraph", ordering="out")
+    font = {"fontname": "Helvetica", "fontsize": "10"}
+    graph.set_node_defaults(style="filled", **font)
+    graph.set_edge_defaults(fontcolor="blue", **font)
+    ids: dict[Any, str] = {}
+    used: list[str] = []
+
+    def add(node: Behaviour) -> None:
+        ids[node.id] = f"n{len(ids)}"
+        kind = _kind(node)
+        used.append(kind)
+        shape, colour, _ = _STYLES[kind]
+        extra = {"peripheries": "2"} if _keeps_place(node) else {}
+        if extra:
+            used.append("memory")
+        graph.add_node(
+            pydot.Node(
+                ids[node.id], label=_label(node, tree.info(node)), shape=shape, fillcolor=colour,
+                **extra,
+            )
+        )  # fmt: skip
         for child in node.children:
-            shown = child.name
-            while shown in names.values():
-                shown += "*"
-            names[child.id] = shown
-            name(child)
+            add(child)
+            # heavy: the tree's edges stay short and straight, the children in order
+            graph.add_edge(pydot.Edge(ids[node.id], ids[child.id], weight="10"))
 
-    name(tree.root)
+    add(tree.root)
+    if _add_dataflow(graph, tree, ids):
+        used.append("key")
+    _add_legend(graph, used)
+    return graph
+
+
+def _add_dataflow(graph: pydot.Dot, tree: CompiledTree, ids: dict[Any, str]) -> bool:
+    """Draw each blackboard key as a box, an edge from every node that writes it and to
+    every node that reads it (dashed: an input the node does without); False if none."""
     keys: set[str] = set()
     for node in tree.root.iterate():
         for b in tree.info(node).ports:
             box = f"key {b.key}"
             if b.key not in keys:
                 keys.add(b.key)
-                graph.add_node(pydot.Node(box, label=b.key, shape="note", color="blue"))
+                graph.add_node(
+                    pydot.Node(box, label=b.key, shape="note", color="blue", fillcolor="white")
+                )
             if b.port.direction == "output":
-                graph.add_edge(pydot.Edge(names[node.id], box, color="blue", label=b.port.name))
+                graph.add_edge(pydot.Edge(ids[node.id], box, color="blue", label=b.port.name))
             else:
                 style = "solid" if b.port.required else "dashed"
-                edge = pydot.Edge(box, names[node.id], color="blue", style=style, label=b.port.name)
+                edge = pydot.Edge(  # the reader stays at its depth in the tree
+                    box, ids[node.id], color="blue", style=style, label=b.port.name,
+                    constraint="false",
+                )  # fmt: skip
                 graph.add_edge(edge)
+    return bool(keys)
+
+
+def _add_legend(graph: pydot.Dot, used: list[str]) -> None:
+    """A table of each kind of node, border and box the drawing holds: one node, so the
+    tree's layout keeps its children's order."""
+    rows = [
+        '<tr><td><b>name</b><br/><i>type</i></td><td align="left">a node: its name, its '
+        "type (bold italics: a node its type names), the params the tree sets</td></tr>"
+    ]
+    for entry in dict.fromkeys(used):
+        if entry == "memory":
+            sample, colour, text = "double border", "white", _MEMORY
+        elif entry == "key":
+            sample, colour, text = "note", "white", _KEY
+        else:
+            sample, colour, text = _STYLES[entry]
+        rows.append(
+            f'<tr><td bgcolor="{colour}">{sample}</td><td align="left">{_html(text)}</td></tr>'
+        )
+    table = '<table border="0" cellborder="1" cellspacing="0" cellpadding="3">'
+    title = '<tr><td colspan="2"><b>legend</b></td></tr>'
+    label = f"<{table}{title}{''.join(rows)}</table>>"
+    graph.add_node(
+        pydot.Node("legend", label=label, shape="plaintext", style="solid", fontsize="9")
+    )

@@ -51,6 +51,19 @@ def task_path(spec: str) -> Path:
     return TASKS_DIR / spec / "task.yaml"
 
 
+def tree_task_path(tree: Path) -> Path:
+    """The task spec a tree is named after, which `crux show` and `crux collect` take when no
+    --task is given: tasks/<the file's stem less `_collect` or `_mppe`>/task.yaml
+    (trees/lego_stack_collect.yaml -> tasks/lego_stack/task.yaml)."""
+    return TASKS_DIR / tree.stem.removesuffix("_collect").removesuffix("_mppe") / "task.yaml"
+
+
+def task_of_tree(tree: Path) -> str | None:
+    """The name of the task `tree` is named after (`tree_task_path`), None if it has no spec."""
+    path = tree_task_path(tree)
+    return path.parent.name if path.is_file() else None
+
+
 def _compose_mapping(path: Path, shown: str, problems: Problems) -> yaml.MappingNode | None:
     node = compose_file(path, shown, problems)
     if node is None:

@@ -14,12 +14,13 @@ from crux.collect import Progress as Counters
 from crux.commands.loading import (
     EXIT_INVALID,
     ParamOption,
+    no_task_named,
     parse_params,
     report,
     require_rendering,
+    task_named_after,
 )
 from crux.problems import TreeInvalid
-from crux.task import task_path
 from crux.workers import ClusterError
 
 
@@ -50,10 +51,11 @@ def collect_command(
     """Collect exploration episodes of the critical segment into a Minari dataset; every
     completed episode is on disk the moment it is counted (a crash loses only those in flight)."""
     if not task:  # lego_stack_collect.yaml -> tasks/lego_stack
-        task = tree.stem.removesuffix("_collect")
-        if not task_path(task).is_file():
-            typer.echo(f"no task spec {task_path(task)} for {tree.name}: pass --task", err=True)
+        named = task_named_after(tree)
+        if named is None:
+            typer.echo(f"{tree}: no task was given: {no_task_named(tree)}", err=True)
             raise typer.Exit(EXIT_INVALID)
+        task = named
     require_rendering()
     spec = CollectSpec(str(tree), task, parse_params(param))
     how: dict[str, Any] = {"workers": workers, "ray_address": ray, "resume": resume,

@@ -10,7 +10,8 @@ import typer
 from behaviours.context import RunContext
 from crux.compiler import CompiledTree, compile_tree, validate_tree
 from crux.problems import Problem, Problems, TreeInvalid, echo, shown
-from crux.task import load_task, task_path
+from crux.references import NO_TASK_HINT
+from crux.task import load_task, task_of_tree, task_path, tree_task_path
 from crux.variants import Variant, load_variant
 from crux.yaml_source import parse_value
 from sim import gl_backend
@@ -68,6 +69,38 @@ def report(problems: list[Problem]) -> None:
         typer.echo(line, err=True)
 
 
+def task_named_after(tree: Path) -> str | None:
+    """The task `tree` is named after (`crux.task.task_of_tree`), said on stderr so the user
+    knows which spec the tree was checked against."""
+    task = task_of_tree(tree)
+    if task is not None:
+        typer.echo(f"task: {task} (named after {tree.name}; --task to choose another)", err=True)
+    return task
+
+
+def no_task_named(tree: Path) -> str:
+    """What to do when no task is named after `tree` (`task_named_after` found none)."""
+    return f"pass --task TASK (no task is named after {tree.name}: {tree_task_path(tree)})"
+
+
+def _report_tree(tree: Path, task: str | None, problems: list[Problem], hint: str) -> None:
+    """Report `problems`; without a task, the tree's many `${task...}` reads as one line."""
+    if task is not None:
+        report(problems)
+        return
+    reads = [p for p in problems if p.hint == NO_TASK_HINT]
+    others = [p for p in problems if p.hint != NO_TASK_HINT]
+    if others:
+        report(others)
+    if reads:
+        first = reads[0]
+        typer.echo(
+            f"{tree}: the tree reads the task spec ({len(reads)} reference(s), the first at "
+            f"{first.file}:{first.line}:{first.col}) and no task was given: {hint}",
+            err=True,
+        )
+
+
 def load_spec(
     task: str | None, variant: str | None, problems: Problems, keep_invalid: bool = False
 ) -> tuple[dict[str, Any] | None, str, Variant | None]:
@@ -93,9 +126,11 @@ def load(
     params: list[str] | None,
     context: RunContext | None = None,
     variant: str | None = None,
+    no_task_hint: str = NO_TASK_HINT,
 ) -> CompiledTree:
     """Compile `tree` or exit 2 after printing every problem (task spec problems included:
-    the tree is checked against a task that parsed even when the task has problems)."""
+    the tree is checked against a task that parsed even when the task has problems). With
+    no task, the tree's `${task...}` reads are one line ending in `no_task_hint`."""
     problems = Problems()
     spec, task_file, chosen = load_spec(task, variant, problems, keep_invalid=True)
     if problems:
@@ -110,7 +145,7 @@ def load(
                     flow=False,  # what stops the run; `crux validate` adds the dataflow
                 )
             )
-        report(problems)
+        _report_tree(tree, task, problems, no_task_hint)
         raise typer.Exit(EXIT_INVALID)
     try:
         return compile_tree(
@@ -122,5 +157,5 @@ def load(
             variant=chosen,
         )
     except TreeInvalid as err:
-        report(err.problems)
+        _report_tree(tree, task, err.problems, no_task_hint)
         raise typer.Exit(EXIT_INVALID) from None

@@ -8,12 +8,18 @@ from enum import StrEnum
 from pathlib import Path
 from typing import Annotated, cast
 
-import py_trees
 import typer
 
-from crux.commands.loading import ParamOption, TaskOption, VariantOption, load
+from crux.commands.loading import (
+    ParamOption,
+    TaskOption,
+    VariantOption,
+    load,
+    no_task_named,
+    task_named_after,
+)
 from crux.compiler import CompiledTree
-from crux.render import add_dataflow, text_tree
+from crux.render import dot_graph, text_tree
 
 
 class Format(StrEnum):
@@ -27,8 +33,7 @@ def render(tree: CompiledTree, fmt: Format) -> bytes:
     """The tree drawn in `fmt`; svg and png go through Graphviz `dot`."""
     if fmt == Format.ascii:
         return text_tree(tree).encode()
-    graph = py_trees.display.dot_tree(tree.root)
-    add_dataflow(graph, tree)
+    graph = dot_graph(tree)
     if fmt == Format.dot:
         return graph.to_string().encode()
     data = graph.create(format=fmt.value)  # runs Graphviz `dot`; bytes, whatever pydot's hints say
@@ -43,8 +48,12 @@ def show(
     variant: VariantOption = None,
     param: ParamOption = None,
 ) -> None:
-    """Draw a tree (validated first) as text, Graphviz dot, SVG or PNG."""
-    data = render(load(tree, task, param, variant=variant), fmt)
+    """Draw a tree (validated first) as text, Graphviz dot, SVG or PNG; without --task,
+    against the task it is named after, as `crux collect` takes it."""
+    if task is None:
+        task = task_named_after(tree)
+    compiled = load(tree, task, param, variant=variant, no_task_hint=no_task_named(tree))
+    data = render(compiled, fmt)
     if output is not None:
         output.parent.mkdir(parents=True, exist_ok=True)
         output.write_bytes(data)
