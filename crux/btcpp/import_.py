@@ -308,7 +308,7 @@ class Importer:
         if any(k is None for k in kids):
             return False
         if many:
-            fields[many[0].key] = kids
+            fields[many[0].key] = _unique([k for k in kids if k is not None])
         else:
             fields.update({s.key: k for s, k in zip(ones, kids, strict=True)})
         return True
@@ -468,6 +468,24 @@ def _name(text: str) -> str:
     """A BT.CPP name as a Crux node name (letters, digits, `_`, `.`, `-`)."""
     name = NAME_CHARS.sub("_", text.strip())[:100]
     return name if name[:1] not in ("", ".", "-") else f"_{name}"[:100] if name else ""
+
+
+def _unique(kids: list[Yaml]) -> list[Yaml]:
+    """Siblings with distinct names (BT.CPP allows two of one name, Crux's paths do not):
+    the second `task` becomes `task_2`."""
+    seen: set[str] = set()
+    for kid in kids:
+        if isinstance(kid, dict):
+            fields = next(iter(kid.values()))
+            name = fields.get("name") if isinstance(fields, dict) else None
+            if name is not None:
+                new, n = name, 1
+                while new in seen:
+                    n += 1
+                    new = f"{name}_{n}"
+                fields["name"] = new
+                seen.add(new)
+    return kids
 
 
 def _params_first(doc: dict[str, Any]) -> dict[str, Any]:

@@ -1,5 +1,6 @@
 """`crux trace summary RUN`: per-node RUNNING time and outcome counts, and every failure;
-`crux trace diff RUN_A RUN_B`: two evaluations' failures per node and the flipped trials."""
+`crux trace diff RUN_A RUN_B`: two evaluations' failures per node and the flipped trials;
+`crux trace export RUN --format btlog -o FILE`: one trial for Groot2's replay."""
 
 from __future__ import annotations
 
@@ -94,3 +95,31 @@ def _said(t: dict) -> str:
     """A trial's result, tree outcome and failing node in one phrase."""
     where = f" at {t['failed_node']}" if t["failed_node"] and t["result"] != "success" else ""
     return f"{t['result']} ({t['outcome']}{where})"
+
+
+@app.command("export")
+def export_trace(
+    run: Annotated[Path, typer.Argument(help="run folder (runs/<id>/) or its trace.sqlite")],
+    output: Annotated[Path, typer.Option("--output", "-o", help="the .btlog to write")],
+    fmt: Annotated[str, typer.Option("--format", help="btlog: Groot2's replay")] = "btlog",
+    trial: Annotated[int, typer.Option(help="the trial to export")] = 0,
+) -> None:
+    """One trial as BehaviorTree.CPP's FileLogger2 file, which Groot2 replays
+    (crux/btcpp/btlog.py)."""
+    from behaviours.registry import load_registry
+    from crux.btcpp.btlog import NoTrial, write_btlog
+
+    if fmt != "btlog":
+        raise typer.BadParameter(f"{fmt!r}: the one format is btlog", param_hint="--format")
+    if output.suffix != ".btlog":
+        raise typer.BadParameter("Groot2 opens only files named *.btlog", param_hint="--output")
+    trace = resolve_trace(run)
+    if not trace.is_file():
+        typer.echo(f"{run}: no trace.sqlite there", err=True)
+        raise typer.Exit(2)
+    try:
+        n = write_btlog(trace, trial, output, load_registry())
+    except NoTrial as err:
+        typer.echo(f"{trace}: {err}", err=True)
+        raise typer.Exit(2) from None
+    typer.echo(f"wrote {output} ({n} transitions)", err=True)
