@@ -186,11 +186,11 @@ def write_report(doc: dict[str, Any], plots: list[str], run_dir: Path) -> Path:
     lo, hi = s["success_ci95"]
     noise_line = perception_line(doc.get("perception"))
     seed = doc["seed"]
+    variant = f"variant: `{doc['variant']}`, " if doc.get("variant") else ""
     lines = [
         f"# Evaluation: {Path(doc['tree']).stem} on {doc['task']}",
         "",
-        f"- tree: `{doc['tree']}`, task: `{doc['task']}`, variant: `{doc.get('variant')}`, "
-        f"params: `{doc['params']}`",
+        f"- tree: `{doc['tree']}`, task: `{doc['task']}`, {variant}params: `{doc['params']}`",
         f"- trials: {doc['trials']}, seeds {seed}..{seed + doc['trials'] - 1}, "
         f"tick budget {doc['max_ticks']}",
         f"- perception: {noise_line}",

@@ -53,11 +53,11 @@ def _row(i: int, success: bool) -> dict[str, Any]:
     }  # fmt: skip
 
 
-def _report(rows: list[dict[str, Any]], out: Path) -> str:
+def _report(rows: list[dict[str, Any]], out: Path, variant: str | None = None) -> str:
     doc = {"tree": "trees/t.yaml", "task": "t", "params": {}, "seed": 100, "trials": len(rows),
            "max_ticks": 1800, "perception": None, "command": "crux eval", "rows": rows,
            "timing": {"wall_s": 1.0, "workers": 1, "machine": "m"},
-           "summary": summarise(rows, [])}  # fmt: skip
+           "summary": summarise(rows, []), "variant": variant}  # fmt: skip
     write_rows(rows, out)
     return write_report(doc, [], out).read_text()
 
@@ -83,3 +83,10 @@ def test_a_small_run_lists_every_trial(tmp_path: Path) -> None:
     report = _report(rows, tmp_path)
     assert "that did not succeed" not in report
     assert all(f"| {i} | {100 + i} |" in report for i in range(10))
+
+
+def test_the_variant_is_named_only_when_there_is_one(tmp_path: Path) -> None:
+    rows = [_row(0, success=True)]
+    assert "- tree: `trees/t.yaml`, task: `t`, params: `{}`" in _report(rows, tmp_path)
+    named = _report(rows, tmp_path, variant="round_peg")
+    assert "- tree: `trees/t.yaml`, task: `t`, variant: `round_peg`, params: `{}`" in named
