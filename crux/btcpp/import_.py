@@ -65,6 +65,7 @@ class Importer:
         self.where: dict[tuple[str, str], str] = {}  # (ID, includer's folder) -> path
         self.stack: list[str] = []
         self.ports: dict[str, list[str]] = {}  # subtree path -> the params passed to it
+        self.refused: set[str] = set()  # the params of the node being read already reported
 
     def problem(self, el: Element, message: str, path: str = "", hint: str = "") -> None:
         self.problems.append(Problem(self.file, el.line, el.col, message, path, hint))
@@ -271,17 +272,18 @@ class Importer:
                 self.node(kid, "", at, folder)
             return None, {}
         assert spec is not None
+        skip = set(self.refused) if node_id not in FROM else set()
         kids = [self.node(k, typ, at, folder) for k in el.children]
         fields = dict(params)
         if isinstance(spec, LeafSpec):
             if kids:
                 self.problem(el, f"'{typ}' is a leaf: it takes no child nodes", at)
                 return None, {}
-            self._validate(el, spec.config, params, at, typ)
+            self._validate(el, spec.config, params, at, typ, skip)
             return typ, fields
         if not self._slots(el, spec, kids, fields, at):
             return None, {}
-        config = self._validate(el, spec.config, params, at, typ)
+        config = self._validate(el, spec.config, params, at, typ, skip)
         if config is not None:
             for _key, message in config.child_problems(len(kids)):
                 self.problem(el, message, at)
@@ -343,6 +345,7 @@ class Importer:
     ) -> dict[str, Any]:
         params: dict[str, Any] = {}
         fields = list(config.model_fields)
+        self.refused = set()
         for key, text in attrs.items():
             if key not in config.model_fields:
                 self.problem(el, f"unknown port {key!r}", at, did_you_mean(key, fields))
@@ -356,6 +359,7 @@ class Importer:
                     at,
                     "write the value (or a tree param, ${params.NAME}, in the YAML)",
                 )
+                self.refused.add(key)
                 continue
             try:
                 params[key] = decode(text, field_accepts(config, key))
@@ -364,13 +368,23 @@ class Importer:
         return params
 
     def _validate(
-        self, el: Element, config: type[BaseModel], params: dict[str, Any], at: str, typ: str
+        self,
+        el: Element,
+        config: type[BaseModel],
+        params: dict[str, Any],
+        at: str,
+        typ: str,
+        skip: set[str],
     ) -> Any:
+        """The validated config, or None after reporting its errors (but those of the
+        params in `skip`, refused already)."""
         plain = {k: v for k, v in params.items() if k != "ports"}
         try:
             return config.model_validate(plain)
         except ValidationError as err:
             for e in err.errors():
+                if e["loc"] and e["loc"][0] in skip:
+                    continue  # reported already
                 where = ".".join(str(p) for p in e["loc"])
                 self.problem(el, f"'{typ}' param {where!r}: {e['msg']}", at)
             return None
