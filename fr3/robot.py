@@ -25,9 +25,9 @@ reflexes and its own communication checks arrive as ControlException), SIGINT or
 A stop holds the pose the arm has when it is seen, decelerates for `stop_hold_s`, then calls
 the arm's `stop()`; the gripper is never commanded by a stop (what it holds stays held).
 
-While the tree is paused (`crux run --break`: no `step()` for `pause_hold_s` of wall time) the
-loop holds the current pose, the same hold as the envelope's watchdog
-(`CartesianCommand.hold`); the next command resumes.
+While the tree is paused (`crux run --break`: `pause_hold_s` of wall time since the last
+`step()` ended) the loop holds the current pose, the same hold as the envelope's watchdog
+(`CartesianCommand.hold`); the next `step()` or command resumes the tree's command.
 """
 
 from __future__ import annotations
@@ -79,7 +79,8 @@ class LoopConfig:
     torque_rate: float = 1000.0  # Nm/s per joint: libfranka's kMaxTorqueRate (limit_rate)
     max_cycle_s: float = 0.0015  # a readOnce reporting more since the last: a missed cycle
     stale_after_s: float = 0.1  # wall time without a fresh state: the loop is stuck
-    pause_hold_s: float = 0.2  # wall time without a step(): the tree paused, hold the pose
+    # wall time between two step()s that is a pause (a breakpoint), not a slow tick: hold
+    pause_hold_s: float = 0.5
     stop_hold_s: float = 0.2  # robot time the stop's hold decelerates before arm.stop()
     gripper_speed: float = 0.05  # m/s
     handle_signals: bool = True  # SIGINT/SIGTERM stop the arm (main thread only)
@@ -174,7 +175,8 @@ class FR3Robot:
         self._k = 0  # periods stepped
         self._tau = np.zeros(N_ARM)  # last commanded (the rate limit's reference)
         self._stop_at: int | None = None  # cycle at which the stop's hold ends in arm.stop()
-        self._last_step = time.monotonic()
+        self._last_tick = time.monotonic()  # the tree's last step() ended then
+        self._in_step = False
         self._old_handlers: dict[int, Any] = {}
         self._finger_width = float(hand.read_once().width)
         c = self.config.collision
@@ -243,7 +245,7 @@ class FR3Robot:
     def command(self, cmd: CartesianCommand) -> None:
         if self.fault is None:
             self._goal = self._goal_of(cmd)
-            self._pause_goal = None
+            self._pause_goal = None  # the tree is back: the pause's hold ends
 
     def gripper(self, width: float, force: float) -> None:
         """Closing grasps with `force` (libfranka's grasp, any final width counts); opening
@@ -274,22 +276,26 @@ class FR3Robot:
             self.ft.tare()
 
     def step(self) -> None:
-        """Until the robot clock reaches the next period boundary (66/67 cycles)."""
-        self._k += 1
+        """Until the robot clock reaches the next period boundary (66/67 cycles); after a
+        pause, the next one from now (the robot's clock did not wait)."""
+        self._k = max(self._k + 1, math.floor(self._cycles * CYCLE_S / self._period) + 1)
         until = round(self._k * self._period / CYCLE_S)
-        self._last_step = time.monotonic()
         if self._lockstep:
             while self._running and self._cycles < until:
                 self._cycle()
             return
+        self._in_step, self._pause_goal = True, None  # a pause's hold ends with it
         deadline = time.monotonic() + self._period + self.config.stale_after_s
-        with self._cond:
-            while self._running and self._cycles < until:
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    self._latch("stale_state", left, 0.0, "the 1 kHz loop produced no state")
-                    break
-                self._cond.wait(left)
+        try:
+            with self._cond:
+                while self._running and self._cycles < until:
+                    left = deadline - time.monotonic()
+                    if left <= 0:
+                        self._latch("stale_state", left, 0.0, "the 1 kHz loop produced no state")
+                        break
+                    self._cond.wait(left)
+        finally:
+            self._last_tick, self._in_step = time.monotonic(), False
 
     # ---- the loop ---------------------------------------------------------------------------
     def _goal_of(self, cmd: CartesianCommand) -> tuple[CartesianCommand, Setpoint]:
@@ -346,7 +352,7 @@ class FR3Robot:
         stops with the tree, so it never pauses under the loop)."""
         if self._lockstep or self.fault is not None:
             return False
-        return time.monotonic() - self._last_step > after_s
+        return not self._in_step and time.monotonic() - self._last_tick > after_s
 
     def _latch(self, limit: str, value: float, bound: float, detail: str) -> None:
         """The first stop wins: hold the pose the arm has now, arm.stop() after the hold."""

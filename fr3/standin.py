@@ -19,6 +19,7 @@ The evaluator reads `sim.ground_truth`; skills see only the `FR3Robot` built on 
 
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -29,6 +30,7 @@ import numpy as np
 
 from fr3.robot import CYCLE_S, FR3Robot, LoopConfig
 from sim.sim_robot import GRIPPER_MAX_FORCE, SimRobot
+from skills.robot import RGBDFrame
 
 SPIN_S = 3e-4  # realtime pacing: sleep to this close to the tick, then spin
 
@@ -75,6 +77,7 @@ class StandinControl:
     def __init__(self, arm: StandinArm) -> None:
         self._arm = arm
         self._last_tick: float | None = None
+        self._ticks = 1  # plant steps the next torque covers: the ticks since the last read
 
     def readOnce(self) -> tuple[StandinState, Duration]:
         arm = self._arm
@@ -92,8 +95,9 @@ class StandinControl:
                         time.sleep(left - SPIN_S)
                 now = time.perf_counter()
                 missed = int((now - self._last_tick) / CYCLE_S + 0.5)  # whole ticks elapsed
-                dt = max(1, missed) * CYCLE_S
-                self._last_tick += max(1, missed) * CYCLE_S
+                self._ticks = max(1, missed)
+                dt = self._ticks * CYCLE_S
+                self._last_tick += dt
         tau_ext = arm.sim.data.qfrc_constraint[:7]
         over = np.abs(tau_ext) > arm.upper_torque
         if arm.reflexes and over.any():
@@ -108,26 +112,32 @@ class StandinControl:
     def writeOnce(self, torques: Torques) -> None:
         if not self._arm.controlling:
             raise ControlException("libfranka: control stopped")
-        self._arm.sim.torque_step(np.asarray(torques.tau_J, dtype=float))
+        tau = np.asarray(torques.tau_J, dtype=float)
+        with self._arm.lock:
+            for _ in range(self._ticks):  # a late loop: the arm ran on with the last torque
+                self._arm.sim.torque_step(tau)
 
 
 class StandinArm:
-    """pylibfranka.Robot over the plant."""
+    """pylibfranka.Robot over the plant. `lock` guards the plant's MjData: the loop's thread
+    steps it while the tree's reads the hand, the F/T and the cameras (realtime only)."""
 
     def __init__(self, sim: SimRobot, realtime: bool = False, reflexes: bool = True) -> None:
         self.sim, self.realtime, self.reflexes = sim, realtime, reflexes
+        self.lock = threading.Lock()
         self.controlling = False
         self.upper_torque = np.full(7, np.inf)
         self.stops = 0
 
     def reading(self) -> StandinState:
         d = self.sim.data
-        return StandinState(
-            q=d.qpos[:7].tolist(),
-            dq=d.qvel[:7].tolist(),
-            tau_ext_hat_filtered=d.qfrc_constraint[:7].tolist(),
-            time=Duration(float(d.time)),
-        )
+        with self.lock:
+            return StandinState(
+                q=d.qpos[:7].tolist(),
+                dq=d.qvel[:7].tolist(),
+                tau_ext_hat_filtered=d.qfrc_constraint[:7].tolist(),
+                time=Duration(float(d.time)),
+            )
 
     def read_once(self) -> StandinState:
         return self.reading()
@@ -156,11 +166,12 @@ class StandinArm:
 class StandinHand:
     """pylibfranka.Gripper over the simulated hand (returns at once; see FR3Robot.gripper)."""
 
-    def __init__(self, sim: SimRobot) -> None:
-        self.sim = sim
+    def __init__(self, arm: StandinArm) -> None:
+        self.sim, self.lock = arm.sim, arm.lock
 
     def move(self, arg0: float, arg1: float) -> bool:
-        self.sim.gripper(arg0, GRIPPER_MAX_FORCE)
+        with self.lock:
+            self.sim.gripper(arg0, GRIPPER_MAX_FORCE)
         return True
 
     def grasp(
@@ -171,25 +182,29 @@ class StandinHand:
         epsilon_inner: float = 0.005,
         epsilon_outer: float = 0.005,
     ) -> bool:
-        self.sim.gripper(width, force)
+        with self.lock:
+            self.sim.gripper(width, force)
         return True
 
     def read_once(self) -> HandState:
-        s = self.sim.state()
+        with self.lock:
+            s = self.sim.state()
         return HandState(s.gripper_width, s.gripper_grasping)
 
 
 class StandinFT:
     """The simulated wrist F/T (tared, TCP, base frame)."""
 
-    def __init__(self, sim: SimRobot) -> None:
-        self.sim = sim
+    def __init__(self, arm: StandinArm) -> None:
+        self.sim, self.lock = arm.sim, arm.lock
 
     def wrench(self) -> Any:
-        return self.sim.state().wrench
+        with self.lock:
+            return self.sim.state().wrench
 
     def tare(self) -> None:
-        self.sim.tare()
+        with self.lock:
+            self.sim.tare()
 
 
 def standin_robot(
@@ -198,12 +213,17 @@ def standin_robot(
     """An `FR3Robot` over the stand-in plant `sim` (already reset), started: in lock-step, or
     in the loop's thread against the wall clock with `realtime`."""
     arm = StandinArm(sim, realtime=realtime)
-    cameras = {name: partial(sim.capture, name) for name in sim.cameras}
+
+    def capture(camera: str) -> RGBDFrame:
+        with arm.lock:
+            return sim.capture(camera)
+
+    cameras = {name: partial(capture, name) for name in sim.cameras}
     robot = FR3Robot(
         arm,
-        StandinHand(sim),
+        StandinHand(arm),
         Torques,
-        ft=StandinFT(sim),
+        ft=StandinFT(arm),
         cameras=cameras,
         config=config,
         rate_hz=1.0 / sim.period,
