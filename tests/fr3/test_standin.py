@@ -47,7 +47,8 @@ def backend() -> Iterator[Callable[..., FR3Robot]]:
 
 def test_tracks_a_move_like_the_simulated_cell(fresh: SimRobot, backend: Any) -> None:
     robot = backend(fresh)
-    assert isinstance(robot, Robot)
+    as_protocol: Robot = robot  # mypy checks the protocol, isinstance the methods
+    assert isinstance(as_protocol, Robot)
     home = robot.state().ee_pose
     target = Pose(home.p + [0.05, -0.1, -0.1], home.q)
     robot.command(CartesianCommand(target=target))
