@@ -17,13 +17,14 @@ from pydantic.json_schema import models_json_schema
 
 from behaviours.ports import Port
 from behaviours.registry import Children, Construct, Registry
+from crux.cell_file import cell_schema
 from crux.task import TaskFile
 from crux.variants import VARIANT_KEYS
 
 SCHEMA_ID = "https://crux.invalid/schemas/tree.json"  # a name, never fetched
 TASK_ID = "https://crux.invalid/schemas/task.json"
 VARIANT_ID = "https://crux.invalid/schemas/variant.json"
-KINDS = ("tree", "task", "variant")
+KINDS = ("tree", "task", "variant", "cell")
 REFERENCE = {"type": "string", "pattern": r"^.*\$\{(task|params)\.[^}]+\}.*$"}
 NODE = {"$ref": "#/$defs/node"}
 
@@ -198,4 +199,6 @@ def schema_of(kind: str, registry: Registry) -> dict[str, Any]:
         return task_schema()
     if kind == "variant":
         return variant_schema(registry)
+    if kind == "cell":
+        return cell_schema()
     return tree_schema(registry)

@@ -71,3 +71,10 @@ MAX_STIFFNESS = (5000.0, IMPEDANCE_ROTATIONAL)  # N/m, Nm/rad
 # 15 Hz above a controller that keeps the last set-point never triggers; the envelope's own
 # bound: a hung commander is caught within 1 s (15 periods, the shipped tasks' value).
 MAX_WATCHDOG_PERIODS = 15
+
+# -- what libfranka enforces below the envelope, that a cell file may only tighten -------------
+# (crux/cell_file.py: collision thresholds are bounded by TAU_MAX per joint and by MAX_FORCE and
+# MAX_TORQUE at the TCP, above which a threshold checks nothing)
+TORQUE_RATE_MAX = 1000.0  # Nm/s per joint: libfranka's kMaxTorqueRate (franka::limitRate)
+PAYLOAD_MAX = 3.0  # kg: the FR3 datasheet's payload
+TCP_OFFSET = 0.1034  # m: the Franka Hand's TCP along the flange's z axis (sim/assets/fr3.xml)

@@ -1,4 +1,4 @@
-"""`crux schema [--kind tree|task|variant] [-o FILE]`: JSON Schemas for editors' YAML
+"""`crux schema [--kind tree|task|variant|cell] [-o FILE]`: JSON Schemas for editors' YAML
 language servers (the modeline in tree files points at `build/tree.schema.json`)."""
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ class Kind(StrEnum):
     tree = "tree"
     task = "task"
     variant = "variant"
+    cell = "cell"
 
 
 def schema(
@@ -25,7 +26,7 @@ def schema(
     kind: Annotated[Kind, typer.Option("--kind", "-k", help="which file kind")] = Kind.tree,
 ) -> None:
     """Print the JSON Schema of tree files (from the node registry, plugins included), task
-    specs or variant files."""
+    specs, variant files or cell files."""
     text = json.dumps(schema_of(kind.value, load_registry()), indent=2) + "\n"
     if output is None:
         typer.echo(text, nl=False)

@@ -7,8 +7,10 @@ from typing import Annotated
 
 import typer
 
+from crux.cell_file import cell_path, load_cell
 from crux.commands.loading import (
     EXIT_INVALID,
+    CellOption,
     ParamOption,
     TaskOption,
     VariantOption,
@@ -21,14 +23,20 @@ from crux.problems import Problems
 
 
 def validate(
-    files: Annotated[list[Path], typer.Argument(help="tree files to check")],
+    files: Annotated[list[Path] | None, typer.Argument(help="tree files to check")] = None,
     task: TaskOption = None,
     variant: VariantOption = None,
     param: ParamOption = None,
+    cell: CellOption = None,
 ) -> None:
     """Check tree files without running them: syntax, nodes, params, references, includes
-    (and, with --variant, the variant's overlay and substitutions)."""
+    (and, with --variant, the variant's overlay and substitutions; with --cell, a cell file)."""
+    files = files or []
+    if not files and cell is None:
+        raise typer.BadParameter("name a tree file, or a cell file with --cell")
     problems = Problems()
+    if cell is not None and load_cell(cell, problems) is not None:
+        typer.echo(f"{cell_path(cell)}: ok")
     spec, task_file, chosen = load_spec(task, variant, problems, keep_invalid=True)
     task_ok = not problems
     params = parse_params(param)

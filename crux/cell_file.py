@@ -1,0 +1,237 @@
+"""Cell files (`cells/*.yaml`): which robot a run commands and how each device is reached.
+
+A cell file names the backend (`fr3`: the arm through pylibfranka, a real FR3 or the franka-sim
+protocol server; `fr3_standin`: the same backend's 1 kHz loop with the task's MuJoCo scene as
+the plant), the robot's address and real-time mode, the wrist F/T sensor and camera with the
+camera's hand-eye extrinsics, the TCP offset and payload, and the limits libfranka enforces
+below the envelope (collision thresholds, the torque rate). It is read like trees and task
+specs: composed safely (nothing constructed), every problem at file:line:col with the key
+path, all in one pass. `crux schema --kind cell` prints its JSON Schema.
+
+Every limit is bounded by the FR3's own (skills/hardware.py): a cell may tighten them, never
+loosen them. A collision threshold above a joint's torque limit (or the force the arm can
+exert) would check nothing, a torque rate above libfranka's own is refused by the arm.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import yaml
+from pydantic import Field, ValidationError
+
+from crux.problems import Problems, did_you_mean, echo
+from crux.yaml_source import compose_file, locate, to_python
+from skills import hardware as hw
+from skills.user_model import Quaternion, UserModel
+
+CELLS_DIR = Path("cells")
+STANDIN = "fr3_standin"
+
+
+def _upto(limit: float) -> Any:
+    return Field(gt=0.0, le=limit)
+
+
+# One type per joint: the wrist's limit is not the shoulder's, and an error names its index.
+_J = [Annotated[float, _upto(t)] for t in hw.TAU_MAX]
+JointThresholds = tuple[_J[0], _J[1], _J[2], _J[3], _J[4], _J[5], _J[6]]  # type: ignore[valid-type]
+_F = Annotated[float, _upto(hw.MAX_FORCE)]
+_M = Annotated[float, _upto(hw.MAX_TORQUE)]
+WrenchThresholds = tuple[_F, _F, _F, _M, _M, _M]
+Metres = Annotated[float, Field(ge=-1.0, le=1.0)]
+Vector = tuple[Metres, Metres, Metres]
+
+
+class Collision(UserModel):
+    """libfranka's setCollisionBehavior: above `lower_*` a contact is reported, above
+    `upper_*` the arm stops itself (a reflex). Nm per joint; N and Nm at the TCP."""
+
+    lower_torque: JointThresholds = (20.0, 20.0, 18.0, 18.0, 10.0, 10.0, 10.0)
+    upper_torque: JointThresholds = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
+    lower_force: WrenchThresholds = (20.0, 20.0, 20.0, 15.0, 15.0, 15.0)
+    upper_force: WrenchThresholds = (100.0, 100.0, 100.0, 20.0, 20.0, 20.0)
+
+
+class Frame(UserModel):
+    """A pose relative to the flange: position in m, quaternion (w, x, y, z)."""
+
+    position: Vector = (0.0, 0.0, 0.0)
+    quaternion: Quaternion = (1.0, 0.0, 0.0, 0.0)
+
+
+class Payload(UserModel):
+    """What the hand carries beyond itself (libfranka's setLoad)."""
+
+    mass: float = Field(0.0, ge=0.0, le=hw.PAYLOAD_MAX, description="kg")
+    com: Vector = Field((0.0, 0.0, 0.0), description="centre of mass in the flange frame, m")
+
+
+class Robot(UserModel):
+    """The arm and hand."""
+
+    host: str | None = Field(
+        None,
+        pattern=r"^[A-Za-z0-9][A-Za-z0-9.:-]*$",
+        max_length=253,
+        description="the FCI address (backend fr3 only)",
+    )
+    realtime: Literal["enforce", "ignore"] = Field(
+        "enforce",
+        description="libfranka's RealtimeConfig: ignore only on a kernel without real-time "
+        "scheduling (the protocol server, a bench), never on a robot",
+    )
+    collision: Collision = Field(default_factory=Collision)
+    torque_rate: float = Field(
+        hw.TORQUE_RATE_MAX, gt=0.0, le=hw.TORQUE_RATE_MAX, description="Nm/s per joint"
+    )
+    tcp: Frame = Field(
+        default_factory=lambda: Frame(position=(0.0, 0.0, hw.TCP_OFFSET)),
+        description="the TCP in the flange frame",
+    )
+    payload: Payload = Field(default_factory=Payload)
+
+
+class FTSensor(UserModel):
+    """The BOTA-DENS wrist F/T sensor (bota-driver)."""
+
+    kind: Literal["bota"] = "bota"
+    serial: str = Field(min_length=1, max_length=64)
+    port: str = Field(min_length=1, max_length=253, description="serial device or address")
+
+
+class Camera(UserModel):
+    """The RealSense D405 wrist camera (pyrealsense2) and where it sits on the hand."""
+
+    kind: Literal["realsense_d405"] = "realsense_d405"
+    serial: str = Field(min_length=1, max_length=64)
+    hand_eye: Frame = Field(
+        default_factory=Frame,
+        description="the camera's optical frame in the flange frame (crux calibrate hand-eye)",
+    )
+
+
+class CellFile(UserModel):
+    """One cell file."""
+
+    cell: str = Field(pattern=r"^[A-Za-z0-9_.-]+$", max_length=100)
+    description: str = ""
+    backend: Literal["fr3", "fr3_standin"]
+    robot: Robot = Field(default_factory=Robot)
+    ft_sensor: FTSensor | None = None
+    camera: Camera | None = None
+
+
+def cell_schema() -> dict[str, Any]:
+    """The JSON Schema of a cell file."""
+    schema = CellFile.model_json_schema(ref_template="#/$defs/{model}")
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        **schema,
+        "title": "Crux cell",
+    }
+
+
+def _fields(loc: tuple[str | int, ...]) -> list[str]:
+    """The keys the model takes at `loc` (for did-you-mean)."""
+    model: Any = CellFile
+    for part in loc:
+        field = getattr(model, "model_fields", {}).get(str(part))
+        if field is None:
+            return []
+        model = field.annotation
+        if not hasattr(model, "model_fields"):  # X | None
+            model = next(
+                (a for a in getattr(model, "__args__", ()) if hasattr(a, "model_fields")), None
+            )
+    return list(getattr(model, "model_fields", {}))
+
+
+def _report(err: ValidationError, root: yaml.Node, shown: str, problems: Problems) -> None:
+    for e in err.errors(include_url=False):
+        loc = tuple(e["loc"])
+        where = ".".join(str(p) for p in loc)
+        hint = ""
+        at_key = e["type"] in ("extra_forbidden", "missing")  # the key itself; else its value
+        if e["type"] == "extra_forbidden":
+            message = f"unknown key {echo(where)}"
+            hint = did_you_mean(str(loc[-1]), _fields(loc[:-1]))
+        elif e["type"] == "missing":
+            message = f"'{where}' is required"
+        else:
+            message = f"'{where}': {e['msg']}" if where else e["msg"]
+            if not isinstance(e["input"], dict | list):
+                message += f", got {echo(e['input'])}"
+        problems.at(shown, locate(root, loc, key=at_key), message, hint=hint)
+
+
+def _cross_check(cell: CellFile, root: yaml.Node, shown: str, problems: Problems) -> None:
+    """What one field says about another: the host the backend needs, devices the stand-in
+    has of its own, thresholds in order."""
+    if cell.backend == "fr3" and cell.robot.host is None:
+        problems.at(
+            shown,
+            locate(root, ("robot",), key=True),
+            "'robot.host' is required for backend 'fr3'",
+            hint="the FCI address of the arm (127.0.0.1 for the franka-sim server)",
+        )
+    if cell.backend == STANDIN:
+        for key in ("host", "realtime"):
+            if key in cell.robot.model_fields_set:
+                problems.at(
+                    shown,
+                    locate(root, ("robot", key), key=True),
+                    f"'robot.{key}': the stand-in is no network robot",
+                    hint="remove it, or use backend 'fr3'",
+                )
+        for key in ("ft_sensor", "camera"):
+            if key in cell.model_fields_set:
+                problems.at(
+                    shown,
+                    locate(root, (key,), key=True),
+                    f"'{key}': the stand-in reads the simulated scene's own",
+                    hint="remove it, or use backend 'fr3'",
+                )
+    c = cell.robot.collision
+    for low, high in (("lower_torque", "upper_torque"), ("lower_force", "upper_force")):
+        for i, (a, b) in enumerate(zip(getattr(c, low), getattr(c, high), strict=True)):
+            if a > b:
+                problems.at(
+                    shown,
+                    locate(root, ("robot", "collision", low, i)),
+                    f"'robot.collision.{low}.{i}': {a:g} is above {high}'s {b:g}",
+                    hint="a contact is reported before the arm stops for it",
+                )
+
+
+def cell_path(spec: str) -> Path:
+    """`spec` itself if it is a file or ends in .yaml, else cells/<spec>.yaml."""
+    path = Path(spec)
+    if path.is_file() or path.suffix in (".yaml", ".yml"):
+        return path
+    return CELLS_DIR / f"{spec}.yaml"
+
+
+def load_cell(spec: str | Path, problems: Problems) -> CellFile | None:
+    """The validated cell file `spec` (a path, or NAME for cells/NAME.yaml); None with every
+    problem recorded."""
+    path = cell_path(str(spec))
+    shown = str(path)
+    if not path.is_file():
+        problems.at(shown, None, f"no cell file {shown}", hint="see cells/ for examples")
+        return None
+    before = len(problems)
+    root = compose_file(path, shown, problems)
+    if root is None:
+        return None
+    if not isinstance(root, yaml.MappingNode):
+        problems.at(shown, root.start_mark, "a cell file must be a mapping")
+        return None
+    try:
+        cell = CellFile.model_validate(to_python(root, lambda s: s.value))
+    except ValidationError as err:
+        _report(err, root, shown, problems)
+        return None
+    _cross_check(cell, root, shown, problems)
+    return cell if len(problems) == before else None
