@@ -109,11 +109,7 @@ def test_what_does_not_map_is_refused_at_its_line_and_column() -> None:
         (11, 7, "_while='ready' has no Crux counterpart"),
         (12, 7, "ScriptCondition"),
         (13, 7, "goal='{target}' remaps the subtree's entry 'goal' to 'target'"),
-        (
-            14,
-            7,
-            "unknown port 'equal' [at Main/Sequence/check] (did you mean 'equals'?)".split(" [")[0],
-        ),
+        (14, 7, "unknown port 'equal'"),
         (15, 7, "seconds='{delay}' reads the blackboard entry 'delay'"),
     ]
     assert "reads the blackboard entry {tries}" in done.problems[1].message
