@@ -65,7 +65,7 @@ def encode(value: Any) -> str:
 
 
 def _reads_as_other(text: str) -> bool:
-    if text.startswith(JSON):
+    if text.startswith(JSON) or unbraced(text) is not None:  # `{x}` reads a blackboard entry
         return True
     try:
         return not isinstance(json.loads(text), str)
@@ -329,9 +329,13 @@ def _switch(a: Attrs) -> tuple[str, dict[str, Any]]:
 
 
 def _set(a: Attrs) -> tuple[str, dict[str, Any]]:
+    """SetBlackboard: a `set`, or a `script` copying the entry a `{key}` value names."""
     if "value" not in a or "output_key" not in a:
         raise NotMapped("'value' and 'output_key' are required")
     key = unbraced(a["output_key"]) or a["output_key"]
+    source = unbraced(a["value"])
+    if source is not None:
+        return "script", {"code": f"{{{key}}} := {{{source}}}"}
     return "set", {"key": key, "value": decode(a["value"])}
 
 

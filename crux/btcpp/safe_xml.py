@@ -79,7 +79,15 @@ def parse(data: bytes) -> Element:
     try:
         parser.Parse(data, True)
     except expat.ExpatError as err:
-        raise XmlError(expat.errors.messages[err.code], err.lineno, err.offset + 1) from None
+        message = expat.errors.messages[err.code]
+        lines = data.splitlines()
+        line = lines[err.lineno - 1] if err.lineno <= len(lines) else b""
+        if line[err.offset : err.offset + 1] in (b"&", b"<"):
+            message += (
+                ": a bare & or < inside an attribute is not XML (BT.CPP's parser lets it"
+                " pass): write &amp; and &lt;"
+            )
+        raise XmlError(message, err.lineno, err.offset + 1) from None
     if not roots:
         raise XmlError("no root element", 1, 1)
     return roots[0]

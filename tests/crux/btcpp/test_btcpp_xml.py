@@ -82,6 +82,7 @@ def test_btcpp_built_ins_import_to_the_nodes_they_name_and_run(tmp_path: Path) -
     }
     script = next(c for p, (t, c) in by_path.items() if t == "script")
     assert script["code"] == " {attempts} := 0; {part} := 'peg' "
+    assert by_path["main/copy"] == ("script", {"code": "{copied} := {answer}"})
     assert by_path["main/precondition"][1]["when"] == "!({part} == 'peg')"  # _skipIf
     assert by_path["main/place"] == (
         "subtree",
