@@ -2,7 +2,7 @@
 
 import typer
 
-from crux.commands import data, demo, perception, sim, trace
+from crux.commands import data, demo, perception, robot, sim, trace
 from crux.commands.btcpp import export_app, import_app
 from crux.commands.collect import collect_command
 from crux.commands.diff import diff
@@ -26,6 +26,7 @@ app.command(name="eval")(eval_command)
 app.add_typer(sim.app, name="sim")
 app.add_typer(perception.app, name="perception")
 app.add_typer(demo.app, name="demo")
+app.add_typer(robot.app, name="robot")
 app.add_typer(trace.app, name="trace")
 app.command(name="collect")(collect_command)
 app.add_typer(data.app, name="data")

@@ -1,0 +1,59 @@
+"""`crux robot check --cell FILE` in real subprocesses: against the franka-sim protocol server the
+robot and the gripper answer; the template cell names each device that does not, and why, with
+exit 2 and no traceback."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+from franka_sim import FRANKA_SIM_GROUP, FrankaSim, franka_sim  # noqa: F401 (the fixture)
+from project import ROOT
+
+pytestmark = FRANKA_SIM_GROUP  # 127.0.0.x: no other test's server may answer meanwhile
+
+CRUX = str(Path(sys.executable).parent / "crux")
+
+
+def check(cell: str | Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [CRUX, "robot", "check", "--cell", str(cell)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+
+
+def test_the_template_names_every_device_that_did_not_answer() -> None:
+    done = check("cells/fr3_example.yaml")
+    assert done.returncode == 2
+    lines = dict(
+        line.split(maxsplit=1) for line in done.stdout.replace("F/T sensor", "F/T").splitlines()
+    )
+    assert lines["robot"].startswith("FAILED  could not reach 127.0.0.2: Connection to FCI refused")
+    assert lines["gripper"].startswith("FAILED  could not reach 127.0.0.2")
+    assert "bota_driver is not installed: pip install bota-driver" in lines["F/T"]
+    assert "pyrealsense2 is not installed: pip install pyrealsense2" in lines["camera"]
+    assert done.stderr == "not ready: robot, gripper, F/T sensor, camera\n"
+
+
+def test_against_the_protocol_server_the_robot_and_gripper_answer(
+    franka_sim: FrankaSim,  # noqa: F811
+) -> None:
+    done = check("cells/franka_sim.yaml")
+    assert done.returncode == 0, done.stdout + done.stderr
+    robot, gripper = done.stdout.splitlines()
+    assert robot.startswith("robot    ok      127.0.0.1: mode Idle, q = [")
+    assert gripper == "gripper  ok      127.0.0.1: width 80.0 of 80.0 mm"
+
+
+def test_the_standin_and_a_bad_cell(tmp_path: Path) -> None:
+    done = check("cells/fr3_standin.yaml")
+    assert done.returncode == 0 and done.stdout.startswith("robot  ok      the stand-in")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("cell: b\nbackend: fr4\n")
+    refused = check(bad)
+    assert refused.returncode == 2 and "Traceback" not in refused.stderr
+    assert f"{bad}:2:10: 'backend': Input should be 'fr3' or 'fr3_standin'" in refused.stderr
