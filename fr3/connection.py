@@ -45,6 +45,8 @@ class ArmState(Protocol):
     def q(self) -> Sequence[float]: ...
     @property
     def dq(self) -> Sequence[float]: ...
+    @property
+    def tau_J_d(self) -> Sequence[float]: ...  # the torque last commanded, as applied
 
 
 class ActiveControl(Protocol):

@@ -46,7 +46,7 @@ from numpy.typing import NDArray
 
 from control.impedance import ControllerConfig, Setpoint, impedance_torques, pose_error
 from fr3.connection import ActiveControl, Arm, Hand, WrenchSensor
-from fr3.model import N_ARM, Fr3Model
+from fr3.model import Fr3Model
 from skills import hardware as hw
 from skills.robot import CartesianCommand, Pose, RGBDFrame, RobotState
 from skills.safety import SafetyStop
@@ -54,6 +54,7 @@ from skills.safety import SafetyStop
 CYCLE_S = 0.001  # the FR3's control period
 TAU_MAX = np.array(hw.TAU_MAX)
 SWITCH_INTERVAL_S = 2e-4  # the GIL hand-over the loop thread waits for at most
+RATE_MARGIN = 0.99  # of the torque rate: the robot checks the same bound on its side
 STATS_CYCLES = 600_000  # the loop statistics' window: the last 10 minutes of cycles
 
 
@@ -167,13 +168,13 @@ class FR3Robot:
         self._gains = self.config.controller.gains()
         self.stats = LoopStats()
         self.fault: SafetyStop | None = None
+        self.stop_error: str | None = None  # what arm.stop() raised at the end, if anything
         self._ctl: ActiveControl | None = None
         self._thread: threading.Thread | None = None
         self._running = False
         self._cond = threading.Condition()
         self._cycles = 0  # robot time in cycles
         self._k = 0  # periods stepped
-        self._tau = np.zeros(N_ARM)  # last commanded (the rate limit's reference)
         self._stop_at: int | None = None  # cycle at which the stop's hold ends in arm.stop()
         self._last_tick = time.monotonic()  # the tree's last step() ended then
         self._in_step = False
@@ -309,7 +310,7 @@ class FR3Robot:
         """One readOnce / law / writeOnce; an exception from the connection stops the arm."""
         ctl = self._ctl
         if ctl is None:
-            raise RuntimeError("start() the backend first")
+            raise RuntimeError("the backend is not started, or its control has ended")
         cfg = self.config
         try:
             s, dt = ctl.readOnce()
@@ -331,9 +332,11 @@ class FR3Robot:
             tau = impedance_torques(
                 terms.jacobian, q, dq, error, sp, self._gains, terms.coriolis, TAU_MAX, terms.jmj
             )
-            step = cfg.torque_rate * CYCLE_S
-            tau = np.clip(tau, self._tau - step, self._tau + step)
-            self._tau = tau
+            # libfranka's limitRate against the torque the robot reports it applied (a
+            # reference of our own drifts from the robot's when a cycle is lost)
+            ref = np.asarray(s.tau_J_d, dtype=float)
+            step = cfg.torque_rate * RATE_MARGIN * CYCLE_S
+            tau = np.clip(tau, ref - step, ref + step)
             torques = self._make_torques(tau.tolist())
             self.stats.record(t_read, time.perf_counter_ns(), float(np.linalg.norm(error[:3])))
             ctl.writeOnce(torques)
@@ -365,9 +368,14 @@ class FR3Robot:
         self._stop_at = self._cycles + round(self.config.stop_hold_s / CYCLE_S)
 
     def _finish(self) -> None:
+        """End the control: release the connection's control (a later start may take it) and
+        stop the arm; after a reflex the arm has stopped itself and stop() may say so."""
         self._running = False
+        self._ctl = None
         try:
             self.arm.stop()
+        except Exception as exc:
+            self.stop_error = f"{type(exc).__name__}: {exc}"
         finally:
             with self._cond:
                 self._cond.notify_all()

@@ -53,6 +53,7 @@ class StandinState:
 
     q: list[float]
     dq: list[float]
+    tau_J_d: list[float]
     tau_ext_hat_filtered: list[float]
     time: Duration
 
@@ -113,6 +114,7 @@ class StandinControl:
         if not self._arm.controlling:
             raise ControlException("libfranka: control stopped")
         tau = np.asarray(torques.tau_J, dtype=float)
+        self._arm.tau_J_d = tau
         with self._arm.lock:
             for _ in range(self._ticks):  # a late loop: the arm ran on with the last torque
                 self._arm.sim.torque_step(tau)
@@ -127,6 +129,7 @@ class StandinArm:
         self.lock = threading.Lock()
         self.controlling = False
         self.upper_torque = np.full(7, np.inf)
+        self.tau_J_d = np.zeros(7)  # the torque last written
         self.stops = 0
 
     def reading(self) -> StandinState:
@@ -135,6 +138,7 @@ class StandinArm:
             return StandinState(
                 q=d.qpos[:7].tolist(),
                 dq=d.qvel[:7].tolist(),
+                tau_J_d=self.tau_J_d.tolist(),
                 tau_ext_hat_filtered=d.qfrc_constraint[:7].tolist(),
                 time=Duration(float(d.time)),
             )

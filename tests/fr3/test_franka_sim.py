@@ -1,0 +1,104 @@
+"""The FR3 backend over pylibfranka against franka-sim, the Franka network protocol server
+(tests/support/franka_sim.py starts it on loopback, with motion limits enforced so that the
+server checks the torque rate as a robot does)."""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Iterator
+from typing import Any
+
+import numpy as np
+import pytest
+from franka_sim import FRANKA_SIM_GROUP, FrankaSim, franka_sim  # noqa: F401 (the fixture)
+
+from control.impedance import Q_HOME
+from fr3.robot import FR3Robot, LoopConfig
+
+franka = pytest.importorskip("pylibfranka", reason="the fr3 extra: pip install 'crux[fr3]'")
+
+pytestmark = FRANKA_SIM_GROUP
+# The server steps MuJoCo in Python on the same 2 shared cores: it runs below real time and its
+# packets come late, which a robot's do not. The loop's own limits are tested against the
+# stand-in (test_standin.py); here they are loose enough not to trip on the server's pace.
+SLOW_SERVER = LoopConfig(handle_signals=False, max_cycle_s=0.05, stale_after_s=1.0)
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _enforce_motion_limits() -> Iterator[None]:
+    """Before the server starts (module fixtures start in order of request: this one first)."""
+    old = os.environ.get("FRANKA_SIM_ENFORCE_MOTION_LIMITS")
+    os.environ["FRANKA_SIM_ENFORCE_MOTION_LIMITS"] = "1"
+    yield
+    if old is None:
+        del os.environ["FRANKA_SIM_ENFORCE_MOTION_LIMITS"]
+    else:
+        os.environ["FRANKA_SIM_ENFORCE_MOTION_LIMITS"] = old
+
+
+@pytest.fixture(scope="module")
+def arm(franka_sim: FrankaSim) -> Any:  # noqa: F811 (the fixture)
+    return franka.Robot(franka_sim.host, franka.RealtimeConfig.kIgnore)
+
+
+@pytest.fixture(scope="module")
+def hand(franka_sim: FrankaSim) -> Any:  # noqa: F811
+    return franka.Gripper(franka_sim.host)
+
+
+def test_connects_and_reads_the_state(arm: Any, hand: Any) -> None:
+    state = arm.read_once()
+    assert np.abs(np.asarray(state.q) - Q_HOME).max() < 0.8  # the server's home, near ours
+    assert state.robot_mode == franka.RobotMode.Idle
+    assert hand.read_once().width == pytest.approx(0.08, abs=1e-3)
+
+
+def test_torque_control_holds_for_a_second_within_the_robots_rate_limit(
+    arm: Any, hand: Any
+) -> None:
+    robot = FR3Robot(arm, hand, franka.Torques, config=SLOW_SERVER).start()
+    try:
+        start = robot.state()
+        for _ in range(15):
+            robot.step()
+        state = robot.state()
+        assert robot.fault is None, robot.fault  # the server found no torque discontinuity
+        assert state.time == pytest.approx(1.0, abs=0.07)
+        assert np.linalg.norm(state.ee_pose.p - start.ee_pose.p) < 2e-3
+        report = robot.loop_report()
+        assert report["cycles"] >= 300  # every cycle was a readOnce/writeOnce exchange
+    finally:
+        robot.close()
+    assert robot.fault is not None and robot.fault.limit == "closed"
+    assert arm.read_once().robot_mode == franka.RobotMode.Idle  # stopped in order
+
+
+def test_the_gripper_moves_and_reports_its_width(hand: Any) -> None:
+    assert hand.move(0.04, 0.1)
+    assert hand.read_once().width == pytest.approx(0.04, abs=2e-3)
+    assert hand.move(0.08, 0.1)
+
+
+def test_a_reflex_on_the_robot_stops_the_loop_and_recovers(arm: Any, hand: Any) -> None:
+    """A 20 Nm torque step (the rate limit bypassed): the server's controller_torque_
+    discontinuity reflex reaches the loop as libfranka's ControlException, the stop latches
+    with its reason, and automatic_error_recovery brings the arm back to Idle."""
+    cycles = 0
+
+    def jump(tau: list[float]) -> Any:
+        nonlocal cycles
+        cycles += 1
+        if cycles == 100:
+            tau = [t + (20.0 if j == 3 else 0.0) for j, t in enumerate(tau)]
+        return franka.Torques(tau)
+
+    robot = FR3Robot(arm, hand, jump, config=SLOW_SERVER).start()
+    deadline = time.monotonic() + 10.0
+    while robot.fault is None and time.monotonic() < deadline:
+        robot.step()
+    robot.close()
+    assert robot.fault is not None and robot.fault.limit == "arm_error"
+    assert "controller_torque_discontinuity" in robot.fault.detail
+    arm.automatic_error_recovery()
+    assert arm.read_once().robot_mode == franka.RobotMode.Idle
