@@ -2,6 +2,8 @@
 
 Reads schema version 1 and whatever later tables exist (`blackboard`, `frames`; a `params`
 column in `nodes`; extra sensor columns in `ticks` such as `q`): the page shows what it gets.
+`video` names the trial's `crux eval --video` file beside the trace (one frame per tick),
+null when there is none.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from typing import Any
 from crux.viewer.summary import connect, origins, trials
 
 TICKED_TABLES = ("ticks", "status_changes", "blackboard", "frames")  # rows carry a tick
+VIDEO = "video-{:03d}.mp4"  # crux.evaluation.trial's name for trial N's video
 
 
 def _tables(db: sqlite3.Connection) -> set[str]:
@@ -46,6 +49,7 @@ def payload(trace: Path, trial: int | None = None, since: int = -1) -> dict[str,
             "trial": trial,
             "since": since,
             "nodes": _rows(db, "SELECT * FROM nodes WHERE trial=? ORDER BY ord", (trial,)),
+            "video": video if (trace.parent / (video := VIDEO.format(trial))).is_file() else None,
         }
         for table in TICKED_TABLES:
             out[table] = (

@@ -12,7 +12,8 @@ the page polls `/api/trace?since=TICK` and the trace file is read afresh on each
     /api/trace?run&trial&since  crux.viewer.data.payload as JSON
     /api/campaign?run       crux.viewer.campaign.campaign as JSON (evaluation folders)
     /api/compare            crux.viewer.campaign.compare of the two runs as JSON
-    /run/RELPATH?run        an image in the run folder (wrist frames), nothing outside it
+    /run/RELPATH?run        an image or video in the run folder (wrist frames, a trial's
+                            video, with byte ranges: the page seeks in it), nothing outside it
     /api/debug              GET: crux.debugger.Debugger.state (a live run with one); POST
                             {"action": "step"|"continue"|"add"|"remove", "path"}: its command
 
@@ -49,8 +50,9 @@ TYPES = {
     ".png": "image/png",
     ".jpg": "image/jpeg",
     ".jpeg": "image/jpeg",
+    ".mp4": "video/mp4",
 }
-IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")
+RUN_SUFFIXES = (".png", ".jpg", ".jpeg", ".mp4")  # what /run/ serves from the run folder
 HOST_NAMES = ("127.0.0.1", "localhost")
 SQLITE_INTS = range(-(2**63), 2**63)  # what a query parameter can bind to
 MAX_BODY = 4096  # bytes of a POST body
@@ -73,6 +75,20 @@ def int_arg(args: dict[str, list[str]], name: str) -> int | None:
     if value not in SQLITE_INTS:
         raise QueryError(f"{name} must fit in 64 bits, got {values[0]}")
     return value
+
+
+def byte_range(header: str | None, size: int) -> range | None:
+    """The bytes a `Range: bytes=FIRST-[LAST]` or `bytes=-SUFFIX` header asks for (a video
+    element seeks with them); None: the whole file (no header, or one this does not parse,
+    which HTTP lets a server ignore); an empty range: none of it lies in the file (416)."""
+    unit, _, spec = (header or "").partition("=")
+    first, dash, last = spec.strip().partition("-")
+    if unit.strip() != "bytes" or not dash or not (first + last).isdigit():
+        return None
+    if not first:  # the last N bytes
+        return range(max(0, size - int(last)), size)
+    stop = size if not last else min(size, int(last) + 1)
+    return range(int(first), stop) if int(first) < stop else range(0)
 
 
 def resolve_trace(run: Path) -> Path:
@@ -196,7 +212,7 @@ class _Handler(BaseHTTPRequestHandler):
             self._json(self.server.debugger.state())
         elif url.path.startswith("/run/"):
             target = trace.parent / url.path.removeprefix("/run/")
-            if target.suffix.lower() in IMAGE_SUFFIXES:
+            if target.suffix.lower() in RUN_SUFFIXES:
                 self._file(target, root=trace.parent)
             else:
                 self.send_error(HTTPStatus.NOT_FOUND)
@@ -224,12 +240,33 @@ class _Handler(BaseHTTPRequestHandler):
         if not path.is_file() or path.suffix not in TYPES:
             self.send_error(HTTPStatus.NOT_FOUND)
             return
-        self._send(path.read_bytes(), TYPES[path.suffix])
+        body = path.read_bytes()
+        wanted = byte_range(self.headers.get("Range"), len(body))
+        if wanted is None:
+            self._send(body, TYPES[path.suffix])
+        elif not wanted:
+            self.send_response(HTTPStatus.REQUESTED_RANGE_NOT_SATISFIABLE)
+            self.send_header("Content-Range", f"bytes */{len(body)}")
+            self.send_header("Content-Length", "0")
+            self.end_headers()
+        else:
+            first, last = wanted.start, wanted.stop - 1
+            part = f"bytes {first}-{last}/{len(body)}"
+            self._send(body[first : last + 1], TYPES[path.suffix], HTTPStatus.PARTIAL_CONTENT, part)
 
-    def _send(self, body: bytes, content_type: str) -> None:
-        self.send_response(HTTPStatus.OK)
+    def _send(
+        self,
+        body: bytes,
+        content_type: str,
+        status: HTTPStatus = HTTPStatus.OK,
+        content_range: str | None = None,
+    ) -> None:
+        self.send_response(status)
         self.send_header("Content-Type", content_type)
         self.send_header("Content-Length", str(len(body)))
+        self.send_header("Accept-Ranges", "bytes")
+        if content_range is not None:
+            self.send_header("Content-Range", content_range)
         self.send_header("Cache-Control", "no-store")
         self.end_headers()
         self.wfile.write(body)

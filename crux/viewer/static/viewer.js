@@ -3,6 +3,7 @@
 const FT = [["fx", "#d32f2f"], ["fy", "#388e3c"], ["fz", "#1976d2"],
             ["tx", "#f57c00"], ["ty", "#7b1fa2"], ["tz", "#0097a7"]];
 const FORCE_FLOOR = 2;  // N: the F/T scale spans at least +-this (not numerical noise at full height)
+const NORM = ["|F|", "#424242"];  // the force's magnitude: what the envelope limits (off at first)
 const $ = (id) => document.getElementById(id);
 // /replay?run=R&trial=T&tick=K&node=PATH (links from the campaign page) opens there
 const query = new URLSearchParams(location.search);
@@ -10,9 +11,11 @@ const RUN = query.get("run") || "0";
 const opening = { tick: query.get("tick"), node: query.get("node") };
 const state = { trial: query.has("trial") ? Number(query.get("trial")) : null, since: -1, live: false, meta: {}, nodes: [], ticks: [], changes: {},
                 blackboard: [], frames: [], failures: [], selected: null, layoutKey: "",
-                follow: true, debug: null };  // debug: /api/debug of a live run with breakpoints  // follow: keep the scrubber on the newest tick (live)
+                follow: true, debug: null,  // follow: keep the scrubber on the newest tick (live); debug: /api/debug of a live run with breakpoints
+                hidden: new Set([NORM[0]]), found: null, findQuery: "", findAt: 0, video: null };  // hidden: plot series and lines toggled off
 
 const el = svgEl;  // tree.js
+const view = new TreeView($("tree"), null, (n) => { state.selected = n.path; render(); }, () => render());
 
 async function poll() {
   const trial = state.trial === null ? "" : `&trial=${state.trial}`;
@@ -26,6 +29,7 @@ async function poll() {
   state.meta = data.meta;
   state.nodes = data.nodes;
   state.failures = data.failures;
+  state.video = data.video || null;
   state.ticks.push(...data.ticks);
   state.blackboard.push(...data.blackboard);
   state.frames.push(...data.frames);
@@ -91,7 +95,23 @@ function layout() {
   const key = state.nodes.map((n) => n.path).join("|");
   if (key === state.layoutKey) return;
   state.layoutKey = key;
-  drawTree($("tree"), state.nodes, null, (n) => { state.selected = n.path; render(); });
+  // folded to fit, never over a failure or the node a link opened at
+  view.setNodes(state.nodes, [...state.failures.map((f) => f.path), state.selected].filter(Boolean));
+  if (state.selected) view.reveal(state.selected);
+  const names = [...new Set(state.nodes.map((n) => n.path.slice(n.path.lastIndexOf("/") + 1)))].sort();
+  $("node-names").replaceChildren(...names.map((n) => { const o = html("option"); o.value = n; return o; }));
+}
+
+// the find box: the first node whose name or path has the text (whole names first); Enter
+// again goes to the next; the node is selected, its subtree opened, centred and outlined
+function find(next) {
+  const q = $("find").value, found = view.matches(q);
+  state.findAt = next && q === state.findQuery && found.length ? (state.findAt + 1) % found.length : 0;
+  state.findQuery = q;
+  $("find-count").textContent = found.length ? `${state.findAt + 1} of ${found.length}` : q.trim() ? "no node matches" : "";
+  state.found = found.length ? found[state.findAt].path : null;
+  if (state.found) { state.selected = state.found; view.reveal(state.found); }
+  render();
 }
 
 function drawMarks() {
@@ -105,37 +125,99 @@ function drawMarks() {
     m.addEventListener("click", () => {
       Object.assign(state, { follow: false, selected: f.path });
       $("scrubber").value = index.get(f.tick);
+      view.reveal(f.path);
       render();
     });
   }
 }
 
-function plot(svg, series, floor = 0) {  // series: [[name, colour, values]]; x: tick index
+// series: [[name, colour, values]] (x: tick index); lines: [{name, value, label}], drawn
+// across as <line class="limit" data-name data-value> with their label. The scale takes in
+// the lines up to OFF_SCALE times the data's span beyond it; a line further out (a 200 N
+// envelope over 5 N of contact) is drawn at the edge it lies beyond, classed off-scale.
+const OFF_SCALE = 3;
+function plot(svg, series, floor = 0, lines = []) {
   svg.replaceChildren();
   const w = svg.clientWidth || 400, h = svg.clientHeight || 150, n = state.ticks.length;
   const all = series.flatMap((s) => s[2]).filter((v) => v !== null && Number.isFinite(v));
   if (!all.length || n < 1) return false;
-  let lo = Math.min(...all, -floor), hi = Math.max(...all, floor);
+  const lo0 = Math.min(...all, -floor), hi0 = Math.max(...all, floor), reach = OFF_SCALE * Math.max(hi0 - lo0, 1e-9);
+  const near = lines.map((l) => l.value).filter((v) => v >= lo0 - reach && v <= hi0 + reach);
+  let lo = Math.min(lo0, ...near), hi = Math.max(hi0, ...near);
   if (hi - lo < 1e-9) { hi += 1; lo -= 1; }
   const X = (i) => 30 + ((w - 40) * i) / Math.max(1, n - 1), Y = (v) => h - 12 - ((h - 20) * (v - lo)) / (hi - lo);
   el("line", { class: "axis", x1: 30, x2: w - 10, y1: Y(0), y2: Y(0) }, svg);
   el("text", { x: 0, y: 10 }, svg).textContent = hi.toPrecision(3);
   el("text", { x: 0, y: h - 12 }, svg).textContent = lo.toPrecision(3);
+  for (const l of lines) {
+    const off = l.value > hi ? "above" : l.value < lo ? "below" : "", y = Y(Math.min(hi, Math.max(lo, l.value)));
+    el("line", { class: `limit ${l.name}${off ? " off-scale" : ""}`, "data-name": l.name, "data-value": l.value, x1: 30, x2: w - 10, y1: y, y2: y }, svg);
+    const label = el("text", { class: `limit-label ${l.name}`, x: 34, y: l.value < 0 || off === "below" ? y + 10 : y - 2 }, svg);
+    label.textContent = off ? `${off === "above" ? "↑" : "↓"} ${l.label} (off the scale)` : l.label;
+  }
   series.forEach(([name, colour, values], k) => {
     const pts = values.map((v, i) => (v === null ? null : `${X(i).toFixed(1)},${Y(v).toFixed(1)}`)).filter(Boolean);
-    el("polyline", { points: pts.join(" "), fill: "none", stroke: colour, "stroke-width": 1.2 }, svg);
-    el("text", { x: w - 10 - 22 * (series.length - k), y: 10, fill: colour }, svg).textContent = name;
+    el("polyline", { points: pts.join(" "), fill: "none", stroke: colour, "stroke-width": 1.2, "data-name": name }, svg);
+    el("text", { x: w - 10 - 24 * (series.length - k), y: 10, fill: colour }, svg).textContent = name;
   });
   el("line", { class: "cursor", x1: 0, x2: 0, y1: 0, y2: h }, svg);
   svg.dataset.n = n;
   return true;
 }
 
+const shown = (name) => !state.hidden.has(name);
+
+// the lines the trace's meta records (crux/trace_limits.py): the contact threshold on |fz|
+// (both signs), the envelope's limit on |F|; the Q-success check's three, per q_success node
+function ftLines() {
+  const m = state.meta, lines = [];
+  if (m.contact_force_n !== undefined && shown("contact")) {
+    const v = Number(m.contact_force_n);
+    lines.push({ name: "contact", value: v, label: `contact |fz| ${v} N` }, { name: "contact", value: -v, label: `contact -${v} N` });
+  }
+  if (m.max_force_n !== undefined && shown("envelope"))
+    lines.push({ name: "envelope", value: Number(m.max_force_n), label: `envelope |F| ${Number(m.max_force_n)} N` });
+  return lines;
+}
+
+function qLines() {
+  const sets = Object.entries(JSON.parse(state.meta.q_thresholds || "{}"));
+  const distinct = sets.filter(([, t], i) => sets.findIndex(([, u]) => JSON.stringify(u) === JSON.stringify(t)) === i);
+  return distinct.flatMap(([path, t]) => ["success", "high", "low"].map((name) => ({
+    name, value: t[name],
+    label: `${distinct.length > 1 ? path.slice(path.lastIndexOf("/") + 1) + " " : ""}${name} ${t[name].toFixed(2)}`,
+  })));
+}
+
+// a checkbox per F/T series and line, made once (the meta says which lines there are)
+function ftToggles() {
+  const box = $("ft-toggles");
+  const names = [...FT.map(([k]) => k), NORM[0], ...["contact", "envelope"].filter((n) =>
+    state.meta[n === "contact" ? "contact_force_n" : "max_force_n"] !== undefined)];
+  if (box.dataset.names === names.join(",")) return;
+  box.dataset.names = names.join(",");
+  box.replaceChildren();
+  for (const name of names) {
+    const label = html("label", null, box);
+    const input = html("input", null, label, { type: "checkbox", "data-name": name });
+    input.checked = shown(name);
+    label.append(name);
+    input.addEventListener("change", () => {
+      if (input.checked) state.hidden.delete(name); else state.hidden.add(name);
+      drawPlots();
+      moveCursors();
+    });
+  }
+}
+
 function drawPlots() {
-  plot($("plot-ft"), FT.map(([k, c]) => [k, c, state.ticks.map((t) => t[k])]), FORCE_FLOOR);
+  ftToggles();
+  const norm = state.ticks.map((t) => (t.fx === null || t.fx === undefined ? null : Math.hypot(t.fx, t.fy, t.fz)));
+  const series = [...FT.map(([k, c]) => [k, c, state.ticks.map((t) => t[k])]), [...NORM, norm]];
+  plot($("plot-ft"), series.filter(([k]) => shown(k)), FORCE_FLOOR, ftLines());
   const hasQ = state.ticks.some((t) => t.q !== undefined && t.q !== null);
-  $("q-caption").textContent = hasQ ? "Q value" : "Q value (none in this trace)";
-  plot($("plot-q"), hasQ ? [["q", "#6a1b9a", state.ticks.map((t) => t.q ?? null)]] : []);
+  $("q-caption").textContent = hasQ ? "Q value, and the Q-success check's thresholds (λ·R)" : "Q value (none in this trace)";
+  plot($("plot-q"), hasQ ? [["q", "#6a1b9a", state.ticks.map((t) => t.q ?? null)]] : [], 0, hasQ ? qLines() : []);
 }
 
 function moveCursors() {
@@ -162,6 +244,48 @@ function showWrist(tick) {
   }
 }
 
+// the run's video (crux eval --video: one frame per tick) at the scrubber's tick
+function showVideo() {
+  const video = $("video");
+  $("video-box").hidden = !state.video;
+  if (!state.video) return;
+  const src = `/run/${state.video}?run=${RUN}`;
+  if (video.dataset.src !== src) {
+    Object.assign(video.dataset, { src, index: "" });
+    video.onloadedmetadata = seekVideo;
+    video.src = src;
+  }
+  seekVideo();
+}
+
+function seekVideo() {
+  const video = $("video"), i = Number($("scrubber").value);
+  if (!Number.isFinite(video.duration) || video.dataset.index === String(i)) return;
+  video.dataset.index = i;
+  video.dataset.tick = state.ticks[i]?.tick ?? "";
+  video.currentTime = Math.min(video.duration, ((i + 0.5) * video.duration) / Math.max(1, state.ticks.length));
+}
+
+// every key's last write at or before the tick (the blackboard as the tree saw it after
+// that tick); the keys written in the tick itself are marked
+function drawBoard(tick) {
+  const last = new Map();
+  for (const b of state.blackboard) { if (b.tick > tick) break; last.set(b.key, b); }
+  const body = $("board-table").tBodies[0];
+  body.replaceChildren();
+  const keys = [...last.keys()].sort();
+  for (const key of keys) {
+    const b = last.get(key);
+    const tr = html("tr", null, body, { "data-key": key, class: b.tick === tick ? "now" : "" });
+    html("td", key, tr);
+    html("td", b.value, tr, { class: "value" });
+    html("td", b.writer, tr);
+    html("td", b.tick, tr, { class: "num" });
+  }
+  const now = keys.filter((k) => last.get(k).tick === tick).length;
+  $("board-title").textContent = tick < 0 ? "blackboard" : `blackboard after tick ${tick}: ${keys.length} keys, ${now} written in this tick`;
+}
+
 function render() {
   const tick = currentTick(), row = state.ticks[Number($("scrubber").value)];
   $("tick-label").textContent = row
@@ -171,13 +295,19 @@ function render() {
     const s = statusAt(g.dataset.path, tick).new;
     const mark = state.debug && state.debug.breakpoints.includes(g.dataset.path) ? " breakpoint" : "";
     const here = state.debug && state.debug.paused_at === g.dataset.path ? " paused-here" : "";
-    g.setAttribute("class", `node ${s}${g.dataset.path === state.selected ? " selected" : ""}${mark}${here}`);
+    const path = g.dataset.path, folded = view.collapsed.has(path);
+    // a collapsed node says when a node it hides is FAILURE at the tick
+    const hides = folded && state.nodes.some((n) => n.path.startsWith(path + "/") && statusAt(n.path, tick).new === "FAILURE");
+    g.setAttribute("class", `node ${s}${path === state.selected ? " selected" : ""}${path === state.found ? " found" : ""}` +
+                   `${mark}${here}${folded ? " collapsed" : ""}${hides ? " hides-failure" : ""}`);
     g.dataset.status = s;
   }
   drawFlow($("tree"), state.nodes, state.selected);  // tree.js
   showDebug();
   moveCursors();
   showWrist(tick);
+  showVideo();
+  drawBoard(tick);
   details(tick);
 }
 
@@ -225,6 +355,12 @@ $("trial").addEventListener("change", (e) => {
   Object.assign(state, { trial: Number(e.target.value), since: -1, follow: true, ticks: [], changes: {}, blackboard: [], frames: [], layoutKey: "" });
   poll();
 });
+$("find").addEventListener("input", () => find(false));
+$("find").addEventListener("keydown", (e) => { if (e.key === "Enter") find(true); });
+$("zoom-in").addEventListener("click", () => view.zoomBy(1.25));
+$("zoom-out").addEventListener("click", () => view.zoomBy(0.8));
+$("fit").addEventListener("click", () => view.fit());
+$("expand-all").addEventListener("click", () => view.expandAll());
 $("step").addEventListener("click", () => debug("step"));
 $("continue").addEventListener("click", () => debug("continue"));
 window.addEventListener("resize", () => { drawPlots(); moveCursors(); });

@@ -207,8 +207,10 @@ def test_campaign_page_filters_sorts_and_opens_the_replay_at_the_failure(
     assert box is not None and box["x"] >= 0 and box["y"] >= 0
     width = page.evaluate("document.getElementById('tree').getBoundingClientRect().width")
     assert width <= page.evaluate("document.getElementById('graph').clientWidth")
-    # nothing touches in this tree: the F/T scale keeps its 2 N floor, not +-1e-9 full height
-    expect(page.locator("#plot-ft text").first).to_have_text("2.00")
+    # nothing touches in this tree: the F/T scale spans its 2 N floor and the task's contact
+    # threshold lines (3 N for lego_stack), not +-1e-9 full height
+    expect(page.locator("#plot-ft text").first).to_have_text("3.00")
+    expect(page.locator("#plot-ft line.limit.contact")).to_have_count(2)
     page.go_back()
     page.locator('#tree .node[data-path="job/stop"]').click()  # a node: its first trial
     expect(page.locator("#trial")).to_have_value("0")

@@ -97,7 +97,9 @@ def test_replay_scrub_and_click_failing_node(recorded: Path, page: Page) -> None
         ft = page.locator("#plot-ft polyline")
         expect(ft).to_have_count(6)  # the sim robot's F/T columns, one line per axis
         # the dataflow of a node: an arc from each writer of a key it read (set_1, set_2 wrote
-        # gripper_closed), one to each reader of a key it wrote (holding, still_holding, q_success)
+        # gripper_closed), one to each reader of a key it wrote (holding, still_holding, q_success);
+        # the tree opened folded to fit its pane, the failure's path open
+        page.locator("#expand-all").click()
         page.locator('#tree .node[data-path="pick_insert/grasp/holding"]').click()
         expect(page.locator("#tree path.flow.in")).to_have_count(2)
         expect(page.locator("#tree path.flow.out")).to_have_count(0)

@@ -132,6 +132,27 @@ def test_only_the_page_and_run_images_are_served(server: ViewerServer) -> None:
     assert get(server.url + "run/trace.sqlite")[0] == 404
 
 
+def ranged(url: str, header: str) -> tuple[int, str | None, bytes]:
+    request = urllib.request.Request(url, headers={"Range": header})
+    try:
+        with urllib.request.urlopen(request, timeout=10) as r:
+            return r.status, r.headers.get("Content-Range"), r.read()
+    except urllib.error.HTTPError as err:
+        return err.code, err.headers.get("Content-Range"), b""
+
+
+def test_run_files_are_served_in_byte_ranges(server: ViewerServer) -> None:
+    """What a video element seeks with: a part, the tail, past the end (416), a header this
+    server does not parse (the whole file)."""
+    url = server.url + "run/inside.png"  # b"\x89PNG inside": 11 bytes
+    assert ranged(url, "bytes=1-3") == (206, "bytes 1-3/11", b"PNG")
+    assert ranged(url, "bytes=5-") == (206, "bytes 5-10/11", b"inside")
+    assert ranged(url, "bytes=-4") == (206, "bytes 7-10/11", b"side")
+    assert ranged(url, "bytes=4-99") == (206, "bytes 4-10/11", b" inside")
+    assert ranged(url, "bytes=11-")[:2] == (416, "bytes */11")
+    assert ranged(url, "bytes=1-2,4-5") == (200, None, b"\x89PNG inside")
+
+
 def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # as a non-interactive shell's `crux view &`
 
