@@ -27,6 +27,13 @@ from behaviours.registry import Construct, Registry
 from crux.btcpp.mapping import braced, encode, to_btcpp
 from crux.compiler import CompiledTree
 
+RESERVED = ("ID", "name")  # BT.CPP's own attributes (and every one starting with `_`)
+
+
+class NotExportable(ValueError):
+    """A tree that BT.CPP's XML cannot say (an attribute it reserves, two meanings of one)."""
+
+
 # Leaves that answer a question in one tick (BT.CPP's Condition); the others are Actions.
 CONDITIONS = frozenset({"check", "script_condition", "seated"})
 
@@ -102,6 +109,8 @@ class Exporter:
         for key, value in attrs.items():
             el.set(key, value)
         for port, key in node.remaps.items():
+            if port in attrs:
+                raise NotExportable(f"{node.path}: port {port!r} is also a param of '{node.type}'")
             el.set(port, braced(key))
         el.extend(self.element(c) for c in node.children)
         return el
@@ -135,6 +144,10 @@ class Exporter:
             el.set("_fullpath", node.path)
         self._uid(el, node)
         for key, value in passed.items():
+            if key in RESERVED or key.startswith("_"):
+                raise NotExportable(
+                    f"{node.path}: the param {key!r} is an attribute BT.CPP reserves: rename it"
+                )
             el.set(key, encode(value))
         return el
 

@@ -27,9 +27,13 @@ def export_bt_xml(
     """BehaviorTree.CPP 4 XML of the tree (validated first), with a TreeNodesModel of every
     leaf so that Groot2 opens and edits it."""
     from behaviours.registry import load_registry
-    from crux.btcpp.export import export_tree
+    from crux.btcpp.export import NotExportable, export_tree
 
-    text = export_tree(load(tree, task, param, variant=variant), load_registry())
+    try:
+        text = export_tree(load(tree, task, param, variant=variant), load_registry())
+    except NotExportable as err:
+        typer.echo(f"{tree}: {err}", err=True)
+        raise typer.Exit(EXIT_INVALID) from None
     if output is None:
         sys.stdout.write(text)
         return

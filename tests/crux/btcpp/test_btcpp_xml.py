@@ -181,6 +181,10 @@ def test_cli_export_then_import_refuses_to_overwrite(tmp_path: Path) -> None:
     assert (back.parent / "subtrees" / "insert.yaml").is_file()
     again = cli.invoke(app, ["import", "bt-xml", str(xml), "-o", str(back)])
     assert again.exit_code == 2 and "give --force" in again.output
+    (tmp_path / "sub.yaml").write_text("params: {name: {}}\nroot: succeed\n")
+    (tmp_path / "top.yaml").write_text("root: {subtree: {file: sub.yaml, params: {name: x}}}\n")
+    reserved = cli.invoke(app, ["export", "bt-xml", str(tmp_path / "top.yaml")])
+    assert reserved.exit_code == 2 and "the param 'name' is an attribute BT.CPP" in reserved.output
     refused = cli.invoke(app, ["import", "bt-xml", str(FIXTURES / "refused.xml")])
     assert (
         refused.exit_code == 2 and "refused.xml:4:7: BT.CPP node 'SaySomething'" in refused.output
