@@ -152,13 +152,16 @@ function plot(svg, series, floor = 0, lines = []) {
   for (const l of lines) {
     const off = l.value > hi ? "above" : l.value < lo ? "below" : "", y = Y(Math.min(hi, Math.max(lo, l.value)));
     el("line", { class: `limit ${l.name}${off ? " off-scale" : ""}`, "data-name": l.name, "data-value": l.value, x1: 30, x2: w - 10, y1: y, y2: y }, svg);
-    const label = el("text", { class: `limit-label ${l.name}`, x: 34, y: l.value < 0 || off === "below" ? y + 10 : y - 2 }, svg);
+    // in the scale: at the left, above the line (below a negative one); off it: at the right
+    const label = off
+      ? el("text", { class: `limit-label ${l.name}`, x: w - 12, y: off === "above" ? y + 10 : y - 2, "text-anchor": "end" }, svg)
+      : el("text", { class: `limit-label ${l.name}`, x: 34, y: l.value < 0 ? y + 10 : y - 2 }, svg);
     label.textContent = off ? `${off === "above" ? "↑" : "↓"} ${l.label} (off the scale)` : l.label;
   }
   series.forEach(([name, colour, values], k) => {
     const pts = values.map((v, i) => (v === null ? null : `${X(i).toFixed(1)},${Y(v).toFixed(1)}`)).filter(Boolean);
     el("polyline", { points: pts.join(" "), fill: "none", stroke: colour, "stroke-width": 1.2, "data-name": name }, svg);
-    el("text", { x: w - 10 - 24 * (series.length - k), y: 10, fill: colour }, svg).textContent = name;
+    el("text", { x: w - 10 - 24 * (series.length - k), y: h - 1, fill: colour }, svg).textContent = name;
   });
   el("line", { class: "cursor", x1: 0, x2: 0, y1: 0, y2: h }, svg);
   svg.dataset.n = n;

@@ -87,7 +87,7 @@ def test_replay_scrub_and_click_failing_node(recorded: Path, page: Page) -> None
         expect(marks).to_have_count(1)
         assert DEMO_FAILING in (marks.first.get_attribute("title") or "")
         page.locator("#tree").scroll_into_view_if_needed()
-        # Kept for a look after the run (build/ is ignored); docs/img/viewer.png is a copy.
+        # Kept for a look after the run (build/ is ignored).
         os.makedirs(ROOT / "build", exist_ok=True)
         page.screenshot(path=str(ROOT / "build/viewer.png"), full_page=True)
         page.locator("#scrubber").focus()
