@@ -365,7 +365,19 @@ class Importer:
                 params[key] = decode(text, field_accepts(config, key))
             except NotMapped as err:
                 self.problem(el, err.message, at)
+                continue
+            self._no_reference(el, key, text, at)
         return params
+
+    def _no_reference(self, el: Element, key: str, text: str, at: str) -> None:
+        if "${" in text:
+            self.problem(
+                el,
+                f"{key}={text!r}: Crux reads ${{...}} in a value as a reference to the task or "
+                "the tree's params",
+                at,
+                "write the value without '${'",
+            )
 
     def _validate(
         self,
@@ -408,6 +420,7 @@ class Importer:
             entry = unbraced(text)
             if entry is None:
                 params[key] = decode(text)
+                self._no_reference(el, key, text, at)
             elif entry != key:
                 self.problem(
                     el,

@@ -39,8 +39,8 @@ def nodes(tree: CompiledTree) -> list[tuple[str, str, str, list[tuple[str, str]]
     return out
 
 
-def imported(xml: Path, folder: Path, out: str = "tree.yaml") -> Path:
-    done = import_file(xml, REGISTRY, out)
+def imported(xml: Path, folder: Path, out: str = "tree.yaml", main: str | None = None) -> Path:
+    done = import_file(xml, REGISTRY, out, main)
     assert done.problems == [], "\n".join(map(str, done.problems))
     for rel, text in done.files.items():
         (folder / rel).parent.mkdir(parents=True, exist_ok=True)
@@ -190,3 +190,23 @@ def test_cli_export_then_import_refuses_to_overwrite(tmp_path: Path) -> None:
         refused.exit_code == 2 and "refused.xml:4:7: BT.CPP node 'SaySomething'" in refused.output
     )
     assert not (FIXTURES / "refused.yaml").exists()
+
+
+def test_several_trees_need_a_main_and_one_subtree_is_one_file(tmp_path: Path) -> None:
+    xml = tmp_path / "two.xml"
+    text = (FIXTURES / "two_instances.xml").read_text()
+    xml.write_text(text)
+    (where,) = import_file(xml, REGISTRY, "t.yaml").problems
+    assert (where.line, where.message) == (4, "2 <BehaviorTree>s and no main_tree_to_execute")
+    assert where.hint == "name the main tree: crux import bt-xml FILE --main ID"
+    (ref,) = import_file(xml, REGISTRY, "t.yaml", main="Main").problems
+    assert (ref.line, ref.col) == (9, 7) and "Crux reads ${...} in a value" in ref.message
+    xml.write_text(text.replace(" ${price}", ""))
+    tree = compile_tree(imported(xml, tmp_path, "t.yaml", main="Main"), registry=REGISTRY)
+    paths = [p for p, _t, _c, _p in nodes(tree)]
+    assert "sequence/FirstSubtree/SleepSequence/wait" in paths
+    assert "sequence/SecondSubtree/SleepSequence/wait" in paths
+    assert sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*.yaml")) == [
+        "subtrees/Settle.yaml",
+        "t.yaml",
+    ]
