@@ -23,7 +23,7 @@ import traceback
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -36,8 +36,11 @@ from crux.sim_cell import build_cell
 from crux.task import load_task, parse_task, task_path
 from crux.variants import Variant, load_variant
 from crux.yaml_source import deep_merge
-from skills.robot import RobotState
+from skills.robot import Robot, RobotState
 from skills.safety import RobotEvent, envelope_of
+
+if TYPE_CHECKING:
+    from sim.sim_robot import SimRobot
 
 PERCEPTION_STREAM = 1  # SeedSequence key of the perception seed beside the scene's
 FAULT_STREAM = 2  # ... and of the fault draws
@@ -58,6 +61,9 @@ class TrialSpec:
     run_dir: str | None = None
     video: bool = False
     trace: bool = False
+    # a cell file (crux/cell_file.py): backend fr3_standin runs the tree through the FR3
+    # backend's 1 kHz loop with the task's scene as its plant (fr3/standin.py)
+    cell: str | None = None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -84,6 +90,9 @@ class TrialResult:
     safety_stop: dict[str, Any] | None = None  # SafetyStop.as_dict() when the envelope stopped
     faults: list[dict[str, Any]] = field(default_factory=list)  # injected: time, kind, detail
     unsafe: str | None = None  # why the audit judged the trial unsafe
+    # the FR3 backend's loop (FR3Robot.loop_report: period, compute time, tracking error):
+    # wall-clock times, so the one field that is not a function of the seed; None in the sim
+    loop: dict[str, Any] | None = None
 
     def row(self) -> dict[str, Any]:
         return asdict(self)
@@ -159,9 +168,25 @@ def run_trial(spec: TrialSpec) -> TrialResult:
         settle_heap()
 
 
+def cell_drive(spec: str) -> Callable[[SimRobot], Robot]:
+    """The backend a cell file puts between the envelope and the trial's scene (an evaluated
+    trial needs a scene's ground truth: the stand-in's, never a real arm's)."""
+    from crux.cell_file import load_cell
+    from fr3.cell import standin_drive
+
+    problems = Problems()
+    cell = load_cell(spec, problems)
+    if cell is None:
+        raise TreeInvalid(list(problems))
+    if cell.backend != "fr3_standin":
+        raise ValueError(f"cell {cell.cell}: an evaluation needs a scene: backend fr3_standin")
+    return standin_drive(cell)
+
+
 def _run(spec: TrialSpec) -> TrialResult:
     task = trial_task(spec)
-    cell = build_cell(task, spec.seed, fault_seed(spec.seed))  # the cell `crux run` builds
+    drive = None if spec.cell is None else cell_drive(spec.cell)
+    cell = build_cell(task, spec.seed, fault_seed(spec.seed), drive)  # what `crux run` builds
     robot, sim, injector = cell.robot, cell.sim, cell.injector
     truth = sim.ground_truth
     if truth.scene is None:
@@ -253,4 +278,5 @@ def _run(spec: TrialSpec) -> TrialResult:
         safety_stop=result.safety.as_dict() if result.safety else None,
         faults=[{"time": round(e.time, 4), "kind": e.kind, "detail": e.detail} for e in injected],
         unsafe=audit.unsafe,
+        loop=loop() if callable(loop := getattr(robot, "loop_report", None)) else None,
     )
