@@ -54,6 +54,7 @@ from skills.safety import SafetyStop
 CYCLE_S = 0.001  # the FR3's control period
 TAU_MAX = np.array(hw.TAU_MAX)
 SWITCH_INTERVAL_S = 2e-4  # the GIL hand-over the loop thread waits for at most
+LATE_S = 0.0015  # a period this long: a packet was missed (LoopConfig.max_cycle_s' default)
 RATE_MARGIN = 0.99  # of the torque rate: the robot checks the same bound on its side
 STATS_CYCLES = 600_000  # the loop statistics' window: the last 10 minutes of cycles
 
@@ -78,7 +79,7 @@ class LoopConfig:
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     collision: CollisionBehavior = field(default_factory=CollisionBehavior)
     torque_rate: float = 1000.0  # Nm/s per joint: libfranka's kMaxTorqueRate (limit_rate)
-    max_cycle_s: float = 0.0015  # a readOnce reporting more since the last: a missed cycle
+    max_cycle_s: float = LATE_S  # a readOnce reporting more since the last: a missed cycle
     stale_after_s: float = 0.1  # wall time without a fresh state: the loop is stuck
     # wall time between two step()s that is a pause (a breakpoint), not a slow tick: hold
     pause_hold_s: float = 0.5
@@ -106,6 +107,10 @@ class LoopStats:
         self._period = np.zeros(STATS_CYCLES)
         self._compute = np.zeros(STATS_CYCLES)
         self._error = np.zeros(STATS_CYCLES)
+        self.reset()
+
+    def reset(self) -> None:
+        """Count from now."""
         self.cycles = 0
         self._last: int | None = None
 
@@ -118,7 +123,8 @@ class LoopStats:
         self.cycles += 1
 
     def summary(self) -> dict[str, Any]:
-        """p50/p99/max of the period and compute time (ms) and the tracking error (mm)."""
+        """p50/p99/max of the period and compute time (ms) and the tracking error (mm), and
+        how many periods were later than LATE_S."""
         n = min(self.cycles, STATS_CYCLES)
 
         def pcts(a: NDArray, scale: float) -> dict[str, float]:
@@ -132,8 +138,10 @@ class LoopStats:
                 "max": round(float(a.max()) * scale, 4),
             }
 
+        periods = self._period[:n]
         return {
             "cycles": self.cycles,
+            "late": int(np.sum(periods[np.isfinite(periods)] > LATE_S)),
             "period_ms": pcts(self._period, 1e3),
             "compute_ms": pcts(self._compute, 1e3),
             "tracking_error_mm": pcts(self._error, 1e3),
