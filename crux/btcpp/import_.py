@@ -36,7 +36,6 @@ from crux.btcpp.safe_xml import Element, XmlError, parse
 from crux.problems import Problem, did_you_mean
 
 GENERIC = ("Action", "Condition", "Control", "Decorator")  # <Action ID="X"> is <X>
-IGNORED = {"_uid", "_fullpath", "_autoremap"}  # written by BT.CPP itself; no meaning here
 PRE = ("_failureIf", "_successIf", "_skipIf")  # BT.CPP checks them in this order
 POST = ("_while", "_onSuccess", "_onFailure", "_onHalted", "_post")
 FALLBACKS = ("fallback", "reactive_fallback")
@@ -208,7 +207,9 @@ class Importer:
                     "a guard for _while; a script after the node in a sequence for the others",
                 )
         pre = [(k, attrs.pop(k)) for k in PRE if k in attrs]
-        attrs = {k: v for k, v in attrs.items() if k not in IGNORED}
+        # BT.CPP keeps other `_` attributes for the node's own code (`_uid`, `_fullpath`,
+        # `_autoremap`: Crux's one blackboard is what autoremap gives): no port, no param
+        attrs = {k: v for k, v in attrs.items() if not k.startswith("_")}
         if el.tag == "SubTree":
             typ, fields = self._subtree(el, node_id, attrs, here, folder)
         else:
