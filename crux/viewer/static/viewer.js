@@ -299,8 +299,9 @@ function render() {
     const mark = state.debug && state.debug.breakpoints.includes(g.dataset.path) ? " breakpoint" : "";
     const here = state.debug && state.debug.paused_at === g.dataset.path ? " paused-here" : "";
     const path = g.dataset.path, folded = view.collapsed.has(path);
-    // a collapsed node says when a node it hides is FAILURE at the tick
-    const hides = folded && state.nodes.some((n) => n.path.startsWith(path + "/") && statusAt(n.path, tick).new === "FAILURE");
+    // a collapsed node says when a node it hides is FAILURE at the tick, or paused before
+    const hides = folded && state.nodes.some((n) => n.path.startsWith(path + "/") &&
+      (statusAt(n.path, tick).new === "FAILURE" || state.debug?.paused_at === n.path));
     g.setAttribute("class", `node ${s}${path === state.selected ? " selected" : ""}${path === state.found ? " found" : ""}` +
                    `${mark}${here}${folded ? " collapsed" : ""}${hides ? " hides-failure" : ""}`);
     g.dataset.status = s;

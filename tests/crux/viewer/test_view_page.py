@@ -94,6 +94,15 @@ def test_replay_scrub_and_click_failing_node(recorded: Path, page: Page) -> None
         page.keyboard.press("ArrowLeft")  # one tick earlier the trace has it RUNNING
         expect(page.locator("#detail-status")).to_have_text(before["new"])
         expect(page.locator("#detail-feedback")).to_have_text(before["feedback"])
+        # collapsed at the failure's tick, the subtree says it hides a FAILURE
+        page.keyboard.press("ArrowRight")
+        page.locator('#tree .toggle[data-path="pick_insert/insert"]').click()
+        expect(node).to_have_count(0)
+        insert = page.locator('#tree .node[data-path="pick_insert/insert"]')
+        expect(insert).to_have_class(re.compile(r"\bcollapsed\b.*\bhides-failure\b"))
+        page.locator("#scrubber").focus()
+        page.keyboard.press("ArrowLeft")  # one tick earlier nothing it hides has failed
+        expect(insert).not_to_have_class(re.compile(r"\bhides-failure\b"))
         ft = page.locator("#plot-ft polyline")
         expect(ft).to_have_count(6)  # the sim robot's F/T columns, one line per axis
         # the dataflow of a node: an arc from each writer of a key it read (set_1, set_2 wrote
