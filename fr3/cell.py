@@ -43,10 +43,22 @@ def loop_config(cell: CellFile, **overrides: Any) -> LoopConfig:
 def open_robot(cell: CellFile, **overrides: Any) -> FR3Robot:
     """The arm and hand at `robot.host` through pylibfranka, started (its loop's thread runs).
 
-    Raises DeviceUnavailable naming the device and why: pylibfranka absent, the host
-    unreachable or without FCI, a real-time kernel missing under `realtime: enforce`."""
+    Raises DeviceUnavailable naming the device and why, before touching the arm where it
+    can: an F/T sensor or camera library absent (or their adapters, not written yet),
+    pylibfranka absent, the host unreachable or without FCI, a real-time kernel missing
+    under `realtime: enforce`."""
     if cell.backend != "fr3" or cell.robot.host is None:
         raise ValueError(f"cell {cell.cell}: open_robot needs backend fr3 and a robot.host")
+    config = loop_config(cell, **overrides)
+    if cell.ft_sensor is not None:
+        require("bota_driver", f"the F/T sensor {cell.ft_sensor.serial}")
+    if cell.camera is not None:
+        require("pyrealsense2", f"the wrist camera {cell.camera.serial}")
+    if cell.ft_sensor is not None or cell.camera is not None:
+        raise DeviceUnavailable(
+            "the Bota F/T and RealSense adapters are not written yet: leave ft_sensor and "
+            "camera out of the cell to run the arm alone (wrench reads zero, no cameras)"
+        )
     franka = require("pylibfranka", "the FR3 arm")
     host = cell.robot.host
     mode = franka.RealtimeConfig.kEnforce
@@ -60,16 +72,7 @@ def open_robot(cell: CellFile, **overrides: Any) -> FR3Robot:
     p = cell.robot.payload
     if p.mass > 0:
         arm.set_load(p.mass, list(p.com), [0.0] * 9)
-    if cell.ft_sensor is not None:
-        require("bota_driver", f"the F/T sensor {cell.ft_sensor.serial}")
-    if cell.camera is not None:
-        require("pyrealsense2", f"the wrist camera {cell.camera.serial}")
-    if cell.ft_sensor is not None or cell.camera is not None:
-        raise DeviceUnavailable(
-            "the Bota F/T and RealSense adapters are not written yet: leave ft_sensor and "
-            "camera out of the cell to run the arm alone (wrench reads zero, no cameras)"
-        )
-    return FR3Robot(arm, hand, franka.Torques, config=loop_config(cell, **overrides)).start()
+    return FR3Robot(arm, hand, franka.Torques, config=config).start()
 
 
 def standin_drive(cell: CellFile, *, realtime: bool = False) -> Callable[[SimRobot], Robot]:

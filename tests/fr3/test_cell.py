@@ -1,0 +1,52 @@
+"""From a cell file to the FR3 backend (fr3/cell.py): the loop's limits, and every device
+that is absent or unreachable here named, with what to do, instead of a traceback."""
+
+from __future__ import annotations
+
+import pytest
+
+from crux.cell_file import CellFile, load_cell
+from crux.evaluation.trial import cell_drive
+from crux.problems import Problems
+from fr3.cell import loop_config, open_robot, standin_drive
+from fr3.connection import DeviceUnavailable
+
+
+def cell(name: str) -> CellFile:
+    problems = Problems()
+    loaded = load_cell(f"cells/{name}.yaml", problems)
+    assert loaded is not None, problems
+    return loaded
+
+
+def test_the_loop_takes_the_cells_collision_thresholds_and_torque_rate() -> None:
+    standin = cell("fr3_standin")
+    config = loop_config(standin)
+    assert config.collision.upper_torque == tuple(standin.robot.collision.upper_torque)
+    assert config.collision.lower_force == tuple(standin.robot.collision.lower_force)
+    assert config.torque_rate == standin.robot.torque_rate
+    assert callable(standin_drive(standin))
+
+
+def test_a_tcp_the_model_does_not_have_is_refused() -> None:
+    standin = cell("fr3_standin")
+    tcp = standin.robot.tcp.model_copy(update={"position": (0.0, 0.0, 0.2)})
+    moved = standin.model_copy(update={"robot": standin.robot.model_copy(update={"tcp": tcp})})
+    with pytest.raises(ValueError, match=r"robot.tcp .* differs from the Franka Hand's"):
+        loop_config(moved)
+
+
+def test_the_example_cell_names_the_missing_sensor_library_before_touching_the_arm() -> None:
+    with pytest.raises(DeviceUnavailable, match=r"F/T sensor .*: pip install bota-driver"):
+        open_robot(cell("fr3_example"))
+
+
+def test_an_unreachable_robot_is_named_by_its_host() -> None:
+    bare = cell("fr3_example").model_copy(update={"ft_sensor": None, "camera": None})
+    with pytest.raises(DeviceUnavailable, match=r"^the FR3 at 127\.0\.0\.2: "):
+        open_robot(bare)
+
+
+def test_an_evaluation_needs_the_standin_cell() -> None:
+    with pytest.raises(ValueError, match="an evaluation needs a scene: backend fr3_standin"):
+        cell_drive("cells/franka_sim.yaml")
