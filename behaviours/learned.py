@@ -18,15 +18,17 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 from py_trees.common import Status
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from behaviours.collection import Crop, ExploreInsert, ExploreInsertConfig
 from behaviours.leaf import Leaf, LeafConfig, ObjectName
 from behaviours.ports import Input, Output
 from behaviours.registry import leaf
+from skills.critical_segment import CriticalSegment
 from skills.explore import Explore
+from skills.learning.interface import mismatches
 from skills.learning.policy import Policy
-from skills.learning.policy_files import PolicyFileError, read_sidecar
+from skills.learning.policy_files import PolicyFileError, paths, read_sidecar
 from skills.learning.q_success import QSuccessCheck
 from skills.robot import Robot, RobotState
 
@@ -76,8 +78,20 @@ class LearnedInsertConfig(ExploreInsertConfig):
 
     @field_validator("policy")
     @classmethod
-    def _intact(cls, path: str) -> str:
-        return intact_policy(path)
+    def _intact(cls, path: str, info: ValidationInfo) -> str:
+        """Intact, and trained for this segment's actions (its sidecar says what they meant)."""
+        intact_policy(path)
+        segment = info.data.get("segment")
+        if isinstance(segment, CriticalSegment):
+            fits(path, segment)
+        return path
+
+
+def fits(path: str, segment: CriticalSegment, period: float | None = None) -> None:
+    """ValueError naming the sidecar and each way the policy disagrees with the task."""
+    found = mismatches(read_sidecar(path), segment, period)
+    if found:
+        raise ValueError(f"{paths(path)[1]}: the policy " + "; it ".join(found))
 
 
 @leaf("learned_insert")
@@ -97,6 +111,10 @@ class LearnedInsert(ExploreInsert):
         policy = self.context.policies.get(path)
         if policy is None:
             policy = self.context.policies[path] = Policy(Path(path))
+        try:  # the loaded policy against the task and the robot's rate, before any move
+            fits(path, self.config.segment, self.robot.period)
+        except ValueError as err:
+            raise PolicyFileError(str(err)) from None
         return PolicyInsert(self.robot, policy)
 
     def crop(self) -> Crop:

@@ -234,6 +234,10 @@ class Explore(Skill):
                 "p": self.cfg.p,
                 "safe_radius": self.cfg.segment.safe_sphere.radius,
                 "crop_radius": self.cfg.crop_half,
+                "action_period": self.robot.period,  # what an action meant (action_scale)
+                "action_translation": self.cfg.segment.action_bounds.translation,
+                "action_rotation": self.cfg.segment.action_bounds.rotation,
+                "action_insert_force": self.cfg.segment.insert_force,
             },
         )
 

@@ -8,18 +8,32 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+import yaml
 from pydantic import ValidationError
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from skills.learning.config import TrainConfig
-from skills.learning.dataset import DatasetFileError, wrist_crop
+from skills.learning.dataset import DatasetFileError, locate, wrist_crop
 
 EXIT_INVALID = 2
 
 
+def _too_few(dataset: Path, episodes: int, held_out: float) -> str:
+    """Why a dataset cannot be trained on: its held-out split (the encoder's and the Q check's
+    scores) would be empty, and training would fail after the encoder's pre-training."""
+    least = int(0.5 / held_out) + 1  # round(held_out * n) >= 1
+    return (
+        f"{dataset}: {episodes} episode(s) leave none held out ({held_out:.0%} of the successful "
+        f"and of the failed episodes, rounded): collect until at least {least} succeeded or "
+        f"{least} failed (crux collect --resume --episodes N)"
+    )
+
+
 def train_command(
-    dataset: Annotated[Path, typer.Argument(help="dataset directory (crux collect --out)")],
+    dataset: Annotated[
+        Path, typer.Argument(help="dataset folder (crux collect --out) or Minari id")
+    ],
     out: Annotated[Path, typer.Option(help="policy stem, e.g. policies/lego_stack")],
     steps: Annotated[int, typer.Option(min=0, help="training steps (utd critic + 1 actor)")] = 0,
     epochs: Annotated[
@@ -36,23 +50,28 @@ def train_command(
 ) -> None:
     """Train SAC + REDQ + LayerNorm offline on a collected dataset; writes NAME.safetensors,
     NAME.json (config, dataset hash, commit, command, metrics) and NAME.train/ (CSV, plots)."""
-    from skills.learning.replay import load_transitions  # torch: only when training
+    from skills.learning.replay import load_transitions, split_episodes  # torch: when training
     from skills.learning.train import TrainJob, train
 
     if (steps > 0) == (epochs > 0):
         typer.echo("give exactly one of --steps and --epochs", err=True)
         raise typer.Exit(EXIT_INVALID)
-    if not (dataset / "data").is_dir():
-        typer.echo(f"{dataset}: not a dataset directory (no data/)", err=True)
-        raise typer.Exit(EXIT_INVALID)
-    overrides: dict[str, str] = {}
+    try:
+        dataset = locate(dataset)  # a folder of either layout, an id, or a migrated path
+    except DatasetFileError as err:
+        typer.echo(str(err), err=True)
+        raise typer.Exit(EXIT_INVALID) from None
+    overrides: dict[str, object] = {}
     for item in set_ or []:
         key, eq, value = item.partition("=")
         if not eq or key not in TrainConfig.model_fields:
             known = ", ".join(TrainConfig.model_fields)
             typer.echo(f"--set {item}: expected KEY=VALUE with KEY one of: {known}", err=True)
             raise typer.Exit(EXIT_INVALID)
-        overrides[key] = value
+        try:  # a YAML scalar or list, as in a tree: 0.995 is a number, [ft] a list
+            overrides[key] = yaml.safe_load(value)
+        except yaml.YAMLError:
+            overrides[key] = value  # the config names what it expected
     try:
         config = TrainConfig.model_validate(
             {"use_image": image, "batch_size": batch_size, **overrides}
@@ -66,9 +85,12 @@ def train_command(
         except DatasetFileError as err:
             typer.echo(str(err), err=True)
             raise typer.Exit(EXIT_INVALID) from None
+    data = load_transitions(dataset, None)
+    if not len(split_episodes(data, TrainJob.held_out, seed)[1]):
+        typer.echo(_too_few(dataset, data.episode.unique().numel(), TrainJob.held_out), err=True)
+        raise typer.Exit(EXIT_INVALID)
     if epochs:
-        n = len(load_transitions(dataset, None))
-        steps = max(1, round(epochs * n / (config.batch_size * config.utd)))
+        steps = max(1, round(epochs * len(data) / (config.batch_size * config.utd)))
     command = shlex.join(["crux", "train", *sys.argv[2:]]) if len(sys.argv) > 2 else ""
     job = TrainJob(dataset, out.with_suffix(""), steps, config, seed=seed, command=command)
     console = Console(highlight=False)

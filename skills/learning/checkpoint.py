@@ -1,6 +1,8 @@
 """Policies on disk: safetensors weights + a JSON sidecar (config, dims, dataset hash, commit,
-command, metrics, the weights' sha256). Never pickle: loading a file cannot run code, and a
-corrupted or truncated file is refused with a message that says which file and why."""
+command, metrics, the weights' sha256, what the policy reads and commands: `interface.py`),
+the latter also in the weights' own metadata, so the file alone says how to drive it. Never
+pickle: loading a file cannot run code, and a corrupted or truncated file is refused with a
+message that says which file and why."""
 
 from __future__ import annotations
 
@@ -16,7 +18,14 @@ from safetensors.torch import load_file, save_file
 
 from skills.learning.agent import Agent
 from skills.learning.config import TrainConfig
-from skills.learning.policy_files import FORMAT, PolicyFileError, paths, read_sidecar, sha256
+from skills.learning.policy_files import (
+    FORMAT,
+    PolicyFileError,
+    interface_metadata,
+    paths,
+    read_sidecar,
+    sha256,
+)
 
 
 def git_commit() -> str:
@@ -35,10 +44,12 @@ def git_commit() -> str:
     return head + ("+dirty" if dirty else "")
 
 
-def save_tensors(tensors: dict[str, torch.Tensor], path: Path) -> None:
+def save_tensors(
+    tensors: dict[str, torch.Tensor], path: Path, metadata: dict[str, str] | None = None
+) -> None:
     """Atomic write: a crash leaves the previous file, never half a new one."""
     tmp = path.with_suffix(path.suffix + ".tmp")
-    save_file({k: v.detach().contiguous() for k, v in tensors.items()}, str(tmp))
+    save_file({k: v.detach().contiguous() for k, v in tensors.items()}, str(tmp), metadata)
     os.replace(tmp, path)
 
 
@@ -52,10 +63,11 @@ def load_tensors(path: Path) -> dict[str, torch.Tensor]:
 
 
 def save_policy(agent: Agent, stem: Path | str, sidecar: dict[str, Any]) -> tuple[Path, Path]:
-    """Weights (the agent's state dict) and the sidecar, which records their sha256."""
+    """Weights (the agent's state dict, with the sidecar's interface as metadata) and the
+    sidecar, which records their sha256."""
     weights, meta = paths(stem)
     weights.parent.mkdir(parents=True, exist_ok=True)
-    save_tensors(agent.state_dict(), weights)
+    save_tensors(agent.state_dict(), weights, interface_metadata(sidecar))
     info = {
         "format": FORMAT,
         "config": agent.config.model_dump(),

@@ -1,11 +1,16 @@
 """Minari-compatible HDF5 datasets written one episode at a time, crash-safe.
 
-Layout (a Minari dataset directory, loadable with `minari.load_dataset` or
-`minari.MinariDataset(path / "data")`):
+Layout (a Minari dataset directory, loadable with `minari.load_dataset(ID)` where the data
+root is MINARI_DATASETS_PATH, or `minari.MinariDataset(path / "data")`):
 
-    NAME/data/metadata.json          Minari metadata (spaces, counts, dataset_id) + collection
-    NAME/data/main_data.hdf5         groups `episode_<k>`: HDF5 external links to the shards
-    NAME/data/episodes/<k>.hdf5      one complete episode per file (the source of truth)
+    ROOT/crux/NAME-v0/data/metadata.json      Minari metadata (spaces, counts, dataset_id,
+                                              dataset_size, env_spec) + collection
+    ROOT/crux/NAME-v0/data/main_data.hdf5     groups `episode_<k>`: HDF5 external links
+    ROOT/crux/NAME-v0/data/episodes/<k>.hdf5  one complete episode per file (the truth)
+
+The folder's path below the root is the dataset's id (`crux/NAME-v0`), as Minari finds it.
+Datasets of the earlier layout (`ROOT/NAME`, id `crux/NAME-v0` all the same) still read:
+`locate` finds either, and `crux data migrate` moves one to its id's folder.
 
 Why shards: HDF5 is not crash-safe; a SIGKILL while a group is being written can leave the
 whole file unreadable. Each episode is written to `<k>.hdf5.tmp`, fsync'd and renamed (atomic on
@@ -20,6 +25,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import time
 from collections.abc import Callable
@@ -38,6 +44,47 @@ SHARDS = "episodes"
 MAIN_FILE = "main_data.hdf5"
 METADATA_FILE = "metadata.json"
 FT_LIMIT = 500.0  # N / Nm bound of the F/T observation space
+
+
+VERSIONED = re.compile(r"[\w.-]+-v\d+")  # a Minari id's last part: NAME-vN
+
+
+def dataset_id(root: Path | str) -> str:
+    """The Minari id of the dataset folder `root`: `NAMESPACE/NAME-vN`, its own path below
+    the data root; a folder of the earlier layout (`data/NAME`, or a sweep's `dataset`)
+    keeps the id it always had, `crux/NAME-v0`."""
+    path = Path(root).resolve()
+    if VERSIONED.fullmatch(path.name):
+        return f"{path.parent.name}/{path.name}"
+    return f"crux/{path.name}-v0"
+
+
+def data_root() -> Path:
+    """Where Minari ids resolve: MINARI_DATASETS_PATH, else the project's `data/`."""
+    return Path(os.environ.get("MINARI_DATASETS_PATH") or "data")
+
+
+def id_folder(path: Path | str) -> Path:
+    """The folder a dataset named by `path` lives in: `path` itself when its name is
+    NAME-vN, else the id's folder beside it (`data/NAME` -> `data/crux/NAME-v0`)."""
+    path = Path(path)
+    if VERSIONED.fullmatch(path.name):
+        return path
+    return path.parent / "crux" / f"{path.name}-v0"
+
+
+def locate(name: Path | str) -> Path:
+    """The dataset folder `name` means: a dataset folder (either layout), a Minari id below
+    the data root (`crux/NAME-v0`), or an earlier path whose dataset was migrated
+    (`data/NAME`, now `data/crux/NAME-v0`: the paths in policies' sidecars and commands)."""
+    path = Path(name)
+    for candidate in (path, data_root() / path, id_folder(path)):
+        if (candidate / "data" / METADATA_FILE).is_file():
+            return candidate
+    raise DatasetFileError(
+        f"{path / 'data' / METADATA_FILE}: no such file (not a dataset?), nor a Minari id at "
+        f"{data_root() / path} or a migrated dataset at {id_folder(path)}"
+    )
 
 
 class DatasetFileError(RuntimeError):
@@ -235,6 +282,11 @@ class DatasetWriter:
         self._publish()
         return k
 
+    def describe(self, fields: dict[str, Any]) -> None:
+        """Set metadata keys (Minari's env spec, description...) and publish them."""
+        self.metadata.update(fields)
+        self._publish()
+
     def _publish(self) -> None:
         """Rewrite the link file and metadata.json from the committed episodes (atomic)."""
         main = self.data / MAIN_FILE
@@ -247,9 +299,16 @@ class DatasetWriter:
         self.metadata.update(
             total_episodes=self.total_episodes,
             total_steps=self.total_steps,
+            dataset_size=dataset_size(self.data),
             collection_time_s=round(self._time_before + now, 3),
         )
         _write_json(self.data / METADATA_FILE, self.metadata)
+
+
+def dataset_size(data: Path) -> float:
+    """MB of the files below `data`, rounded as Minari's `get_size` (its CLI lists it)."""
+    size = sum(f.stat().st_size for f in Path(data).rglob("*") if f.is_file())
+    return round(size / 1e6, 1)
 
 
 def _plain(attrs: dict[str, Any]) -> dict[str, Any]:
@@ -312,7 +371,7 @@ def merge(
                 progress(k, total)
     metadata = {
         **first,
-        "dataset_id": f"crux/{out.name}-v0",
+        "dataset_id": dataset_id(out),
         "collection_time_s": float(sum(m.get("collection_time_s", 0.0) for m in metas)),
         "params": first.get("params", {})
         if all(m.get("params") == first.get("params") for m in metas)
@@ -322,6 +381,8 @@ def merge(
             for src, m in zip(sources, metas, strict=True)
         ],
     }
+    if any(m.get("env_spec") != first.get("env_spec") for m in metas):
+        metadata.pop("env_spec", None)  # explored differently (max_steps...): no one env
     _write_json(tmp / "data" / METADATA_FILE, metadata)
     writer = DatasetWriter.open(tmp, started=time.monotonic())  # the link file (relative paths)
     os.replace(tmp, out)
@@ -370,3 +431,26 @@ def wrist_crop(root: Path | str) -> dict[str, Any]:
         )
     radius = radii.pop() if radii else None
     return {"px": px, "radius": None if radius is None else float(radius)}
+
+
+ACTION_ATTRS = ("period", "translation", "rotation", "insert_force")
+
+
+def action_scale(root: Path | str) -> dict[str, float | None]:
+    """What an action meant when the dataset was recorded: the control `period` (s), the
+    critical segment's `translation` (m) and `rotation` (rad) per tick at |a| = 1 and its
+    `insert_force` (N), as the episodes recorded them (None where they predate it); the
+    policy's sidecar states them so that deployment can refuse other bounds."""
+    _, attrs = episode_attrs(root)
+    out: dict[str, float | None] = {}
+    for key in ACTION_ATTRS:
+        values = {a.get(f"action_{key}") for a in attrs}
+        if len(values) > 1:
+            raise DatasetFileError(
+                f"{Path(root) / 'data'}: episodes recorded with action_{key} "
+                f"{sorted(float(v) if v is not None else float('nan') for v in values)}; a "
+                "policy's actions need one meaning (collect them apart)"
+            )
+        value = values.pop() if values else None
+        out[key] = None if value is None else float(value)
+    return out

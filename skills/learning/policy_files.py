@@ -6,7 +6,9 @@ only; `checkpoint.load_policy` runs the same check before loading. Checked: the 
 bounded JSON with every field loading needs (`state_dim`, `act_dim`, a valid `config`); the
 safetensors header is bounded, parses, and its tensors lie inside the file; the tensors that
 carry the sidecar's dimensions (state statistics, actor outputs, critic count and width) have
-them; the weights' sha256 matches. Loading checks the remaining shapes (`load_state_dict`).
+them; the weights' sha256 matches; the interface in the safetensors metadata (what the policy
+reads and commands, `INTERFACE_KEYS`) is the sidecar's. Loading checks the remaining shapes
+(`load_state_dict`).
 Messages name the file and the fault, never the file's content.
 """
 
@@ -26,6 +28,7 @@ from skills.learning.config import TrainConfig
 FORMAT = "crux-policy-v1"
 MAX_SIDECAR_BYTES = 1 << 20  # a sidecar is a few kB
 MAX_HEADER_BYTES = 1 << 20  # a policy's safetensors header is ~4 kB (safetensors allows 100 MB)
+INTERFACE_KEYS = ("wrist_crop", "control_rate_hz", "observation", "action")  # interface.py
 DTYPE_BYTES = {"F64": 8, "F32": 4, "F16": 2, "BF16": 2, "I64": 8, "I32": 4, "I16": 2, "I8": 1,
                "U8": 1, "BOOL": 1}  # fmt: skip
 
@@ -68,8 +71,22 @@ def read_sidecar(stem: Path | str) -> dict[str, Any]:
         raise PolicyFileError(
             f"{weights}: sha256 differs from the one in {meta.name} (corrupted or replaced)"
         )
-    _check_shapes(_header(weights), info, config, weights, meta)  # hand-made or re-hashed
+    tensors, metadata = _header(weights)
+    _check_shapes(tensors, info, config, weights, meta)  # hand-made or re-hashed
+    stored = metadata.get("interface")
+    if stored is not None and stored != interface_metadata(info)["interface"]:
+        raise PolicyFileError(
+            f"{weights}: its metadata describes other observations, actions or crop than "
+            f"{meta.name} (one of them was edited: retrain, or restore both)"
+        )
     return info
+
+
+def interface_metadata(info: dict[str, Any]) -> dict[str, str]:
+    """The safetensors metadata of a policy with sidecar `info`: its format and interface
+    (`INTERFACE_KEYS`, as one canonical JSON string: metadata values are strings)."""
+    interface = {k: info.get(k) for k in INTERFACE_KEYS}
+    return {"format": FORMAT, "interface": json.dumps(interface, sort_keys=True)}
 
 
 def _sidecar_config(info: dict[str, Any], meta: Path) -> TrainConfig:
@@ -91,8 +108,9 @@ def _sidecar_config(info: dict[str, Any], meta: Path) -> TrainConfig:
         raise PolicyFileError(f"{meta}: config.{where}: {first['msg']}{more}") from None
 
 
-def _header(weights: Path) -> dict[str, Any]:
-    """The safetensors header's tensor entries, checked to describe data inside the file."""
+def _header(weights: Path) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The safetensors header's tensor entries, checked to describe data inside the file,
+    and its metadata (a mapping, {} when there is none)."""
     size = weights.stat().st_size
     with weights.open("rb") as f:
         head = f.read(8)
@@ -129,7 +147,10 @@ def _header(weights: Path) -> dict[str, Any]:
             raise PolicyFileError(f"{weights}: tensor '{_cut(name)}' runs past the end (truncated)")
         if offsets[1] - offsets[0] != math.prod(shape) * DTYPE_BYTES[entry["dtype"]]:
             raise PolicyFileError(f"{weights}: tensor '{_cut(name)}' has the wrong byte count")
-    return tensors
+    metadata = header.get("__metadata__") or {}
+    if not isinstance(metadata, dict):
+        raise PolicyFileError(f"{weights}: the safetensors metadata is not a mapping")
+    return tensors, metadata
 
 
 def _check_shapes(

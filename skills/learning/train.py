@@ -30,8 +30,9 @@ from skills.learning.checkpoint import (
     save_tensors,
 )
 from skills.learning.config import TrainConfig
-from skills.learning.dataset import wrist_crop
+from skills.learning.dataset import action_scale, wrist_crop
 from skills.learning.encoder_pretrain import embed, pretrain_encoder, probe_score
+from skills.learning.interface import describe
 from skills.learning.q_success import (
     QSuccessCheck,
     calibrate,
@@ -289,6 +290,7 @@ def train(
     gen = torch.Generator().manual_seed(job.seed)
     data = load_transitions(job.dataset, c.image_px if c.use_image else None)
     crop = wrist_crop(job.dataset) if c.use_image else None  # before training: one crop or none
+    scale = action_scale(job.dataset)
     train_data, held = split_episodes(data, job.held_out, job.seed)
     agent = Agent(data.state.shape[1], data.action.shape[1], c)
     agent.set_statistics(train_data.state.numpy())
@@ -337,6 +339,7 @@ def train(
         "dataset_episodes": int(len(torch.unique(data.episode))),
         "dataset_transitions": len(data),
         "wrist_crop": crop,
+        **describe(crop["px"] if crop else None, scale["period"], scale),
         "held_out_episodes": int(len(torch.unique(held.episode))),
         "git_commit": git_commit(),
         "command": job.command,

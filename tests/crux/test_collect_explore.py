@@ -96,6 +96,10 @@ def test_ds_grasp_is_drawn_in_range_and_recorded(greedy: list[Episode]) -> None:
     assert np.all(np.abs(ds) <= bounds) and len({tuple(d) for d in ds}) == len(ds)
     for ep, d in zip(greedy, ds, strict=True):
         np.testing.assert_allclose(ep.infos["ds_grasp"], np.tile(d, (ep.steps + 1, 1)), atol=1e-6)
+        # what an action meant (tasks/lego_stack/task.yaml), for the policy's sidecar
+        assert ep.attrs["action_period"] == 1.0 / 15.0
+        assert (ep.attrs["action_translation"], ep.attrs["action_rotation"]) == (0.002, 0.02)
+        assert ep.attrs["action_insert_force"] == 10.0
 
 
 def test_the_estimate_is_perturbed_but_the_goal_stays_the_fixture_truth(
