@@ -170,19 +170,24 @@ function plot(svg, series, floor = 0, lines = []) {
 
 const shown = (name) => !state.hidden.has(name);
 
-// the lines the trace's meta records (crux/trace_limits.py): the contact threshold on |fz|
-// (both signs), the envelope's limit on |F|; the Q-success check's three, per q_success node
+// the F/T lines and the meta rows they come from (crux/trace_limits.py)
+const FT_LIMITS = { contact: "contact_force_n", envelope: "max_force_n" };
+
+// the contact threshold on |fz| (both signs) and the envelope's limit on |F|, as recorded
 function ftLines() {
   const m = state.meta, lines = [];
-  if (m.contact_force_n !== undefined && shown("contact")) {
-    const v = Number(m.contact_force_n);
+  if (m[FT_LIMITS.contact] !== undefined && shown("contact")) {
+    const v = Number(m[FT_LIMITS.contact]);
     lines.push({ name: "contact", value: v, label: `contact |fz| ${v} N` }, { name: "contact", value: -v, label: `contact -${v} N` });
   }
-  if (m.max_force_n !== undefined && shown("envelope"))
-    lines.push({ name: "envelope", value: Number(m.max_force_n), label: `envelope |F| ${Number(m.max_force_n)} N` });
+  if (m[FT_LIMITS.envelope] !== undefined && shown("envelope")) {
+    const v = Number(m[FT_LIMITS.envelope]);
+    lines.push({ name: "envelope", value: v, label: `envelope |F| ${v} N` });
+  }
   return lines;
 }
 
+// the Q-success check's three thresholds of each q_success node (one set when they agree)
 function qLines() {
   const sets = Object.entries(JSON.parse(state.meta.q_thresholds || "{}"));
   const distinct = sets.filter(([, t], i) => sets.findIndex(([, u]) => JSON.stringify(u) === JSON.stringify(t)) === i);
@@ -195,8 +200,8 @@ function qLines() {
 // a checkbox per F/T series and line, made once (the meta says which lines there are)
 function ftToggles() {
   const box = $("ft-toggles");
-  const names = [...FT.map(([k]) => k), NORM[0], ...["contact", "envelope"].filter((n) =>
-    state.meta[n === "contact" ? "contact_force_n" : "max_force_n"] !== undefined)];
+  const names = [...FT.map(([k]) => k), NORM[0],
+                 ...Object.keys(FT_LIMITS).filter((n) => state.meta[FT_LIMITS[n]] !== undefined)];
   if (box.dataset.names === names.join(",")) return;
   box.dataset.names = names.join(",");
   box.replaceChildren();
