@@ -251,3 +251,17 @@ def test_crux_train_set_refuses_unknown_keys_and_bad_values(dataset: Path, tmp_p
     bad = CliRunner().invoke(app, [*base, "--set", "polyak=1.5"])
     assert bad.exit_code == 2 and "polyak" in bad.output
     assert not (tmp_path / "p.json").exists()  # nothing trained
+
+
+def test_a_dataset_too_small_to_hold_any_out_is_refused_before_training(tmp_path: Path) -> None:
+    root = tmp_path / "few"
+    writer = DatasetWriter.create(root, crop_px=16, dataset_id="test/few-v0")
+    rng = np.random.default_rng(0)
+    for k in range(4):  # 2 successes, 2 failures: 10 % of each rounds to none
+        writer.append(_episode(rng, 12, success=k % 2 == 0))
+    out = tmp_path / "p"
+    done = CliRunner().invoke(app, ["train", str(root), "--out", str(out), "--steps", "1"])
+    assert done.exit_code == 2
+    assert "4 episode(s) leave none held out" in done.output
+    assert "at least 6 succeeded or 6 failed" in done.output
+    assert not out.with_suffix(".train").exists()  # refused before any work
