@@ -127,7 +127,32 @@ def summarise(rows: list[dict[str, Any]], faults: list[str] | None = None) -> di
         ),
         "unsafe": sum(bool(r.get("unsafe")) for r in rows),
         "faults": fault_counts(rows, faults or []),
+        **({"loop": loop} if (loop := loop_summary(rows)) else {}),  # a hardware backend's
     }
+
+
+LOOP_FIELDS = ("period_ms", "compute_ms", "tracking_error_mm")  # FR3Robot.loop_report's
+
+
+def loop_summary(rows: list[dict[str, Any]]) -> dict[str, Any] | None:
+    """The hardware backend's 1 kHz loop over the trials that ran it (rows with a `loop`):
+    cycles in all, and per field the median trial's p50, the worst trial's p99 and max.
+    None when no trial ran through a backend (the simulated cell)."""
+    loops = [r["loop"] for r in rows if r.get("loop")]
+    if not loops:
+        return None
+    out: dict[str, Any] = {"trials": len(loops), "cycles": sum(lp["cycles"] for lp in loops)}
+    for name in LOOP_FIELDS:
+        p50 = [lp[name]["p50"] for lp in loops if math.isfinite(lp[name]["p50"])]
+        worst = {
+            k: [lp[name][k] for lp in loops if math.isfinite(lp[name][k])] for k in ("p99", "max")
+        }
+        out[name] = {
+            "p50": round(float(np.median(p50)), 4) if p50 else None,
+            "p99": max(worst["p99"], default=None),
+            "max": max(worst["max"], default=None),
+        }
+    return out
 
 
 def write_plots(rows: list[dict[str, Any]], run_dir: Path) -> list[str]:
@@ -194,6 +219,7 @@ def write_report(doc: dict[str, Any], plots: list[str], run_dir: Path) -> Path:
         f"- trials: {doc['trials']}, seeds {seed}..{seed + doc['trials'] - 1}, "
         f"tick budget {doc['max_ticks']}",
         f"- perception: {noise_line}",
+        *([f"- cell: `{doc['cell']}` (crux/cell_file.py)"] if doc.get("cell") else []),
         f"- command: `{doc['command']}`",
         f"- wall time: {doc['timing']['wall_s']} s with {doc['timing']['workers']} worker(s) "
         f"on {doc['timing']['machine']}",
@@ -218,6 +244,7 @@ def write_report(doc: dict[str, Any], plots: list[str], run_dir: Path) -> Path:
     causes = s["failure_causes"]
     lines += [f"- {n} x {cause}" for n, cause in grouped_causes(causes)] or ["- none"]
     lines += _safety_lines(doc)
+    lines += _loop_lines(s.get("loop"))
     lines += ["", "## Plots", ""] + [f"![{p}]({p})" for p in plots]
     recordings = sorted(p.name for p in run_dir.glob("video-*.mp4"))
     if (run_dir / "trace.sqlite").is_file():
@@ -265,6 +292,28 @@ def write_rows(rows: list[dict[str, Any]], run_dir: Path) -> Path:
             cells = {k: json.dumps(v) if isinstance(v, list | dict) else v for k, v in row.items()}
             writer.writerow(cells | {"silent_failure": silent_failure(row)})
     return path
+
+
+def _loop_lines(loop: dict[str, Any] | None) -> list[str]:
+    """The hardware backend's section: loop jitter (period), compute time, tracking error."""
+    if loop is None:
+        return []
+    rows = {"period_ms": "cycle period, ms (jitter)", "compute_ms": "compute per cycle, ms",
+            "tracking_error_mm": "tracking error (target to TCP), mm"}  # fmt: skip
+    lines = [
+        "",
+        "## The FR3 backend's 1 kHz loop",
+        "",
+        f"{loop['cycles']} cycles in {loop['trials']} trial(s). Wall-clock times: in lock-step "
+        "with the stand-in the period is how fast the plant steps, not the robot's clock.",
+        "",
+        "| | p50 (median trial) | p99 (worst trial) | max |",
+        "|---|---|---|---|",
+    ]
+    for name, label in rows.items():
+        st = loop[name]
+        lines.append(f"| {label} | {_num(st['p50'])} | {_num(st['p99'])} | {_num(st['max'])} |")
+    return lines
 
 
 def _safety_lines(doc: dict[str, Any]) -> list[str]:

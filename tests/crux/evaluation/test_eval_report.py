@@ -90,3 +90,32 @@ def test_the_variant_is_named_only_when_there_is_one(tmp_path: Path) -> None:
     assert "- tree: `trees/t.yaml`, task: `t`, params: `{}`" in _report(rows, tmp_path)
     named = _report(rows, tmp_path, variant="round_peg")
     assert "- tree: `trees/t.yaml`, task: `t`, variant: `round_peg`, params: `{}`" in named
+
+
+def _loop(p99_ms: float, error_mm: float) -> dict[str, Any]:
+    """FR3Robot.loop_report's shape (fr3/robot.py LoopStats.summary)."""
+    return {
+        "cycles": 1000,
+        "period_ms": {"p50": 1.0, "p99": p99_ms, "max": 2 * p99_ms},
+        "compute_ms": {"p50": 0.2, "p99": 0.4, "max": 0.9},
+        "tracking_error_mm": {"p50": error_mm, "p99": 3 * error_mm, "max": 4 * error_mm},
+    }
+
+
+def test_a_hardware_backend_reports_its_loop_jitter_and_tracking_error(tmp_path: Path) -> None:
+    rows = [_row(i, success=True) | {"loop": _loop(1.1 + i, 2.0 + i)} for i in range(3)]
+    s = summarise(rows, [])
+    assert s["loop"] == {
+        "trials": 3,
+        "cycles": 3000,
+        "period_ms": {"p50": 1.0, "p99": 3.1, "max": 6.2},  # the worst trial's tail
+        "compute_ms": {"p50": 0.2, "p99": 0.4, "max": 0.9},
+        "tracking_error_mm": {"p50": 3.0, "p99": 12.0, "max": 16.0},  # the median trial's p50
+    }
+    doc_rows = [r | {"loop": None} for r in rows]  # the simulated cell: no section, no key
+    assert "loop" not in summarise(doc_rows, [])
+    report = _report(rows, tmp_path)
+    assert "## The FR3 backend's 1 kHz loop" in report
+    assert "| cycle period, ms (jitter) | 1.00 | 3.10 | 6.20 |" in report
+    assert "| tracking error (target to TCP), mm | 3.00 | 12.00 | 16.00 |" in report
+    assert "1 kHz loop" not in _report(doc_rows, tmp_path)
