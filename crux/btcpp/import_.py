@@ -448,7 +448,8 @@ class Importer:
 
     def _place(self, tree_id: str, folder: str) -> str | None:
         """Where subtree `tree_id`, included from `folder`, is written (relative to the
-        output's folder): its model's `file` if that stays inside, else subtrees/ID.yaml."""
+        output's folder): its model's `file` (relative to `folder`) if that stays inside,
+        else subtrees/ID.yaml."""
         key = (tree_id, folder)
         if key in self.where:
             return self.where[key]
@@ -458,10 +459,8 @@ class Importer:
         )
         taken = {p for (i, _f), p in self.where.items() if i != tree_id}
         if path is None or path in taken:
-            path = _inside(
-                PurePosixPath(folder) / "subtrees" / f"{_name(tree_id) or 'subtree'}.yaml"
-            )
-        if path is None or path in taken:
+            path = f"subtrees/{_name(tree_id) or 'subtree'}.yaml"
+        if path in taken:
             return None
         self.where[key] = path
         return path

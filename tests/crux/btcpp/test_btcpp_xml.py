@@ -89,6 +89,10 @@ def test_btcpp_built_ins_import_to_the_nodes_they_name_and_run(tmp_path: Path) -
         {"file": "subtrees/Place.yaml", "params": {"target": "base_plate", "settle": 0.3}},
     )
     assert by_path["main/place/place/check"][1]["equals"] == 42  # <Condition ID="check">
+    # an include two folders down, its SubTree from a subtree: written beside it
+    assert by_path["main/place/place/settle"][1]["file"] == "Settle.yaml"
+    assert by_path["main/place/place/settle/wait"][1] == {"seconds": 0.1}
+    assert (tmp_path / "subtrees" / "Settle.yaml").is_file()
     assert Runner(tree).run().outcome == "success"
 
 
