@@ -243,13 +243,8 @@ class ExploreInsert(MoveLeaf[ExploreInsertConfig, Explore]):
             ds = np.asarray(self.read(ds_key(c.held)), float)
         except KeyError:
             ds = np.zeros(3)
-        changed: dict[str, object] = {}
-        if c.max_steps is not None:
-            changed["max_steps"] = c.max_steps
-        if not c.damp_press:
-            changed["press_speed"] = None
         config = ExploreConfig(
-            segment=c.segment.model_copy(update=changed),
+            segment=self.explored_segment(),
             period=self.robot.period,
             p=c.p,
             success_reward=c.success_reward,
@@ -258,6 +253,17 @@ class ExploreInsert(MoveLeaf[ExploreInsertConfig, Explore]):
         segment = Segment(goal, safe.p, frame.apply(np.array(sphere.centre)), ds)
         self.skill.start(segment, config, episode_rng(self.context))
         return ""
+
+    def explored_segment(self) -> CriticalSegment:
+        """The task's segment as this leaf explores it (its max_steps and damp_press applied):
+        what a dataset's env spec rebuilds (`crux.minari_meta`)."""
+        c = self.config
+        changed: dict[str, object] = {}
+        if c.max_steps is not None:
+            changed["max_steps"] = c.max_steps
+        if not c.damp_press:
+            changed["press_speed"] = None
+        return c.segment.model_copy(update=changed)
 
     def crop(self) -> Crop:
         """The wrist crop's `crop_px` and `crop_radius` (ExploreConfig fields)."""

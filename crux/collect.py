@@ -31,13 +31,14 @@ import numpy as np
 from behaviours.context import RunContext
 from crux.compiler import compile_tree
 from crux.evaluation.trial import settle_heap
+from crux.minari_meta import minari_fields
 from crux.problems import Problems, TreeInvalid
 from crux.runner import Runner
 from crux.sim_cell import build_cell
 from crux.task import load_task
 from crux.workers import pool
 from crux.yaml_source import deep_merge
-from skills.learning.dataset import DatasetWriter, Episode
+from skills.learning.dataset import DatasetWriter, Episode, dataset_id
 from skills.robot import Resettable
 
 
@@ -190,6 +191,15 @@ def _results(
                 yield future.result()
 
 
+def _create(spec: CollectSpec, out: Path, first: Episode, started: float) -> DatasetWriter:
+    """The dataset at `out`, described for Minari's tools from its first episode's crop."""
+    px = int(first.observations["wrist"].shape[1])
+    crop = {"px": px, "radius": first.attrs["crop_radius"]}
+    extra = {"tree": spec.tree, "task": spec.task, "params": spec.params,
+             **minari_fields(spec.tree, spec.task, spec.params, crop)}  # fmt: skip
+    return DatasetWriter.create(out, px, dataset_id(out), extra, started)
+
+
 def collect(
     spec: CollectSpec,
     out: Path,
@@ -232,9 +242,7 @@ def collect(
                                    f"{progress.last_reason}")  # fmt: skip
         elif progress.episodes < episodes:
             if writer is None:
-                crop = int(result.episode.observations["wrist"].shape[1])
-                extra = {"tree": spec.tree, "task": spec.task, "params": spec.params}
-                writer = DatasetWriter.create(out, crop, f"crux/{out.name}-v0", extra, started)
+                writer = _create(spec, out, result.episode, started)
             writer.append(result.episode)
             progress.episodes += 1
             progress.session_episodes += 1

@@ -22,6 +22,7 @@ from crux.commands.loading import (
 )
 from crux.problems import TreeInvalid
 from crux.workers import ClusterError
+from skills.learning.dataset import METADATA_FILE, dataset_id, id_folder
 
 
 def _line(c: Counters) -> str:
@@ -35,7 +36,13 @@ def _line(c: Counters) -> str:
 def collect_command(
     tree: Annotated[Path, typer.Argument(help="collection tree file")],
     episodes: Annotated[int, typer.Option(min=1, help="episodes the dataset must hold")],
-    out: Annotated[Path, typer.Option(help="dataset directory, e.g. data/lego_p08")],
+    out: Annotated[
+        Path,
+        typer.Option(
+            help="dataset folder, its Minari id below the data root: data/crux/lego_p08-v0 "
+            "(data/lego_p08 means that folder)"
+        ),
+    ],
     task: Annotated[
         str, typer.Option("--task", "-t", help="task spec, a file or NAME [default: from TREE]")
     ] = "",
@@ -56,6 +63,11 @@ def collect_command(
             typer.echo(f"{tree}: no task was given: {no_task_named(tree)}", err=True)
             raise typer.Exit(EXIT_INVALID)
         task = named
+    if (out / "data" / METADATA_FILE).is_file() and id_folder(out) != out:
+        typer.echo(f"{out}: a dataset of the earlier layout: `crux data migrate {out}` moves "
+                   f"it to {id_folder(out)}, then collect there", err=True)  # fmt: skip
+        raise typer.Exit(EXIT_INVALID)
+    out = id_folder(out)
     require_rendering()
     spec = CollectSpec(str(tree), task, parse_params(param))
     how: dict[str, Any] = {"workers": workers, "ray_address": ray, "resume": resume,
@@ -90,5 +102,6 @@ def collect_command(
         typer.echo(str(err), err=True)
         raise typer.Exit(EXIT_INVALID) from None
     console.print(f"done: {_line(final)}", markup=False)
+    console.print(f"dataset {dataset_id(out)} at {out} (Minari: docs/collection.md)", markup=False)
     if final.last_reason:
         console.print(f"last aborted run: {final.last_reason}", markup=False)

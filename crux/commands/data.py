@@ -1,5 +1,10 @@
-"""`crux data info|plot DATASET`, `crux data merge A B --out C`: the paper's data table, the
-collection's plots, and one dataset from several collections."""
+"""`crux data info|plot DATASET`, `crux data merge A B --out C`, `crux data migrate DATASET`,
+`crux data export DATASET --format lerobot --out DIR`: the paper's data table, the
+collection's plots, one dataset from several collections, a dataset of the earlier layout
+moved to its Minari id's folder, and the LeRobotDataset layout of a dataset.
+
+DATASET is a dataset folder (either layout), a Minari id below the data root
+(MINARI_DATASETS_PATH, else data/) or an earlier path whose dataset was migrated."""
 
 from __future__ import annotations
 
@@ -13,16 +18,29 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from crux.commands.loading import report
+from crux.problems import TreeInvalid
 from skills.learning.dataset import (
     MAIN_FILE,
     DatasetFileError,
     episode_attrs,
+    id_folder,
+    locate,
 )
 from skills.learning.dataset import merge as merge_datasets
 
 app = typer.Typer(no_args_is_help=True, add_completion=False, help=__doc__)
 
-Dataset = Annotated[Path, typer.Argument(help="dataset directory (crux collect --out)")]
+Dataset = Annotated[Path, typer.Argument(help="dataset folder (crux collect --out) or Minari id")]
+
+
+def _located(dataset: Path) -> Path:
+    """The dataset folder `dataset` names, or exit 2 saying where it was looked for."""
+    try:
+        return locate(dataset)
+    except DatasetFileError as err:
+        typer.echo(f"error: {err}", err=True)
+        raise typer.Exit(2) from None
 
 
 def summary(root: Path) -> dict[str, Any]:
@@ -54,6 +72,7 @@ def _hms(seconds: float) -> str:
 @app.command()
 def info(dataset: Dataset) -> None:
     """Episodes, failures, datapoints and collection time (the paper's data table)."""
+    dataset = _located(dataset)
     try:
         s = summary(dataset)
     except DatasetFileError as err:
@@ -98,6 +117,7 @@ def plot(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    dataset = _located(dataset)
     _, attrs = episode_attrs(dataset)
     if not attrs:
         typer.echo(f"{dataset} holds no episodes", err=True)
@@ -132,13 +152,21 @@ def plot(
 
 @app.command()
 def merge(
-    datasets: Annotated[list[Path], typer.Argument(help="two or more dataset directories")],
-    out: Annotated[Path, typer.Option(help="the new dataset directory (must not exist)")],
+    datasets: Annotated[list[Path], typer.Argument(help="two or more datasets")],
+    out: Annotated[
+        Path,
+        typer.Option(help="the new dataset folder, must not exist (data/NAME: data/crux/NAME-v0)"),
+    ],
 ) -> None:
     """One dataset from several collections of one task, episodes in the order given."""
     if len(datasets) < 2:
         typer.echo("error: give two or more datasets to merge", err=True)
         raise typer.Exit(2)
+    datasets = [_located(d) for d in datasets]
+    if out.exists():  # data/NAME itself: never replaced, whatever its layout
+        typer.echo(f"error: {out}: already exists; merge into a new folder", err=True)
+        raise typer.Exit(2)
+    out = id_folder(out)
     with Progress(
         TextColumn("[bold]merge"),
         BarColumn(),
@@ -156,3 +184,25 @@ def merge(
             typer.echo(f"error: {err}", err=True)
             raise typer.Exit(2) from None
     typer.echo(f"{out}: {episodes} episodes, {steps} datapoints")
+
+
+@app.command()
+def migrate(
+    datasets: Annotated[list[Path], typer.Argument(help="datasets of the earlier layout")],
+) -> None:
+    """Move each dataset to its Minari id's folder (data/NAME -> data/crux/NAME-v0) and add
+    what Minari's tools read (env spec, size, description); episode files are not rewritten,
+    so policies' dataset sha256 still match, and the old path still names the dataset."""
+    from crux.minari_meta import migrate as migrate_dataset
+
+    for dataset in datasets:
+        try:
+            source, target = migrate_dataset(dataset)
+        except TreeInvalid as err:
+            report(err.problems)
+            raise typer.Exit(2) from None
+        except (DatasetFileError, FileExistsError, ValueError) as err:
+            typer.echo(f"error: {err}", err=True)
+            raise typer.Exit(2) from None
+        moved = f"{source} -> {target}" if source != target else f"{target} (in place)"
+        typer.echo(f"{moved}: Minari id {target.parent.name}/{target.name}")

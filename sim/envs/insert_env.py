@@ -16,11 +16,18 @@ proud), so `reward_source="ground_truth"` rewards the scene's own outcome instea
 always carries the ground-truth outcome.
 
 The segment's quantities have the task spec's critical-segment names and types
-(`skills.critical_segment`); the env runs without a task, so it gives them defaults.
+(`skills.critical_segment`); the env runs without a task, so it gives them defaults, or takes
+a task's whole `segment` (a `CriticalSegment`: action bounds, forces, epsilon, max_steps,
+press_speed). `crop` ({"px": side, "radius": m}, with a segment) makes the wrist observation
+what a Crux dataset holds: the square of the wrist image showing a sphere of `radius` about the
+safe-sphere centre in the target's frame, resized to px (`skills.explore.crop_region`), instead
+of the whole 224 x 224 image. A dataset's env spec (`crux.minari_meta`) passes both, so
+`recover_environment()` rebuilds the observation and action scaling its data came from.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any, Literal
 
 import gymnasium as gym
@@ -32,12 +39,14 @@ from sim.scenes import make_scene
 from sim.scripted import ScriptedConfig, ScriptedInsertion
 from sim.sim_robot import SimRobot
 from skills.critical_segment import (
+    CriticalSegment,
     ForceThreshold,
     InsertForce,
     MaxSteps,
     SuccessEpsilon,
     renamed,
 )
+from skills.explore import crop_region
 from skills.insert_action import insert_command, move_target
 from skills.robot import Pose, RobotState
 
@@ -96,6 +105,8 @@ class InsertEnv(gym.Env):
         scene_config: dict[str, Any] | None = None,
         config: InsertEnvConfig | dict[str, Any] | None = None,
         render_mode: str | None = None,
+        segment: CriticalSegment | Mapping[str, Any] | None = None,
+        crop: Mapping[str, Any] | None = None,
     ) -> None:
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode {render_mode!r} is not one of {self.metadata}")
@@ -104,9 +115,17 @@ class InsertEnv(gym.Env):
             config if isinstance(config, InsertEnvConfig) else InsertEnvConfig(**(config or {}))
         )
         self.scene = make_scene(scene, **(scene_config or {}))
-        self.insert_force = self.config.insert_force or self.scene.config.press_force
         self.robot = SimRobot(self.scene, seed=0, fixture=self.config.fixture)
+        self.segment = None if segment is None else CriticalSegment.model_validate(segment)
+        self.press_speed: float | None = None
+        if self.segment is not None:
+            self.config = self._with_segment(self.segment)
+            self.press_speed = self.segment.press_speed
+        self.insert_force = self.config.insert_force or self.scene.config.press_force
+        self.crop = None if crop is None else self._crop(crop)
         h, w = self.robot.config.wrist.height, self.robot.config.wrist.width
+        if self.crop is not None:
+            h = w = self.crop[0]
         self.observation_space = spaces.Dict(
             {
                 "wrist": spaces.Box(0, 255, (h, w, 3), np.uint8),
@@ -122,10 +141,48 @@ class InsertEnv(gym.Env):
         self._contact = False
         self._target = Pose()
         self._goal = Pose()
+        self._region = np.zeros(3)  # world point the wrist crop is centred on
+
+    def _with_segment(self, segment: CriticalSegment) -> InsertEnvConfig:
+        """The config with the segment's quantities (per-step bounds at the robot's rate);
+        `config` may not set them too: which one holds would be a guess."""
+        period = self.robot.period
+        values = {
+            "max_speed": segment.action_bounds.translation / period,
+            "max_yaw_rate": segment.action_bounds.rotation / period,
+            "insert_force": segment.insert_force,
+            "force_threshold": segment.force_threshold,
+            "success_epsilon": segment.success_epsilon,
+            "max_steps": segment.max_steps,
+        }
+        both = sorted(set(values) & self.config.model_fields_set)
+        if both:
+            raise ValueError(f"InsertEnv: {both} come from the segment; drop them from config")
+        return self.config.model_copy(update=values)
+
+    def _crop(self, crop: Mapping[str, Any]) -> tuple[int, float]:
+        """(px, radius m) of the wrist crop; its centre is the safe sphere's."""
+        if self.segment is None:
+            raise ValueError("InsertEnv: crop needs the segment (its safe sphere is the centre)")
+        if set(crop) != {"px", "radius"}:
+            raise ValueError(f"InsertEnv: crop is {{'px': side, 'radius': m}}, not {dict(crop)}")
+        px, radius = int(crop["px"]), float(crop["radius"])
+        if not (8 <= px <= 448 and 0.0 < radius <= 0.2):
+            raise ValueError(
+                f"InsertEnv: crop px {px} not in 8..448 or radius {radius} m not in (0, 0.2]"
+            )
+        return px, radius
+
+    def _wrist(self) -> np.ndarray:
+        frame = self.robot.capture("wrist")
+        if self.crop is None:
+            return frame.rgb
+        px, radius = self.crop
+        return crop_region(frame, self._region, radius, px)
 
     def _obs(self, state: RobotState) -> dict[str, np.ndarray]:
         return {
-            "wrist": self.robot.capture("wrist").rgb,
+            "wrist": self._wrist(),
             "ft": np.clip(state.wrench, -FT_LIMIT, FT_LIMIT).astype(np.float32),
             "ctrl_error": np.clip(state.ctrl_error, -1.0, 1.0).astype(np.float32),
             "ee_velocity": np.clip(state.ee_twist, -10.0, 10.0).astype(np.float32),
@@ -163,6 +220,9 @@ class InsertEnv(gym.Env):
         c = self.config
         rng = self.np_random
         self.robot.reset(int(rng.integers(2**31)))
+        if self.segment is not None:  # the target does not move: its frame places the crop
+            frame = self.robot.ground_truth.object_pose(self.scene.target_object)
+            self._region = frame.apply(np.array(self.segment.safe_sphere.centre))
         script = ScriptedInsertion(
             self.robot, self.robot.ground_truth, ScriptedConfig(pre_insert_height=c.start_height)
         )
@@ -193,7 +253,10 @@ class InsertEnv(gym.Env):
         p[:2] = np.clip(p[:2], g[:2] - c.workspace, g[:2] + c.workspace)
         p[2] = np.clip(p[2], g[2] - 0.005, g[2] + self.scene.insertion_depth + 0.03)
         self._target = Pose(p, target.q)
-        self.robot.command(insert_command(self._target, a, self._contact, self.insert_force))
+        command = insert_command(
+            self._target, a, self._contact, self.insert_force, self.press_speed
+        )
+        self.robot.command(command)
         self.robot.step()
         self._steps += 1
         self._prev = a

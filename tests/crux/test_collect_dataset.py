@@ -152,16 +152,16 @@ def test_merge_keeps_every_episode_in_order_and_the_sources_unchanged(tmp_path: 
     )
     assert result.exit_code == 0, result.output
     assert "3 episodes, 18 datapoints" in result.output
-    merged = load(tmp_path / "ab")
-    assert merged.total_episodes == 3
+    merged = load(tmp_path / "crux" / "ab-v0")  # --out ab: the folder of its id, crux/ab-v0
+    assert merged.total_episodes == 3 and merged.id == "crux/ab-v0"
     for read, ep in zip(merged.iterate_episodes(), first + second, strict=True):
         assert_same(read, ep)
-    metadata, attrs = episode_attrs(tmp_path / "ab")
+    metadata, attrs = episode_attrs(tmp_path / "crux" / "ab-v0")
     assert [x["id"] for x in attrs] == [0, 1, 2] and [x["seed"] for x in attrs] == [1, 2, 3]
     assert metadata["params"] == {}  # they differ: each source's are kept in merged_from
     assert [m["params"] for m in metadata["merged_from"]] == [{"p": 0.6}, {"p": 0.8}]
     assert [x["id"] for x in episode_attrs(tmp_path / "b")[1]] == [0]  # not renumbered in place
-    assert not (tmp_path / "ab.tmp").exists()
+    assert not (tmp_path / "crux" / "ab-v0.tmp").exists()
 
 
 def test_merge_refuses_other_tasks_and_an_existing_output(tmp_path: Path) -> None:

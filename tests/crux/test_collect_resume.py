@@ -34,7 +34,7 @@ def committed(out: Path) -> int:
 
 
 def test_sigkill_then_resume_reaches_n(tmp_path: Path) -> None:
-    out = tmp_path / "lego"
+    out = tmp_path / "crux" / "lego-v0"  # a folder named by its Minari id
     args = [TREE, "--episodes", str(N), "--out", str(out), "-p", "p=0.3", "-p", "max_steps=40"]
     proc = subprocess.Popen(
         crux("collect", *args), cwd=ROOT, env=ENV, stdout=subprocess.DEVNULL,

@@ -72,12 +72,13 @@ def test_eval_on_ray_gives_the_local_rows_and_resumes_the_same(
 
 
 def test_collect_on_ray_records_the_local_episodes(address: str, tmp_path: Path) -> None:
-    local = crux(*COLLECT, "--episodes", "2", "--out", str(tmp_path / "local"))
-    assert local.returncode == 0, local.stderr[-2000:]
-    remote = crux(*COLLECT, "--episodes", "2", "--out", str(tmp_path / "ray"), "--ray", address)
+    local, ray = tmp_path / "crux" / "local-v0", tmp_path / "crux" / "ray-v0"  # Minari ids
+    done = crux(*COLLECT, "--episodes", "2", "--out", str(local))
+    assert done.returncode == 0, done.stderr[-2000:]
+    remote = crux(*COLLECT, "--episodes", "2", "--out", str(ray), "--ray", address)
     assert remote.returncode == 0, remote.stderr[-2000:]
     assert "episodes 2/2" in remote.stdout
-    a, b = episodes(tmp_path / "local"), episodes(tmp_path / "ray")
+    a, b = episodes(local), episodes(ray)
     assert sorted(a) == sorted(b) == [7, 8]
     for seed, ep in a.items():
         np.testing.assert_array_equal(ep.actions, b[seed].actions)
