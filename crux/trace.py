@@ -76,6 +76,12 @@ CREATE TABLE IF NOT EXISTS frames (trial INTEGER, tick INTEGER, camera TEXT, fil
     PRIMARY KEY (trial, tick, camera));
 """
 _TRIAL_TABLES = ("nodes", "ticks", "status_changes", "blackboard", "frames")  # keyed by trial
+_INSERTS = {  # the tables `record` appends to, written in one executemany each per commit
+    "ticks": "INSERT INTO ticks VALUES (" + ",".join("?" * 21) + ")",
+    "status_changes": "INSERT INTO status_changes VALUES (?,?,?,?,?,?,?,?)",
+    "blackboard": "INSERT INTO blackboard VALUES (?,?,?,?,?,?)",
+    "frames": "INSERT OR REPLACE INTO frames VALUES (?, ?, ?, ?)",
+}
 
 
 def summarise_value(value: Any) -> str:
@@ -132,6 +138,9 @@ class TraceWriter:
         self._last = [Status.INVALID] * len(self._nodes)
         self._since: list[float] | None = None  # when each node took its last status
         self._keys_seen = -1  # blackboard registrations last written to `nodes`
+        self._storage_keys: tuple[str, ...] = ()  # Blackboard.storage's keys at the last tick
+        self._q_key: str | None = None  # the first of them that holds the Q estimate
+        self._rows: dict[str, list[tuple[Any, ...]]] = {t: [] for t in _INSERTS}  # uncommitted
         self._own_stream = Blackboard.activity_stream is None  # py_trees' is process-wide
         if self._own_stream:
             Blackboard.enable_activity_stream(STREAM_SIZE)
@@ -140,10 +149,10 @@ class TraceWriter:
 
     def record(self, runner: Runner, state: RobotState | None = None) -> None:
         """After each tick (and its control period): one tick row, the status changes, the
-        blackboard writes (and a wrist frame when due), committed at most `COMMIT_EVERY_S`
-        of wall time apart (a crash loses at most that much; a live viewer lags by as much).
-        `state`: the robot's state after the tick if the caller has it already (read here
-        otherwise)."""
+        blackboard writes (and a wrist frame when due), kept in memory and written in one
+        transaction at most `COMMIT_EVERY_S` of wall time apart (a crash loses at most that
+        much; a live viewer lags by as much). `state`: the robot's state after the tick if
+        the caller has it already (read here otherwise)."""
         tick = runner.ticks - 1
         now = runner.context.time
         robot = runner.context.robot
@@ -159,49 +168,46 @@ class TraceWriter:
                 s.gripper_width,
                 int(s.gripper_grasping),
             ]
-        q = next(
-            (v for k, v in Blackboard.storage.items() if k == Q_KEY or k.endswith(Q_SUFFIX)), None
-        )
-        q = float(q) if isinstance(q, int | float | np.floating) and math.isfinite(q) else None
         root = runner.tree.root.status.name
-        self._db.execute(
-            "INSERT INTO ticks VALUES (" + ",".join("?" * 21) + ")",
-            (self.trial, tick, now, sim_time, root, *sensors, q),
-        )
+        self._rows["ticks"].append((self.trial, tick, now, sim_time, root, *sensors, self._q()))
         if self._since is None:
             self._since = [now] * len(self._nodes)
-        changes = []
-        for i, node in enumerate(self._nodes):
-            status = node.status
-            if status is not self._last[i]:
-                changes.append(
-                    (
-                        self.trial,
-                        tick,
-                        now,
-                        self._paths[i],
-                        self._last[i].name,
-                        status.name,
-                        now - self._since[i],
-                        node.feedback_message,
-                    )
-                )
-                self._last[i], self._since[i] = status, now
-        if changes:
-            self._db.executemany("INSERT INTO status_changes VALUES (?,?,?,?,?,?,?,?)", changes)
+        statuses = [node.status for node in self._nodes]
+        if statuses != self._last:  # most ticks change nothing: one comparison
+            self._changes(tick, now, statuses, self._since)
         self._blackboard(tick, now)
         if robot is not None and self.frames_every and tick % self.frames_every == 0:
             self._frame(tick, robot.capture(FRAME_CAMERA).rgb)
-        wall = time.monotonic()
-        if wall - self._committed >= COMMIT_EVERY_S:
-            self._db.commit()
-            self._committed = wall
+        if time.monotonic() - self._committed >= COMMIT_EVERY_S:
+            self.flush()
+
+    def _q(self) -> float | None:
+        """The Q estimate on the blackboard: the value of the first key that is `Q_KEY` or
+        ends in `Q_SUFFIX`, looked for again only when the blackboard's keys changed."""
+        storage = Blackboard.storage
+        keys = tuple(storage)
+        if keys != self._storage_keys:
+            self._storage_keys = keys
+            self._q_key = next((k for k in keys if k == Q_KEY or k.endswith(Q_SUFFIX)), None)
+        q = None if self._q_key is None else storage[self._q_key]
+        return float(q) if isinstance(q, int | float | np.floating) and math.isfinite(q) else None
+
+    def _changes(self, tick: int, now: float, statuses: list[Status], since: list[float]) -> None:
+        rows = self._rows["status_changes"]
+        for i, (old, status) in enumerate(zip(self._last, statuses, strict=True)):
+            if status is not old:
+                node = self._nodes[i]
+                path = self._paths[i]
+                rows.append((self.trial, tick, now, path, old.name, status.name,
+                             now - since[i], node.feedback_message))  # fmt: skip
+                since[i] = now
+        self._last = statuses
 
     def _blackboard(self, tick: int, now: float) -> None:
         stream = Blackboard.activity_stream
-        if stream is None:  # someone disabled it: nothing to record
+        if stream is None or not stream.data:  # disabled by someone, or nothing this tick
             return
-        writes = [
+        self._rows["blackboard"].extend(
             (
                 self.trial,
                 tick,
@@ -212,14 +218,8 @@ class TraceWriter:
             )
             for a in stream.data
             if a.activity_type in _WRITES
-        ]
+        )
         stream.clear()
-        if writes:
-            self._db.executemany("INSERT INTO blackboard VALUES (?,?,?,?,?,?)", writes)
-        seen = sum(len(m.read) + len(m.write) for m in Blackboard.metadata.values())
-        if seen != self._keys_seen:  # a leaf registered a key: rewrite the nodes' key lists
-            self._keys_seen = seen
-            self._node_keys()
 
     def _node_keys(self) -> None:
         reads: dict[str, set[str]] = {}
@@ -247,18 +247,24 @@ class TraceWriter:
         if not ok:
             raise RuntimeError(f"could not encode the {FRAME_CAMERA} frame of tick {tick}")
         (self.path.parent / name).write_bytes(jpeg.tobytes())
-        self._db.execute(
-            "INSERT OR REPLACE INTO frames VALUES (?, ?, ?, ?)",
-            (self.trial, tick, FRAME_CAMERA, name),
-        )
+        self._rows["frames"].append((self.trial, tick, FRAME_CAMERA, name))
 
     def flush(self) -> None:
-        """Commit now (a paused run: readers see every tick so far)."""
+        """Write the rows kept since the last commit and commit them (also when a run pauses:
+        readers see every tick so far), with the nodes' key lists if leaves registered keys."""
+        for table, rows in self._rows.items():
+            if rows:
+                self._db.executemany(_INSERTS[table], rows)
+                rows.clear()
+        seen = sum(len(m.read) + len(m.write) for m in Blackboard.metadata.values())
+        if seen != self._keys_seen:  # a leaf registered a key: rewrite the nodes' key lists
+            self._keys_seen = seen
+            self._node_keys()
         self._db.commit()
         self._committed = time.monotonic()
 
     def close(self) -> None:
-        self._db.commit()
+        self.flush()
         self._db.close()
         if self._own_stream:
             Blackboard.disable_activity_stream()

@@ -33,6 +33,7 @@ from crux.commands.loading import (
 )
 from crux.compiler import compile_tree
 from crux.problems import Problems, TreeInvalid
+from crux.trace import FRAMES_EVERY
 from crux.workers import ClusterError
 
 
@@ -50,6 +51,28 @@ def parse_noise(text: str | None, distribution: str, axes: str = "all") -> dict[
     if mm < 0 or deg < 0:
         raise typer.BadParameter("noise must be >= 0", param_hint="--noise")
     return {"distribution": distribution, "trans_mm": mm, "rot_deg": deg, "axes": axes}
+
+
+def parse_trace_frames(text: str | None, trace: bool) -> int:
+    """`--trace-frames N|off` -> ticks between the trace's wrist frames (0: none)."""
+    if text is None:
+        return FRAMES_EVERY
+    if not trace:
+        raise typer.BadParameter(
+            "frames are part of the trace: add --trace", param_hint="--trace-frames"
+        )
+    if text.strip().lower() == "off":
+        return 0
+    try:
+        every = int(text)
+    except ValueError:
+        every = 0
+    if every < 1:
+        raise typer.BadParameter(
+            f"'{text}' is not a tick count >= 1 or 'off' (e.g. 15, or off for no frames)",
+            param_hint="--trace-frames",
+        )
+    return every
 
 
 def eval_command(
@@ -80,6 +103,14 @@ def eval_command(
     ] = None,
     video: Annotated[bool, typer.Option(help="record overview+wrist video per trial")] = False,
     trace: Annotated[bool, typer.Option(help="record the trace (trace.sqlite)")] = False,
+    trace_frames: Annotated[
+        str | None,
+        typer.Option(
+            metavar="N|off",
+            show_default=str(FRAMES_EVERY),
+            help="--trace: a wrist frame every N ticks, or off (the cheapest trace)",
+        ),
+    ] = None,
     faults: Annotated[
         Path | None,
         typer.Option(help="fault spec (YAML, `faults:` list): replaces the task's faults"),
@@ -117,6 +148,7 @@ def eval_command(
             f"{max_silent:g} is not a fraction 0..1 (0.01 allows 1 % of trials)",
             param_hint="--max-silent",
         )
+    frames_every = parse_trace_frames(trace_frames, trace)
     noise_model = parse_noise(noise, noise_dist, noise_axes)
     params = parse_params(param)
     overrides: dict[str, Any] = (
@@ -156,6 +188,7 @@ def eval_command(
         max_ticks=max_ticks,
         video=video,
         trace=trace,
+        trace_frames=frames_every,
     )
     command = shlex.join(["crux", *sys.argv[1:]])
     as_run = deep_merge(spec, overrides)

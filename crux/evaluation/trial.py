@@ -34,6 +34,7 @@ from crux.problems import Problems, TreeInvalid
 from crux.runner import Runner
 from crux.sim_cell import build_cell
 from crux.task import load_task, parse_task, task_path
+from crux.trace import FRAMES_EVERY
 from crux.variants import Variant, load_variant
 from crux.yaml_source import deep_merge
 from skills.robot import Robot, RobotState
@@ -61,6 +62,7 @@ class TrialSpec:
     run_dir: str | None = None
     video: bool = False
     trace: bool = False
+    trace_frames: int = FRAMES_EVERY  # ticks between the trace's wrist frames (0: none)
     # a cell file (crux/cell_file.py): backend fr3_standin runs the tree through the FR3
     # backend's 1 kHz loop with the task's scene as its plant (fr3/standin.py)
     cell: str | None = None
@@ -224,6 +226,7 @@ def _run(spec: TrialSpec) -> TrialResult:
             spec.index,
             spec.seed,
             {"tree": spec.tree, "task": spec.task},
+            frames_every=spec.trace_frames,
         )
         observers.append(tracer.record)
         closers.append(tracer.close)
