@@ -1,4 +1,6 @@
-"""`crux run TREE`: validate, then tick to SUCCESS (exit 0), FAILURE (1) or Ctrl-C (130)."""
+"""`crux run TREE [--cell FILE]`: validate, then tick to SUCCESS (exit 0), FAILURE (1) or
+Ctrl-C (130); exit 2 when the tree, task or cell file is invalid or the cell's arm does not
+answer."""
 
 from __future__ import annotations
 
@@ -8,7 +10,7 @@ import sys
 import time
 from pathlib import Path
 from types import FrameType
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 from rich.console import Console
@@ -16,7 +18,11 @@ from rich.logging import RichHandler
 from rich.table import Table
 
 from behaviours.context import RunContext
+from crux.cell_file import STANDIN
+from crux.cell_robot import CellRobot
 from crux.commands.loading import (
+    EXIT_INVALID,
+    CellOption,
     ParamOption,
     TaskOption,
     VariantOption,
@@ -38,6 +44,7 @@ def run(
     tree: Annotated[Path, typer.Argument(help="tree file")],
     task: TaskOption = None,
     variant: VariantOption = None,
+    cell: CellOption = None,
     param: ParamOption = None,
     rate: Annotated[
         float | None,
@@ -55,8 +62,8 @@ def run(
         typer.Option("--break", help="--live: pause before this node ticks (repeatable)"),
     ] = None,
 ) -> None:
-    """Run a tree (in the simulated cell when the task has a `scene`); progress on stdout,
-    leaf logs on stderr, stats at the end."""
+    """Run a tree (in the simulated cell when the task has a `scene`, on the cell file's robot
+    with --cell); progress on stdout, leaf logs on stderr, stats at the end."""
     out = Console(highlight=False)
     if not out.is_terminal:
         out.width = 160  # piped output: do not squeeze node paths into 80 columns
@@ -68,7 +75,8 @@ def run(
     )
     logging.basicConfig(level=logging.INFO, format="%(message)s", handlers=[handler], force=True)
     compiled = load(tree, task, param, RunContext(), variant)
-    if compiled.context.task.get("scene"):
+    backend = _cell_robot(compiled.context, cell, seed) if cell is not None else None
+    if backend is None and compiled.context.task.get("scene"):
         require_rendering()
         compiled.context.robot = make_sim_robot(dict(compiled.context.task), seed)
     state = {"tip": ""}
@@ -110,6 +118,9 @@ def run(
     finally:
         signal.signal(signal.SIGINT, previous)
         tracer.close()
+        if backend is not None:
+            _loop_line(out, backend.backend.loop_report())
+            backend.close()
         if viewer is not None:
             time.sleep(LIVE_GRACE_S)
             viewer.shutdown()
@@ -118,6 +129,34 @@ def run(
     out.print(f"trace: {tracer.path} (crux view {tracer.path.parent})", markup=False)
     sys.stdout.flush()
     raise typer.Exit(result.exit_code)
+
+
+def _cell_robot(context: RunContext, spec: str, seed: int) -> CellRobot:
+    """The cell file's robot under the task's envelope, set as the run's robot; exit 2 when
+    the cell is invalid or its arm does not answer (`crux robot check` says which device)."""
+    from crux.cell_robot import cell_robot
+    from crux.commands.robot import cell_or_exit
+    from fr3.connection import DeviceUnavailable
+
+    cell = cell_or_exit(spec)
+    if cell.backend == STANDIN:
+        require_rendering()
+    try:
+        made = cell_robot(dict(context.task), seed, cell)
+    except DeviceUnavailable as err:
+        typer.echo(f"{spec}: {err} (crux robot check --cell {spec} reads each device)", err=True)
+        raise typer.Exit(EXIT_INVALID) from None
+    context.robot = made.robot
+    return made
+
+
+def _loop_line(out: Console, loop: dict[str, Any]) -> None:
+    period, error = loop["period_ms"], loop["tracking_error_mm"]
+    out.print(
+        f"1 kHz loop: {loop['cycles']} cycles, period p50 {period['p50']} / p99 {period['p99']} "
+        f"/ max {period['max']} ms, tracking error p50 {error['p50']} / max {error['max']} mm",
+        markup=False,
+    )
 
 
 def _trace(
