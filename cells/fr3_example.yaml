@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../build/cell.schema.json
+# yaml-language-server: $schema=../schemas/cell.schema.json
 # A template for a real cell: the FR3 with the paper's sensors (docs/hardware.md). Copy it,
 # set the host and serials, calibrate the camera (crux calibrate hand-eye --cell FILE), then
 # check every device once: crux robot check --cell FILE.

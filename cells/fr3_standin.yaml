@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../build/cell.schema.json
+# yaml-language-server: $schema=../schemas/cell.schema.json
 # The FR3 backend's own code (the 1 kHz loop, the torque law, libfranka's rate limit and
 # collision thresholds) with the task's simulated scene standing in for the robot (fr3/standin.py).
 # crux eval TREE --task T --cell cells/fr3_standin.yaml: the tree through the hardware backend.

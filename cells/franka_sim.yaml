@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../build/cell.schema.json
+# yaml-language-server: $schema=../schemas/cell.schema.json
 # The FR3 backend against the franka-sim protocol server on this machine (`make franka-sim`
 # serves it on 127.0.0.1): libfranka's network protocol, the arm and the hand, no sensors.
 cell: franka_sim

@@ -6,10 +6,21 @@ unknown keys. Every param also accepts a `${...}` reference string, since refere
 resolved at load time; `crux validate` remains the authority on the resolved values. A
 variant's `task:` overlay is the task schema with nothing required (it is merged onto a
 complete spec); its `substitute:` values are tree nodes.
+
+A node is one object schema whose properties are the node types, exactly one of them set
+(or the bare name of a leaf that needs no params): yaml-language-server then completes each
+type once, under its own name. One definition per type made it list every type twice, as
+`sequence` and as its definition's name `node.sequence`.
+
+The project's schemas (its own leaves, no plugins) are committed in `schemas/`, where the
+files' modelines point, so a fresh checkout completes and checks in the editor before anything
+is installed; `crux schema --write` rewrites them and a test keeps them current.
 """
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
 from typing import Any
 
 from pydantic import BaseModel
@@ -27,6 +38,15 @@ VARIANT_ID = "https://crux.invalid/schemas/variant.json"
 KINDS = ("tree", "task", "variant", "cell")
 REFERENCE = {"type": "string", "pattern": r"^.*\$\{(task|params)\.[^}]+\}.*$"}
 NODE = {"$ref": "#/$defs/node"}
+SCHEMA_DIR = Path("schemas")  # in the repository; the modelines point here
+
+
+def shipped_schemas(registry: Registry) -> dict[Path, str]:
+    """The committed schema files (`SCHEMA_DIR`), as `crux schema --write` writes them."""
+    return {
+        SCHEMA_DIR / f"{kind}.schema.json": json.dumps(schema_of(kind, registry), indent=2) + "\n"
+        for kind in KINDS
+    }
 
 
 def tree_schema(registry: Registry) -> dict[str, Any]:
@@ -44,23 +64,31 @@ def tree_schema(registry: Registry) -> dict[str, Any]:
     for definition in defs.values():
         for name, prop in definition.get("properties", {}).items():
             definition["properties"][name] = {"anyOf": [prop, REFERENCE]}
-    variants = []
+    bodies: dict[str, Any] = {}
+    bare = []
     for name, model in models.items():
         construct = registry.construct(name)
         leaf = registry.leaf(name)
         ports = leaf.cls.ports if leaf is not None else ()
         body = _node_body(construct, refs[(model, "validation")]["$ref"], defs, ports)
-        defs[f"node.{name}"] = {
-            "type": "object",
-            "description": summaries[name],
-            "properties": {name: body},
-            "required": [name],
-            "additionalProperties": False,
-        }
-        variants.append({"$ref": f"#/$defs/node.{name}"})
+        bodies[name] = {"description": summaries[name], **body}
         if construct is None and not _required(defs, model):
-            variants.append({"const": name, "description": summaries[name]})
-    defs["node"] = {"anyOf": variants}
+            bare.append(name)
+    node_types = {
+        "type": "object",
+        "description": "a node: one key, its type",
+        "properties": bodies,
+        "additionalProperties": False,
+    }
+    # The one-key rule apart: beside the properties, yaml-language-server counts the key
+    # being typed and completes nothing under an empty `root:`.
+    one_key = {"minProperties": 1, "maxProperties": 1}
+    defs["node"] = {
+        "anyOf": [
+            {"allOf": [node_types, one_key]},
+            {"enum": bare, "description": "a leaf that needs no params, by its name alone"},
+        ]
+    }
     return {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "$id": SCHEMA_ID,

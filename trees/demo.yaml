@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../build/tree.schema.json
+# yaml-language-server: $schema=../schemas/tree.schema.json
 # The demo job until the leaf skills exist: a pick-and-insert task shaped exactly like the
 # real one, with robot-free stand-ins (`running` for a skill that takes N ticks, `set`/`check`
 # for the flags skills will write). `make demo` runs it; `crux show trees/demo.yaml` draws it.

@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../build/tree.schema.json
+# yaml-language-server: $schema=../schemas/tree.schema.json
 tree: fan_cover_mppe
 description: MP & PE on fan_cover - pose estimation and planned motion, no learning.
 root:

@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../build/tree.schema.json
+# yaml-language-server: $schema=../schemas/tree.schema.json
 # The paper's pipeline on lego_stack: detect -> approach -> grasp -> transport ->
 # approach_until_contact -> learned_insert until q_success -> push_down -> release.
 # Insert timeout (150 steps): spiral search where the part is; failing that, back off,

@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../build/tree.schema.json
+# yaml-language-server: $schema=../schemas/tree.schema.json
 tree: lego_stack_mppe
 description: MP & PE on lego_stack - pose estimation and planned motion, no learning.
 root:

@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../build/tree.schema.json
+# yaml-language-server: $schema=../schemas/tree.schema.json
 tree: peg_insert_mppe
 description: MP & PE on peg_in_hole - pose estimation and planned motion, no learning.
 root:

@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../build/tree.schema.json
+# yaml-language-server: $schema=../schemas/tree.schema.json
 # Autonomous data collection for the salt box into the shelf gap (one episode; `crux collect` repeats it):
 # back to the fixture, perturb the target estimate, replay the demonstration with a randomised grasp offset, then explore
 # the critical segment under `record`. Run: crux collect trees/shelf_stock_collect.yaml ...

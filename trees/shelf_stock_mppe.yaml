@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../build/tree.schema.json
+# yaml-language-server: $schema=../schemas/tree.schema.json
 tree: shelf_stock_mppe
 description: MP & PE on shelf_stock - pose estimation and planned motion, no learning.
 root:

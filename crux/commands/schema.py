@@ -1,5 +1,6 @@
-"""`crux schema [--kind tree|task|variant|cell] [-o FILE]`: JSON Schemas for editors' YAML
-language servers (the modeline in tree files points at `build/tree.schema.json`)."""
+"""`crux schema [--kind tree|task|variant|cell] [-o FILE]`, `crux schema --write`: JSON Schemas
+for editors' YAML language servers (the modelines in tree and variant files point at the
+committed `schemas/*.schema.json`, which `--write` regenerates)."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ from typing import Annotated
 import typer
 
 from behaviours.registry import load_registry
-from crux.schema import schema_of
+from crux.schema import schema_of, shipped_schemas
 
 
 class Kind(StrEnum):
@@ -24,9 +25,19 @@ class Kind(StrEnum):
 def schema(
     output: Annotated[Path | None, typer.Option("--output", "-o", help="write here")] = None,
     kind: Annotated[Kind, typer.Option("--kind", "-k", help="which file kind")] = Kind.tree,
+    write: Annotated[
+        bool, typer.Option(help="rewrite the committed schemas/ (every kind, no plugins)")
+    ] = False,
 ) -> None:
     """Print the JSON Schema of tree files (from the node registry, plugins included), task
-    specs, variant files or cell files."""
+    specs, variant files or cell files; --write: every kind into schemas/ (the project's own
+    leaves: what the files' modelines point at)."""
+    if write:
+        for path, content in shipped_schemas(load_registry(plugins=False)).items():
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(content)
+            typer.echo(f"wrote {path}", err=True)
+        return
     text = json.dumps(schema_of(kind.value, load_registry()), indent=2) + "\n"
     if output is None:
         typer.echo(text, nl=False)

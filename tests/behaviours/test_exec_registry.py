@@ -154,7 +154,7 @@ def test_plugins_register_through_the_entry_point_group(tmp_path: Path) -> None:
     assert f"{tree}:5:{col}: param 'times': Input should be less than or equal to 5" in done.stderr
     assert "1 problem(s)" in done.stderr  # beep and honk themselves are known
     schema = json.loads(crux("schema").stdout)
-    assert {"node.beep", "node.honk"} <= set(schema["$defs"])
+    assert {"beep", "honk"} <= set(schema["$defs"]["node"]["anyOf"][0]["allOf"][0]["properties"])
     tree.write_text("root:\n  sequence:\n    - beep: {times: 2}\n    - honk\n")
     assert crux("run", str(tree), "--fast", "--runs", str(tmp_path / "runs")).returncode == 0
     # without the plugin on the path the names are unknown, with a hint

@@ -188,8 +188,8 @@ def test_schema_accepts_the_shipped_trees_and_rejects_unknown_nodes(tmp_path: Pa
     for path in [DEMO, *sorted((ROOT / "trees").rglob("*.yaml"))]:
         errors = list(validator.iter_errors(yaml.safe_load(path.read_text())))
         assert errors == [], f"{path}: {errors[0].message}"
-    leaf_names = set(schema["$defs"]["node"]["anyOf"].__repr__().split("'"))
-    assert {"#/$defs/node.wait", "#/$defs/node.guard", "#/$defs/node.subtree"} <= leaf_names
+    node_types = schema["$defs"]["node"]["anyOf"][0]["allOf"][0]["properties"]
+    assert {"wait", "guard", "subtree"} <= set(node_types)
     for wrong in (
         {"root": {"wiat": {"seconds": 1}}},
         {"root": {"wait": {"seconds": 1, "secnds": 2}}},

@@ -169,7 +169,7 @@ def test_variant_schema_checks_variant_files(tmp_path: Path) -> None:
     for file in shipped:
         assert not list(check.iter_errors(yaml.safe_load(file.read_text()))), file
         assert file.read_text().startswith(
-            "# yaml-language-server: $schema=../../../build/variant.schema.json\n"
+            "# yaml-language-server: $schema=../../../schemas/variant.schema.json\n"
         )
     bad = {"task": {"spiral": {"forse": 1.0}}, "substitute": {"**/x": {"spiral_search": {}}}}
     errors = [e.message for e in check.iter_errors(bad)]
@@ -189,7 +189,7 @@ def test_trees_carry_the_schema_modeline() -> None:
     for tree in [*ROOT.glob("trees/*.yaml"), *ROOT.glob("trees/subtrees/*.yaml")]:
         first = tree.read_text().splitlines()[0]
         depth = len(tree.relative_to(ROOT).parts) - 1
-        assert first == f"# yaml-language-server: $schema={'../' * depth}build/tree.schema.json"
+        assert first == f"# yaml-language-server: $schema={'../' * depth}schemas/tree.schema.json"
 
 
 def test_the_authoring_guide_shows_the_shipped_variant() -> None:

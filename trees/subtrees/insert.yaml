@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../../build/tree.schema.json
+# yaml-language-server: $schema=../../schemas/tree.schema.json
 # Contact-rich insert with a recovery: try the learned insert first; if it fails, push
 # down; either way the Q-success check must confirm before the tree reports SUCCESS.
 tree: insert

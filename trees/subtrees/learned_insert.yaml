@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../../build/tree.schema.json
+# yaml-language-server: $schema=../../schemas/tree.schema.json
 tree: learned_insert
 description: Transport above the target, move down until contact, then the learned insert until the Q-function says success.
 params:

@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../../build/tree.schema.json
+# yaml-language-server: $schema=../../schemas/tree.schema.json
 tree: mppe_insert
 description: Planned insert under a contact guard, spiral search if it fails, then push down.
 params:

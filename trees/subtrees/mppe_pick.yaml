@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../../build/tree.schema.json
+# yaml-language-server: $schema=../../schemas/tree.schema.json
 tree: mppe_pick
 description: Detect the part, approach from above, grasp, lift; retried by the includer.
 params:

@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../../build/tree.schema.json
+# yaml-language-server: $schema=../../schemas/tree.schema.json
 # Pressed through the fingers, a stacked brick pivots about the pads and one end stays on the
 # studs (1-7 deg tilt, ~1 mm proud: 17 of the 21 partial successes of the learned Lego tree at
 # 6 mm). Pressed from above with the fingers shut there is no grasp to slip: 5 of 5 of those

@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../../../build/variant.schema.json
+# yaml-language-server: $schema=../../../schemas/variant.schema.json
 # Out of distribution: changed colours, the other half of the paper's hard variant (`hard.yaml`
 # has a grey-blue mat and a magenta base, with distractors). A light grey mat (1 mm, too
 # unsaturated for the colour segmenter) covers the pick region; the cover is yellow instead of

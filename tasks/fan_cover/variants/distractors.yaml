@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../../../build/variant.schema.json
+# yaml-language-server: $schema=../../../schemas/variant.schema.json
 # Out of distribution: clutter near the part, the first half of the paper's hard variant
 # (`hard.yaml` adds the colour changes too). Three boxes (red, yellow, green: the scenes'
 # default distractor colours, none in the cyan cover's band, H 86-99, nor the purple base's,

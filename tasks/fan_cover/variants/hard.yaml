@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../../../build/variant.schema.json
+# yaml-language-server: $schema=../../../schemas/variant.schema.json
 # Fan cover (difficult), after the paper: distractor objects near the part and changed surface
 # colours. Three boxes (red, yellow, green: none in the cover's cyan band) land 70-90 mm from
 # the cover at seeded bearings each reset; a grey-blue mat (too unsaturated for the colour

@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../../../build/variant.schema.json
+# yaml-language-server: $schema=../../../schemas/variant.schema.json
 # A magenta 2x2 brick onto the blue 2x4, centred: its four holes take the base's middle studs.
 # The mesh is the scene's own outer shape: `make_scene("lego_stack", brick_size="2x2")
 # .object_mesh("brick").export(...)` (the same export `crux demo record` does for the 2x4).

@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../../../build/variant.schema.json
+# yaml-language-server: $schema=../../../schemas/variant.schema.json
 # A purple 2x4 brick onto the blue 2x4: the task's own geometry in another colour.
 variant: brick_2x4
 description: Purple 2x4 LEGO brick pressed onto the blue 2x4 (same geometry, other colour).

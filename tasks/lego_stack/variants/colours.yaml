@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../../../build/variant.schema.json
+# yaml-language-server: $schema=../../../schemas/variant.schema.json
 # Out of distribution: changed colours. A light grey mat (1 mm, too unsaturated for the colour
 # segmenter, but a different surface in every image) covers the pick region; the pick brick is
 # yellow instead of red and the base brick magenta instead of blue (the plate stays green, clear

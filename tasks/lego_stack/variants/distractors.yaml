@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../../../build/variant.schema.json
+# yaml-language-server: $schema=../../../schemas/variant.schema.json
 # Out of distribution: clutter near the part. Three boxes (yellow, green, magenta: none in the
 # red brick's band, H 172-7, nor the blue base brick's, H 100-128) land 70-90 mm from the brick
 # at seeded bearings each reset, as in fan cover's hard variant (where the tallest lands on the

@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../../../build/variant.schema.json
+# yaml-language-server: $schema=../../../schemas/variant.schema.json
 # Out of distribution: changed colours. A dark slate mat (1 mm, too unsaturated for the colour
 # segmenter) covers the pick region; the peg is green instead of orange and the hole block
 # magenta instead of blue. Same geometry, so the same meshes, waypoints and trees; the prompts

@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../../../build/variant.schema.json
+# yaml-language-server: $schema=../../../schemas/variant.schema.json
 # Out of distribution: clutter near the part. Three boxes (green, purple, magenta: none in the
 # peg's explicit band, H 8-30, nor the blue hole block's, H 100-128; red is left out, its hue
 # 0 is 8 units from the peg's band) land 70-90 mm from the peg at seeded bearings each reset.

@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../../../build/variant.schema.json
+# yaml-language-server: $schema=../../../schemas/variant.schema.json
 # A 20 mm round peg into a round hole (a ring of 24 boxes tangent to the bore, 0.1 mm
 # clearance). Meshes from the scene: `make_scene("peg_in_hole", peg_shape="round")
 # .object_mesh("peg" | "hole").export(...)`. The peg looks alike at any turn (15 degrees keeps

@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../../../build/variant.schema.json
+# yaml-language-server: $schema=../../../schemas/variant.schema.json
 # The round peg for a cell with no tuned planned insert for it yet: the guarded planned
 # insert is swapped for a spiral search from the insert pose (the tree's own fallback stays).
 variant: round_peg_spiral

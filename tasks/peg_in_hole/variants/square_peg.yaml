@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../../../build/variant.schema.json
+# yaml-language-server: $schema=../../../schemas/variant.schema.json
 # The task's own 20 mm square peg, stated as a variant so that `crux diff` compares the two
 # shapes side by side.
 variant: square_peg

@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../../../build/variant.schema.json
+# yaml-language-server: $schema=../../../schemas/variant.schema.json
 # Out of distribution: changed colours. A dark grey mat (1 mm, too unsaturated for the colour
 # segmenter) covers the pick region; the salt box is green instead of yellow and the shelf
 # purple instead of green (the neighbours stay red and blue, clear of both). Same geometry, so

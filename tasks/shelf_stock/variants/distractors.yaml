@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../../../build/variant.schema.json
+# yaml-language-server: $schema=../../../schemas/variant.schema.json
 # Out of distribution: clutter near the part. Three boxes (blue, purple, magenta: none in the
 # yellow salt box's band, H 20-34, nor the green shelf's, H 35-85) land 70-90 mm from the salt
 # box at seeded bearings each reset. Same parts and colours, so the same meshes, waypoints,
