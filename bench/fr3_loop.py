@@ -18,7 +18,6 @@ import os
 import platform
 import sys
 import tempfile
-import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -36,29 +35,27 @@ from sim.sim_robot import SimRobot  # noqa: E402
 MEASURE = LoopConfig(handle_signals=False, max_cycle_s=10.0, stale_after_s=10.0, pause_hold_s=60)
 
 
-def tree_work(stop: threading.Event, capture: Any) -> None:
-    """What a tree's thread does between steps: Python, numpy, a render at 15 Hz."""
+def tree_work(seconds: float, capture: Any) -> None:
+    """What a tree's thread does between steps, on this (the main) thread, whose GL context
+    the renders need: Python, numpy, a render at 15 Hz."""
+    end = time.perf_counter() + seconds
     next_frame = time.perf_counter()
     a = np.random.default_rng(0).normal(size=(64, 64))
-    while not stop.is_set():
+    while time.perf_counter() < end:
         for _ in range(200):
             a = np.tanh(a @ a.T * 1e-3)
         _ = sum(i * i for i in range(2000))
-        if capture is not None and time.perf_counter() >= next_frame:
+        if time.perf_counter() >= next_frame:
             capture()
             next_frame += 1 / 15
 
 
 def measure(robot: FR3Robot, seconds: float, busy: bool, capture: Any) -> dict[str, Any]:
-    stop = threading.Event()
-    worker = threading.Thread(target=tree_work, args=(stop, capture)) if busy else None
     robot.stats.reset()
-    if worker is not None:
-        worker.start()
-    time.sleep(seconds)
-    stop.set()
-    if worker is not None:
-        worker.join()
+    if busy:
+        tree_work(seconds, capture)
+    else:
+        time.sleep(seconds)
     return robot.loop_report()
 
 

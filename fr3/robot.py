@@ -8,14 +8,20 @@ evaluates), limits the torque rate as libfranka's `limit_rate` does, and writes 
 (`writeOnce`). Gravity is left out: the FR3 compensates its own (so does the stand-in plant,
 through MuJoCo's gravcomp, as the simulated cell does).
 
-Where the loop runs. On the robot, `start()` runs it in a thread: libfranka's readOnce waits
-for the robot's 1 kHz packet in C++, so the loop is paced by the robot's clock; the tree's
-thread holds the GIL at most `sys.setswitchinterval` (set to 0.2 ms here, 5 ms by default) at
-a time between bytecodes, and the loop's own Python work is ~0.2 ms. A separate process
-with shared memory would also take a long C call (a render, a network inference) off the
-loop; the measured jitter (bench/fr3_loop.py) decides when that is needed. With the stand-in
-in lock-step (`lockstep=True`), `step()` runs the period's cycles on the caller's thread, so
-a seed gives the same trial; the cycle, law, rate limit and checks are the same code.
+Where the loop runs. On the robot, `start()` runs it in a thread: pylibfranka's readOnce
+waits for the robot's 1 kHz packet in C++ with the GIL released (against franka-sim a main
+thread kept 48 % of its idle speed while the loop ran), so the loop is paced by the robot's
+clock; the tree's thread holds the GIL at most `sys.setswitchinterval` (0.2 ms while the loop
+runs, 5 ms by default) at a time between bytecodes, and the loop's own work is ~0.35 ms
+(pinocchio terms 0.14 ms, the law the rest). Chosen over a separate process because the
+thread shares the tree's state without a shared-memory protocol and measured (bench/
+fr3_loop.py, franka-sim on this shared 2-core VM without a real-time kernel, 5 s each): period
+p50/p99/max 1.01/5.5/9.7 ms with the tree's thread idle, 1.20/5.3/12.0 ms with it busy
+(numpy, Python, a render at 15 Hz): the tail is the machine's, busy or not, not the GIL's. A
+process would still take a long C call that holds the GIL (an inference) off the loop; on a
+robot, run on a PREEMPT_RT kernel with the loop's core isolated. With the stand-in in
+lock-step (`lockstep=True`), `step()` runs the period's cycles on the caller's thread, so a
+seed gives the same trial; the cycle, law, rate limit and checks are the same code.
 
 Stops, each latched as `fault` (a `SafetyStop` the envelope in skills/safety.py adopts, so the
 run ends `safety_stop` through the tree's halt path): a readOnce reporting more than
@@ -187,6 +193,7 @@ class FR3Robot:
         self._last_tick = time.monotonic()  # the tree's last step() ended then
         self._in_step = False
         self._old_handlers: dict[int, Any] = {}
+        self._old_switch: float | None = None
         self._finger_width = float(hand.read_once().width)
         c = self.config.collision
         arm.set_collision_behavior(c.lower_torque, c.upper_torque, c.lower_force, c.upper_force)
@@ -208,6 +215,7 @@ class FR3Robot:
             for sig in (signal.SIGINT, signal.SIGTERM):
                 self._old_handlers[sig] = signal.signal(sig, self._on_signal)
         if not self._lockstep:
+            self._old_switch = sys.getswitchinterval()
             sys.setswitchinterval(SWITCH_INTERVAL_S)
             self._thread = threading.Thread(target=self._run, name="fr3-loop", daemon=True)
             self._thread.start()
@@ -226,6 +234,9 @@ class FR3Robot:
         for sig, old in self._old_handlers.items():
             signal.signal(sig, old)
         self._old_handlers.clear()
+        if self._old_switch is not None:
+            sys.setswitchinterval(self._old_switch)
+            self._old_switch = None
 
     # ---- Robot protocol ---------------------------------------------------------------------
     @property
