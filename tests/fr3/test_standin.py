@@ -201,3 +201,28 @@ def test_a_paused_tree_holds_the_pose_on_a_running_robot() -> None:
     finally:
         robot.close()
         sim.close()
+
+
+def test_lock_step_gives_the_same_trajectory_for_the_same_start(
+    sim: SimRobot, backend: Any
+) -> None:
+    """A seed gives the same trial through the backend: nothing in the loop reads a clock."""
+    runs = []
+    for _ in range(2):
+        sim.reset(3)
+        robot = backend(sim)
+        home = robot.state().ee_pose
+        robot.command(CartesianCommand(target=Pose(home.p + [0.03, 0.05, -0.08], home.q)))
+        for _ in range(10):
+            robot.step()
+        runs.append(sim.data.qpos.copy())
+    np.testing.assert_array_equal(runs[0], runs[1])
+
+
+def test_the_envelope_refuses_what_it_refuses_in_the_sim(fresh: SimRobot, backend: Any) -> None:
+    safe = SafeRobot(backend(fresh), SafetyLimits())
+    home = safe.state().ee_pose
+    safe.command(CartesianCommand(target=Pose([1.2, 0.0, 0.3], home.q)))  # outside the box
+    assert safe.stop is not None and safe.stop.limit == "command_workspace"
+    safe.step()
+    assert np.linalg.norm(safe.state().ee_pose.p - home.p) < 1e-3  # held where it was
