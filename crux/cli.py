@@ -7,6 +7,7 @@ from crux.commands.btcpp import export_app, import_app
 from crux.commands.collect import collect_command
 from crux.commands.diff import diff
 from crux.commands.eval import eval_command
+from crux.commands.leaves import leaves
 from crux.commands.run import run
 from crux.commands.schema import schema
 from crux.commands.show import show
@@ -20,6 +21,7 @@ app.command()(validate)
 app.command()(run)
 app.command()(show)
 app.command()(schema)
+app.command()(leaves)
 app.command()(diff)
 app.command()(view)
 app.command(name="eval")(eval_command)

@@ -30,8 +30,8 @@ LEARNED = ["trees/lego_stack.yaml", "--task", "lego_stack"]
 
 @pytest.mark.parametrize(
     "args",
-    [["--help"], ["validate", *LEARNED], ["show", *LEARNED], ["schema"]],
-    ids=["help", "validate", "show", "schema"],
+    [["--help"], ["validate", *LEARNED], ["show", *LEARNED], ["schema"], ["leaves"]],
+    ids=["help", "validate", "show", "schema", "leaves"],
 )
 def test_reading_commands_leave_torch_out(args: list[str]) -> None:
     done = subprocess.run(
