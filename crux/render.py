@@ -166,8 +166,9 @@ def _add_dataflow(graph: pydot.Dot, tree: CompiledTree, ids: dict[Any, str]) -> 
             box = f"key {b.key}"
             if b.key not in keys:
                 keys.add(b.key)
+                label = b.key.replace("\\", "\\\\")  # Graphviz reads \N, \G ... as escapes
                 graph.add_node(
-                    pydot.Node(box, label=b.key, shape="note", color="blue", fillcolor="white")
+                    pydot.Node(box, label=label, shape="note", color="blue", fillcolor="white")
                 )
             if b.port.direction == "output":
                 graph.add_edge(pydot.Edge(ids[node.id], box, color="blue", label=b.port.name))
