@@ -22,8 +22,10 @@ import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+from crux.cell_file import STANDIN, cell_path, load_cell
 from crux.commands.loading import (
     EXIT_INVALID,
+    CellOption,
     ParamOption,
     VariantOption,
     load_spec,
@@ -79,6 +81,7 @@ def eval_command(
     tree: Annotated[Path, typer.Argument(help="tree file")],
     task: Annotated[str, typer.Option("--task", "-t", help="task spec: a file or NAME")],
     variant: VariantOption = None,
+    cell: CellOption = None,
     trials: Annotated[int, typer.Option(min=1, help="number of trials")] = 10,
     seed: Annotated[int, typer.Option(min=0, help="seed of trial 0; trial i uses seed + i")] = 0,
     noise: Annotated[
@@ -164,7 +167,17 @@ def eval_command(
             raise typer.Exit(EXIT_INVALID)
         overrides["faults"] = fault_list
     spec, task_file, chosen = load_spec(task, variant, problems)
-    if spec is None:
+    cell_file = str(cell_path(cell)) if cell is not None else None
+    found = load_cell(cell_file, problems) if cell_file is not None else None
+    if found is not None and found.backend != STANDIN:
+        typer.echo(
+            f"{cell_file}: backend {found.backend} commands a robot; an evaluation judges "
+            "each trial by the simulated scene's ground truth: use a fr3_standin cell "
+            "(cells/fr3_standin.yaml), or crux run --cell on the robot",
+            err=True,
+        )
+        raise typer.Exit(EXIT_INVALID)
+    if spec is None or problems:
         report(problems)
         raise typer.Exit(EXIT_INVALID)
     try:  # validate once here, before any worker starts
@@ -189,6 +202,7 @@ def eval_command(
         video=video,
         trace=trace,
         trace_frames=frames_every,
+        cell=cell_file,
     )
     command = shlex.join(["crux", *sys.argv[1:]])
     as_run = deep_merge(spec, overrides)
@@ -200,6 +214,7 @@ def eval_command(
         command,
         faults=list(as_run.get("faults") or []),
         safety=as_run.get("safety"),
+        extra={"cell": cell_file} if cell_file is not None else {},
     )
     run_dir = out if out is not None else new_run_dir(str(tree))
     console = Console(stderr=True)
