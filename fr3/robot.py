@@ -183,6 +183,7 @@ class FR3Robot:
         self.stats = LoopStats()
         self.fault: SafetyStop | None = None
         self.stop_error: str | None = None  # what arm.stop() raised at the end, if anything
+        self.gripper_error: str | None = None  # what the hand last refused, if anything
         self._ctl: ActiveControl | None = None
         self._thread: threading.Thread | None = None
         self._running = False
@@ -276,10 +277,13 @@ class FR3Robot:
         closing = width < float(self.hand.read_once().width)
 
         def act() -> None:
-            if closing:
-                self.hand.grasp(width, speed, force, 0.08, 0.08)
-            else:
-                self.hand.move(width, speed)
+            try:
+                if closing:
+                    self.hand.grasp(width, speed, force, 0.08, 0.08)
+                else:
+                    self.hand.move(width, speed)
+            except Exception as exc:  # libfranka refuses a move while one runs, and says why
+                self.gripper_error = f"{type(exc).__name__}: {exc}"
 
         if self._lockstep:
             act()
