@@ -36,6 +36,7 @@ class Fr3Model:
         self.frame = self.model.getFrameId(tcp)
         self._q = np.zeros(self.model.nq)
         self._v = np.zeros(self.model.nv)
+        self._lower = np.tril_indices(self.model.nv, -1)
 
     def terms(self, q: NDArray, dq: NDArray, finger_width: float) -> Terms:
         m, d = self.model, self.data
@@ -45,8 +46,8 @@ class Fr3Model:
         pin.computeJointJacobians(m, d, self._q)
         pin.updateFramePlacements(m, d)
         J = pin.getFrameJacobian(m, d, self.frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        minv = pin.computeMinverse(m, d, self._q)
-        minv = np.triu(minv) + np.triu(minv, 1).T
+        minv = pin.computeMinverse(m, d, self._q)  # its upper triangle: mirror it
+        minv[self._lower] = minv.T[self._lower]
         coriolis = pin.computeCoriolisMatrix(m, d, self._q, self._v) @ self._v
         T = d.oMf[self.frame]
         return Terms(
