@@ -136,15 +136,13 @@ def dot_graph(tree: CompiledTree) -> pydot.Dot:
         kind = _kind(node)
         used.append(kind)
         shape, colour, _ = _STYLES[kind]
-        extra = {"peripheries": "2"} if _keeps_place(node) else {}
-        if extra:
+        drawn = pydot.Node(
+            ids[node.id], label=_label(node, tree.info(node)), shape=shape, fillcolor=colour
+        )
+        if _keeps_place(node):
+            drawn.set("peripheries", "2")
             used.append("memory")
-        graph.add_node(
-            pydot.Node(
-                ids[node.id], label=_label(node, tree.info(node)), shape=shape, fillcolor=colour,
-                **extra,
-            )
-        )  # fmt: skip
+        graph.add_node(drawn)
         for child in node.children:
             add(child)
             # heavy: the tree's edges stay short and straight, the children in order
