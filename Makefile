@@ -11,18 +11,28 @@ FS_STAMP := $(FS_VENV)/.installed
 .PHONY: demo test lint bench clean lock franka-sim
 
 # Every version comes from requirements.lock (`make lock` rewrites it); the project itself is
-# installed without resolving anything, against the lock's own setuptools.
+# installed without resolving anything, against the lock's own setuptools. The lock pins pip,
+# setuptools and the CPU build of torch (its wheel lies on this machine's disk; a plain `torch`
+# pulls CUDA). pip stays quiet (make test's output is pytest's); one line per step says what
+# the first run is doing, torch (the largest wheel) a step of its own.
 $(STAMP): pyproject.toml requirements.lock
-	$(PYTHON) -m venv $(VENV)
-	# The lock pins pip, setuptools and the CPU build of torch (its wheel lies on this
-	# machine's disk; a plain `torch` pulls CUDA).
-	$(PY) -m pip install --quiet -r requirements.lock
-	$(PY) -m pip install --quiet --no-deps --no-build-isolation -e .
-	$(PY) -m pip check
+	@echo "make: setting up $(VENV), once (2-6 min); step 1/6: the virtual environment"
+	@$(PYTHON) -m venv $(VENV)
+	@echo "make: step 2/6: pip and setuptools at the lock's versions"
+	@$(PY) -m pip install --quiet $$(grep -E '^(pip|setuptools)==' requirements.lock)
+	@echo "make: step 3/6: torch, CPU build (the largest wheel)"
+	@$(PY) -m pip install --quiet --no-deps $$(grep -E '^torch==' requirements.lock)
+	@echo "make: step 4/6: the other $$(($$(grep -c '==' requirements.lock) - 3)) pinned packages (the longest step: 1.5-4 min)"
+	@$(PY) -m pip install --quiet -r requirements.lock
+	@echo "make: step 5/6: crux itself (editable), then pip check"
+	@$(PY) -m pip install --quiet --no-deps --no-build-isolation -e .
+	@$(PY) -m pip check
+	@echo "make: step 6/6: Graphviz and Chromium from Debian if missing"
 	@command -v dot >/dev/null || (apt-get update -qq && apt-get install -y -qq graphviz >/dev/null)
-	# Viewer tests drive Debian's chromium through Playwright (never `playwright install`).
+	@# Viewer tests drive Debian's chromium through Playwright (never `playwright install`).
 	@test -x /usr/bin/chromium || (apt-get update -qq && apt-get install -y -qq chromium >/dev/null)
-	touch $(STAMP)
+	@touch $(STAMP)
+	@echo "make: $(VENV) ready"
 
 $(FS_STAMP): requirements-franka-sim.lock
 	$(PYTHON) -m venv $(FS_VENV)
