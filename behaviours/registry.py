@@ -34,10 +34,12 @@ ENTRY_POINT_GROUP = "crux.behaviours"
 PROJECT_MODULES: tuple[str, ...] = (
     "behaviours.basic",
     "behaviours.collection",
+    "behaviours.ft_tare",
     "behaviours.learned",
     "behaviours.manipulation",
     "behaviours.perception",
     "behaviours.script",
+    "behaviours.seat_probe",
 )
 
 

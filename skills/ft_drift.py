@@ -1,0 +1,43 @@
+"""Tare the F/T in free space and check that its bias holds still before anything relies on it.
+
+A bias that drifts (a warming sensor, a loose cable) fakes contact: read against a tare taken
+seconds earlier, the first-contact threshold trips in free space and a seat check then counts
+its travel from too high. The check tares where nothing touches the tool, holds the pose for
+`hold` s and measures how far the tared reading moved; a rate above `max_rate` N/s fails,
+since no re-tare keeps up with a bias that moves during the contact that follows.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from skills.robot import CartesianCommand
+from skills.skill import RUNNING, Result, Skill, failure, success
+
+
+class DriftCheck(Skill):
+    def start(self, hold: float, max_rate: float) -> None:
+        state = self.robot.state()
+        self._offset = float(np.linalg.norm(state.wrench[:3]))  # what the tare takes off
+        self.robot.tare()
+        self._hold = CartesianCommand.hold(state)
+        self._left = max(1, math.ceil(hold / self.robot.period))
+        self._t0 = state.time
+        self._max_rate = max_rate
+
+    def tick(self) -> Result:
+        state = self.robot.state()
+        if self._left > 0:
+            self._left -= 1
+            self.robot.command(self._hold)
+            return RUNNING
+        moved = float(np.linalg.norm(state.wrench[:3]))
+        rate = moved / max(state.time - self._t0, self.robot.period)
+        if not rate <= self._max_rate:  # NaN readings fail too
+            return failure(
+                f"F/T bias drifting {rate:.2f} N/s in free space (> {self._max_rate:g} N/s; "
+                f"the tare took {self._offset:.1f} N off): check the sensor before contact work"
+            )
+        return success(f"tared {self._offset:.2f} N off, {rate:.2f} N/s drift")
