@@ -75,3 +75,16 @@ root:
       - release: {name: let_go}
       - retreat: {name: clear, height: 0.012}  # the pads' ends above the studs
       - subtree: {name: from_above, file: subtrees/press_from_above.yaml, params: {force: 25.0, travel: 0.02}}
+      # The seat confirmed by a touch on the released brick's top at its seated height (28.41-28.47
+      # mm above base_brick's frame on 30 seated seeds; on the stud tops +1.7): denied, the
+      # fingers still on its top press it at 40 N, lift and touch again (subtrees/seat_probe.yaml).
+      - fallback:
+          name: confirm
+          children:
+            - subtree: {name: probe, file: subtrees/seat_probe.yaml, params: &probe {target: base_brick, height: 0.02844, tolerance: 0.0003}}
+            - sequence:
+                name: repress
+                children:
+                  - push_down: {name: press_again, force: 40.0, duration: 1.0}
+                  - retreat: {name: lift, height: 0.01}
+                  - subtree: {name: reprobe, file: subtrees/seat_probe.yaml, params: *probe}

@@ -13,6 +13,8 @@ root:
     name: learned
     children:
       - transport: {name: to_preinsert, target: "${params.target}", held: "${params.held}", waypoint: "${params.preinsert}"}
+      # in free space: a drifting F/T bias would fake the touch (and `seated`'s travel from it)
+      - tare: {name: tare_free}
       - approach_until_contact: {name: touch, force_threshold: "${task.critical_segment.force_threshold}", max_travel: "${params.touch_travel}"}
       - parallel:
           name: insert_until_q

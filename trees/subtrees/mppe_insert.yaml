@@ -12,6 +12,8 @@ root:
     name: insert
     children:
       - transport: {name: to_preinsert, target: "${params.target}", held: "${params.held}", waypoint: "${params.preinsert}"}
+      # in free space: a drifting F/T bias would fake the insert's first contact
+      - tare: {name: tare_free}
       - fallback:
           name: seat
           children:

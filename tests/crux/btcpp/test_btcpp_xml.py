@@ -136,6 +136,7 @@ def test_export_uses_built_ins_and_declares_every_other_node(tmp_path: Path) -> 
         "mppe_pick",
         "learned_insert",
         "press_from_above",
+        "seat_probe",
     ]
     model = next(e for e in root.children if e.tag == "TreeNodesModel")
     declared = {e.attrs["ID"]: e for e in model.children}
