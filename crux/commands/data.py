@@ -206,3 +206,27 @@ def migrate(
             raise typer.Exit(2) from None
         moved = f"{source} -> {target}" if source != target else f"{target} (in place)"
         typer.echo(f"{moved}: Minari id {target.parent.name}/{target.name}")
+
+
+@app.command()
+def export(
+    dataset: Dataset,
+    out: Annotated[Path, typer.Option(help="the folder to write (must not exist)")],
+    format_: Annotated[
+        str, typer.Option("--format", help="lerobot: the LeRobotDataset v3.0 layout")
+    ] = "lerobot",
+) -> None:
+    """Write the dataset in another tool's layout (docs/collection.md, "Export")."""
+    if format_ != "lerobot":
+        typer.echo(f"error: --format {format_}: the one format is lerobot", err=True)
+        raise typer.Exit(2)
+    from crux.lerobot_export import export_lerobot  # pyarrow: only when exporting
+
+    dataset = _located(dataset)
+    try:
+        info = export_lerobot(dataset, out)
+    except (DatasetFileError, FileExistsError) as err:
+        typer.echo(f"error: {err}", err=True)
+        raise typer.Exit(2) from None
+    typer.echo(f"{out}: LeRobotDataset {info['codebase_version']}, {info['total_episodes']} "
+               f"episodes, {info['total_frames']} frames at {info['fps']} fps")  # fmt: skip

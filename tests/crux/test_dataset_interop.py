@@ -140,3 +140,50 @@ def test_migrate_moves_an_earlier_dataset_to_its_id_and_keeps_its_hash(
     monkeypatch.chdir("/")
     by_id = runner.invoke(app, ["data", "info", "crux/lego_p06-v0"])  # below the data root
     assert by_id.exit_code == 0 and "crux/lego_p06-v0" in by_id.output, by_id.output
+
+
+def test_lerobot_export_has_the_v3_layout_and_the_data(collected: Path, tmp_path: Path) -> None:
+    # lerobot does not install beside this torch (0.4's v3.0 needs torch < 2.11): the layout
+    # is checked with pyarrow against LeRobot's documented one (docs/collection.md, "Export")
+    import imageio.v3 as iio
+    import pyarrow.parquet as pq
+
+    source, out = collected / "crux" / "lego-v0", tmp_path / "lego_lerobot"
+    done = CliRunner().invoke(app, ["data", "export", str(source), "--out", str(out)])
+    assert done.exit_code == 0, done.output
+    assert f"{out}: LeRobotDataset v3.0, 1 episodes, {STEPS} frames at 15 fps" in done.output
+    info = json.loads((out / "meta" / "info.json").read_text())
+    assert info["codebase_version"] == "v3.0" and info["total_frames"] == STEPS
+    features = info["features"]
+    wrist = features["observation.images.wrist"]
+    assert wrist["dtype"] == "video" and wrist["shape"] == [64, 64, 3]
+    episode = next(minari.MinariDataset(source / "data").iterate_episodes())
+    frames = pq.read_table(out / info["data_path"].format(chunk_index=0, file_index=0))
+    assert set(frames.column_names) == set(features) - {"observation.images.wrist"}
+    assert frames.num_rows == STEPS and frames["index"].to_pylist() == list(range(STEPS))
+    np.testing.assert_array_equal(np.stack(frames["action"].to_numpy(zero_copy_only=False)),
+                                  episode.actions)  # fmt: skip
+    state = np.stack(frames["observation.state"].to_numpy(zero_copy_only=False))
+    names = features["observation.state"]["names"]
+    assert len(names) == state.shape[1] == 22 and names[2] == "ft.fz"
+    np.testing.assert_array_equal(state[:, 2], episode.observations["ft"][:STEPS, 2])
+    assert frames["next.done"].to_pylist() == [False] * (STEPS - 1) + [True]
+    episodes = pq.read_table(out / "meta" / "episodes" / "chunk-000" / "file-000.parquet")
+    row = episodes.to_pylist()[0]
+    assert (row["length"], row["dataset_from_index"], row["dataset_to_index"]) == (STEPS, 0, STEPS)
+    assert row["videos/observation.images.wrist/to_timestamp"] == pytest.approx(STEPS / 15)
+    tasks = pq.read_table(out / "meta" / "tasks.parquet")
+    assert tasks["task_index"].to_pylist() == [0] and row["tasks"] == tasks["task"].to_pylist()
+    assert json.loads(tasks.schema.metadata[b"pandas"])["index_columns"] == ["task"]
+    stats = json.loads((out / "meta" / "stats.json").read_text())
+    assert np.allclose(stats["action"]["min"], episode.actions.min(axis=0))
+    assert np.array(stats["observation.images.wrist"]["mean"]).shape == (3, 1, 1)
+    video = out / info["video_path"].format(
+        video_key="observation.images.wrist", chunk_index=0, file_index=0
+    )
+    decoded = iio.imread(video)  # imageio-ffmpeg, from the lock
+    assert decoded.shape == (STEPS, 64, 64, 3)
+    error = np.abs(decoded.astype(float) - episode.observations["wrist"][:STEPS]).mean()
+    assert error < 10.0, error  # H.264 of the lossless crops: close, not equal
+    again = CliRunner().invoke(app, ["data", "export", str(source), "--out", str(out)])
+    assert again.exit_code == 2 and "already exists" in again.output
