@@ -1,4 +1,5 @@
-"""`crux validate FILE...`: every problem of every file, exit 2 if there is any."""
+"""`crux validate FILE... [--cell CELL]`: every problem of every file (trees, a cell file),
+exit 2 if there is any."""
 
 from __future__ import annotations
 
