@@ -8,12 +8,14 @@ BehaviorTree.CPP's files never need a DTD.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from xml.parsers import expat
 
 MAX_BYTES = 4 * 1024 * 1024
 MAX_DEPTH = 200
 MAX_ELEMENTS = 100_000
+_BARE = re.compile(rb"&(?!(?:amp|lt|gt|quot|apos|#[0-9]+|#x[0-9a-fA-F]+);)|<")
 
 
 class XmlError(ValueError):
@@ -82,7 +84,9 @@ def parse(data: bytes) -> Element:
         message = expat.errors.messages[err.code]
         lines = data.splitlines()
         line = lines[err.lineno - 1] if err.lineno <= len(lines) else b""
-        if line[err.offset : err.offset + 1] in (b"&", b"<"):
+        if line[err.offset : err.offset + 1] in (b"&", b"<") or _bare_in_attribute(
+            line, err.offset
+        ):
             message += (
                 ": a bare & or < inside an attribute is not XML (BT.CPP's parser lets it"
                 " pass): write &amp; and &lt;"
@@ -91,3 +95,15 @@ def parse(data: bytes) -> Element:
     if not roots:
         raise XmlError("no root element", 1, 1)
     return roots[0]
+
+
+def _bare_in_attribute(line: bytes, offset: int) -> bool:
+    """Whether the error at `offset` lies in an attribute value holding a bare & or <.
+
+    expat reports `x&y` at the closing quote, not at the `&`, so the value is searched.
+    """
+    opening = max(line.rfind(b'="', 0, offset), line.rfind(b"='", 0, offset))
+    if opening < 0:
+        return False
+    quote, value = line[opening + 1 : opening + 2], line[opening + 2 : offset]
+    return quote not in value and _BARE.search(line, opening + 2, offset + 1) is not None

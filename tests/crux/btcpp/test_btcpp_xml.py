@@ -166,8 +166,9 @@ def test_export_uses_built_ins_and_declares_every_other_node(tmp_path: Path) -> 
         (b'<!DOCTYPE r [<!ENTITY a "aaaa">]><root/>', (1, 13), "document type declaration"),
         (b"<root>" * 300, (1, 1201), "nested deeper than 200"),
         (b"<root><a></root>", (1, 12), "mismatched tag"),
+        (b'<root><a code="x&y"/></root>', (1, 19), "write &amp; and &lt;"),
     ],
-    ids=["entities", "depth", "syntax"],
+    ids=["entities", "depth", "syntax", "bare-ampersand"],
 )
 def test_hostile_or_broken_xml_is_refused(text: bytes, where: tuple[int, int], says: str) -> None:
     with pytest.raises(XmlError) as err:
