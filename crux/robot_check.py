@@ -96,6 +96,11 @@ def check_cell(cell: CellFile) -> list[DeviceReport]:
 
 
 def _reason(cell: CellFile, device: str, err: Exception) -> str:
-    where = cell.robot.host if device in ("robot", "gripper") else ""
+    """libfranka's words for what went wrong, with the host; "could not reach" only when the
+    network said so (a real-time kernel missing under `realtime: enforce` is not that)."""
     text = str(err).removeprefix("libfranka: ").strip() or type(err).__name__
-    return f"could not reach {where}: {text}" if where else text
+    if device not in ("robot", "gripper"):
+        return text
+    if type(err).__name__ == "NetworkException":
+        return f"could not reach {cell.robot.host}: {text}"
+    return f"{cell.robot.host}: {text}"

@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from franka_sim import FRANKA_SIM_GROUP, FrankaSim, franka_sim  # noqa: F401 (the fixture)
 from project import ROOT
 
@@ -57,3 +58,19 @@ def test_the_standin_and_a_bad_cell(tmp_path: Path) -> None:
     refused = check(bad)
     assert refused.returncode == 2 and "Traceback" not in refused.stderr
     assert f"{bad}:2:10: 'backend': Input should be 'fr3' or 'fr3_standin'" in refused.stderr
+
+
+@pytest.mark.skipif(Path("/sys/kernel/realtime").exists(), reason="a real-time kernel")
+def test_a_robot_that_answers_on_a_kernel_without_real_time_is_named_so(
+    franka_sim: FrankaSim,  # noqa: F811
+    tmp_path: Path,
+) -> None:
+    cell = tmp_path / "enforce.yaml"
+    cell.write_text("cell: e\nbackend: fr3\nrobot: {host: 127.0.0.1, realtime: enforce}\n")
+    done = check(cell)
+    assert done.returncode == 2
+    robot, gripper = done.stdout.splitlines()
+    assert (
+        robot == "robot    FAILED  127.0.0.1: Running kernel does not have realtime capabilities."
+    )
+    assert gripper.startswith("gripper  ok")
