@@ -34,9 +34,11 @@ def _upto(limit: float) -> Any:
     return Field(gt=0.0, le=limit)
 
 
-# One type per joint: the wrist's limit is not the shoulder's, and an error names its index.
-_J = [Annotated[float, _upto(t)] for t in hw.TAU_MAX]
-JointThresholds = tuple[_J[0], _J[1], _J[2], _J[3], _J[4], _J[5], _J[6]]  # type: ignore[valid-type]
+# Per joint: the shoulder's four take up to 87 Nm, the wrist's three 12 (an error names the index).
+_SHOULDER = Annotated[float, _upto(hw.TAU_MAX[0])]
+_WRIST = Annotated[float, _upto(hw.TAU_MAX[4])]
+assert (hw.TAU_MAX[0],) * 4 + (hw.TAU_MAX[4],) * 3 == hw.TAU_MAX
+JointThresholds = tuple[_SHOULDER, _SHOULDER, _SHOULDER, _SHOULDER, _WRIST, _WRIST, _WRIST]
 _F = Annotated[float, _upto(hw.MAX_FORCE)]
 _M = Annotated[float, _upto(hw.MAX_TORQUE)]
 WrenchThresholds = tuple[_F, _F, _F, _M, _M, _M]
