@@ -41,10 +41,11 @@ $(FS_STAMP): requirements-franka-sim.lock
 	touch $(FS_STAMP)
 
 # The franka-sim server in the foreground on loopback, for `--cell cells/franka_sim.yaml`
-# (ports 1337 and 1338; Ctrl-C stops it). The model is the cell's FR3 (sim/franka_sim_model.py).
+# (ports 1337 and 1338; Ctrl-C stops it). The model is the cell's FR3 (sim/franka_sim_model.py);
+# -P keeps tests/support (where tests/support/franka_sim.py is) off the path of `import franka_sim`.
 franka-sim: $(STAMP) $(FS_STAMP)
 	$(PY) -m sim.franka_sim_model $(FS_VENV)/fr3.xml
-	FR3_MJCF=$(FS_VENV)/fr3.xml $(FS_VENV)/bin/python tests/support/franka_sim_serve.py
+	FR3_MJCF=$(FS_VENV)/fr3.xml $(FS_VENV)/bin/python -P tests/support/franka_sim_serve.py
 
 # Re-resolve every dependency (after a change to pyproject.toml, or to take newer releases):
 # a throw-away venv gets the CPU torch and the project with all its extras, and its exact
