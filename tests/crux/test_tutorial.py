@@ -36,6 +36,18 @@ def test_the_page_writes_its_files_and_runs_its_steps() -> None:
     assert {("sh", "fast"), ("sh", "slow"), ("yaml", "tasks/peg_far/task.yaml")} <= kinds
 
 
+def test_the_files_modelines_point_at_the_committed_schemas() -> None:
+    # a file copied from the page completes in an editor before any build (docs/authoring.md)
+    modelines = 0
+    for lang, attrs, body in blocks():
+        found = re.match(r"# yaml-language-server: \$schema=(\S+)", body)
+        if lang == "yaml" and "file" in attrs and found:
+            schema = ((ROOT / attrs["file"]).parent / found[1]).resolve()
+            assert schema.parent == ROOT / "schemas" and schema.is_file(), (attrs["file"], schema)
+            modelines += 1
+    assert modelines
+
+
 def test_the_fast_steps_work_as_written(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     # the checkout as the page uses it: the shipped subtrees and peg trees (copied: includes
     # stay inside the tree's folder), sim/ for the task's robot description
