@@ -30,6 +30,7 @@ from crux.problems import Problems, did_you_mean, echo
 from crux.variants import Variant, check_removals, check_tightens, in_overlay
 from crux.yaml_source import compose_file, deep_merge, find, locate, to_python
 from sim.scene_configs import SCENE_CONFIGS
+from skills.perception.colour_segmentation import bands_text, colour_problem
 from skills.task_spec import TaskSpec
 
 TASKS_DIR = Path("tasks")
@@ -248,6 +249,50 @@ def _scene_errors(
     return [], model
 
 
+def _colour_bands(
+    data: dict[str, Any],
+    node: yaml.Node,
+    shown: str,
+    problems: Problems,
+    variant: Variant | None,
+    scene_model: type[BaseModel],
+) -> None:
+    """With the classical adapter, each object's scene colour must lie well inside the hue
+    band its prompt asks for (`colour_problem`), or detection fails at run time; reported at
+    the colour (or, where the scene's default colours it, at the prompt)."""
+    if (data.get("perception") or {}).get("adapter") != "classical":
+        return
+    config = scene_model.model_validate(data["scene"].get("config", {}))
+    fields: dict[str, str] = getattr(scene_model, "object_rgba", {})
+    for name, field in fields.items():
+        obj = data["objects"].get(name)
+        if obj is None:
+            continue
+        rgba = getattr(config, field)
+        problem = colour_problem(obj["prompt"], tuple(rgba[:3]))
+        if problem is None:
+            continue
+        where = None
+        for loc in (("scene", "config", field), ("objects", name, "prompt")):
+            written = in_overlay(variant, loc, False) if variant else None
+            if written is not None and variant is not None:
+                where = (variant.file, written)
+                break
+            found = find(node, loc)
+            if found is not None:
+                where = (shown, found)
+                break
+        file, at = where if where is not None else (shown, node)
+        colour = ", ".join(f"{c:g}" for c in rgba[:3])
+        problems.at(
+            file,
+            at.start_mark,
+            f"objects.{name}: its colour ({field} [{colour}]) for the prompt "
+            f"{obj['prompt']!r} {problem}",
+            hint=f"the classical adapter's hue bands, OpenCV 0-179: {bands_text()}; docs/skills.md",
+        )
+
+
 def _variant_tightens(
     own: dict[str, Any],
     merged: dict[str, Any],
@@ -315,6 +360,8 @@ def load_task(
     _report(errors, roots, problems, variant, scene_model)
     if variant is not None and len(problems) == before:
         _variant_tightens(own, data, roots, variant, problems)
+    if len(problems) == before and scene_model is not None:
+        _colour_bands(data, node, shown, problems, variant, scene_model)
     if check_files:
         _check_files(data, node, shown, path.parent.resolve(), problems, variant)
     if len(problems) > before and not keep_invalid:

@@ -9,7 +9,7 @@ registries agree.
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, ClassVar, Literal
 
 from pydantic import Field, model_validator
 
@@ -28,6 +28,10 @@ DISTRACTOR_RGBA: tuple[RGBA, ...] = (
 class SceneConfig(UserModel):
     """Randomisation region, fixture pose and clutter shared by all scenes (metres, radians);
     a `UserModel`, since a task's `scene.config` is user-written (no booleans as numbers)."""
+
+    # The field that colours each object the scene builds, by the object's (body's) name:
+    # `crux validate` checks it against the object's prompt (the classical adapter's bands).
+    object_rgba: ClassVar[dict[str, str]] = {}
 
     region_x: tuple[float, float] = (0.42, 0.52)
     region_y: tuple[float, float] = (-0.18, -0.08)
@@ -78,6 +82,8 @@ PURPLE = (0.4, 0.15, 0.6, 1.0)
 class FanCoverConfig(SceneConfig):
     """Cover, studs, hooks and placement of the fan cover scene (SI units)."""
 
+    object_rgba = {"cover": "cover_rgba", "base": "base_rgba"}
+
     cover_half: float = Field(0.028, gt=0.0, description="half side of the square plate")
     plate: float = Field(0.003, gt=0.0, description="plate thickness")
     hub_half: float = Field(0.012, gt=0.0, description="half side of the hub the fingers hold")
@@ -126,6 +132,8 @@ PLATE_GREEN = (0.1, 0.6, 0.2, 1.0)
 class LegoStackConfig(SceneConfig):
     """Clutch, tolerances and placement of the LEGO stacking scene (SI units)."""
 
+    object_rgba = {"brick": "brick_rgba", "base_brick": "base_rgba"}
+
     interference: float = Field(20e-6, ge=0.0, le=60e-6, description="radial, stud vs tube, m")
     friction: float = Field(0.3, gt=0.0, description="ABS on ABS")
     brick_mass: float = Field(0.0023, gt=0.0, description="kg, a real 2x4 brick")
@@ -148,6 +156,8 @@ GREY_BLUE = (0.2, 0.35, 0.6, 1.0)
 
 class PegInHoleConfig(SceneConfig):
     """Peg and hole geometry and placement (SI units)."""
+
+    object_rgba = {"peg": "peg_rgba", "hole": "hole_rgba"}
 
     peg_side: float = Field(0.02, gt=0.0)
     peg_length: float = Field(0.06, gt=0.0)
@@ -186,6 +196,8 @@ NEIGHBOUR_RGBA = ((0.75, 0.15, 0.1, 1.0), (0.2, 0.3, 0.8, 1.0))  # red, blue car
 
 class ShelfStockConfig(SceneConfig):
     """Box sizes (full extents, m), gap clearance and placement of the shelf scene."""
+
+    object_rgba = {"salt_box": "box_rgba", "shelf": "shelf_rgba"}
 
     box_size: tuple[float, float, float] = Field(
         (0.04, 0.05, 0.07), description="salt box: along the row, across it (fingers), height"

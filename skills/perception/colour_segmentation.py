@@ -115,6 +115,65 @@ def parse_colour(prompt: str) -> ColourRange:
     )
 
 
+EDGE_MARGIN = 3  # OpenCV hue units (6 deg) a part's colour should keep from its band's edges
+
+
+def _in_band(hue: int, band: tuple[int, int]) -> bool:
+    lo, hi = band
+    return lo <= hue <= hi if lo <= hi else (hue >= lo or hue <= hi)
+
+
+def bands_text() -> str:
+    """The named bands as one line, names that share a band together: 'red 172-7, ...'."""
+    names: dict[tuple[int, int], list[str]] = {}
+    for name, band in NAMED_HUES.items():
+        names.setdefault(band, []).append(name)
+    return ", ".join(f"{'/'.join(n)} {lo}-{hi}" for (lo, hi), n in names.items())
+
+
+def band_name(hue: int) -> str:
+    """The named band a hue falls in (the first name of a shared band: purple, magenta)."""
+    return next(name for name, band in NAMED_HUES.items() if _in_band(hue, band))
+
+
+def colour_problem(prompt: str, rgb: tuple[float, float, float]) -> str | None:
+    """Why the classical adapter would not find a part of colour `rgb` (0-1 channels, as in
+    MJCF) asked for with `prompt`, or None. The part's own hue must lie inside the prompt's
+    band, `EDGE_MARGIN` away from its edges (lighting and shading move the rendered hue by a
+    few units), and be saturated and bright enough: an orange at hue 20 is 'yellow', and
+    "orange peg" then finds nothing at run time."""
+    try:
+        band = parse_colour(prompt)
+    except ValueError as err:
+        return str(err)
+    pixel = np.array([[[round(c * 255) for c in rgb]]], np.uint8)
+    h, s, v = (int(c) for c in cv2.cvtColor(pixel, cv2.COLOR_RGB2HSV)[0, 0])
+    lo, hi = band.hue
+    inner = f"{(lo + EDGE_MARGIN) % 180}-{(hi - EDGE_MARGIN) % 180}"
+    if s < band.sat[0]:
+        return (
+            f"has saturation {s} (OpenCV, 0-255), below the prompt's {band.sat[0]}: the "
+            "adapter cannot tell it from the table; use a more saturated colour"
+        )
+    if v < band.val[0]:
+        return f"has value {v} (OpenCV, 0-255), below the prompt's {band.val[0]}: too dark"
+    if not _in_band(h, band.hue):
+        called = band_name(h)
+        a, b = NAMED_HUES[called]
+        return (
+            f"is OpenCV hue {h}, which the classical adapter calls {called!r} ({a}-{b}), "
+            f"outside the prompt's band {lo}-{hi}: give the part a hue of {inner} or name "
+            f"{called!r} in the prompt"
+        )
+    edge = min((h - lo) % 180, (hi - h) % 180)
+    if edge < EDGE_MARGIN:
+        return (
+            f"is OpenCV hue {h}, {edge} from the edge of the prompt's band {lo}-{hi}: the "
+            f"rendered hue varies by a few units and detection may fail; use a hue of {inner}"
+        )
+    return None
+
+
 class ColourSegmenter:
     """Segmenter: threshold the prompt's colour, fill holes (highlights), keep large blobs."""
 

@@ -52,6 +52,7 @@ def test_overlay_merges_deeply_and_keeps_what_it_does_not_name(tmp_path: Path) -
         """
         variant: green_peg
         task:
+          scene: {config: {peg_rgba: [0.1, 0.65, 0.2, 1.0]}}  # the prompt's band: validated
           objects:
             peg: {prompt: green peg, colour: green}
           spiral: {force: 4.5}
