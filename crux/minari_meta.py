@@ -42,25 +42,29 @@ from skills.learning.dataset import (
 ENTRY_POINT = "sim.envs.insert_env:InsertEnv"
 
 
-def _explorer(tree: str, task_name: str, params: Mapping[str, Any]) -> tuple[Any, ExploreInsert]:
-    """(task spec, the tree's explore_insert leaf), compiled without a robot."""
+def _explorer(
+    tree: str, task_name: str, params: Mapping[str, Any]
+) -> tuple[Any, ExploreInsert | None]:
+    """(task spec, the tree's explore_insert leaf: None unless it has exactly one), compiled
+    without a robot."""
     problems = Problems()
     task, _ = load_task(task_name, problems)
     if task is None:
         raise TreeInvalid(list(problems))
     compiled = compile_tree(tree, task=task, task_file=task_name, params=dict(params))
     leaves = list(recordables(compiled.root))
-    if len(leaves) != 1:
-        raise ValueError(f"{tree}: {len(leaves)} explore_insert leaves; a dataset holds one")
-    return task, leaves[0]
+    return task, leaves[0] if len(leaves) == 1 else None
 
 
-def env_spec(task: Mapping[str, Any], leaf: ExploreInsert, crop: Mapping[str, Any]) -> EnvSpec:
-    """The spec of the env the data came from (see module docstring)."""
+def env_spec(
+    task: Mapping[str, Any], leaf: ExploreInsert, crop: Mapping[str, Any]
+) -> EnvSpec | None:
+    """The spec of the env the data came from (see module docstring); None for a scene
+    without a critical-segment env in `sim.envs`."""
     scene = task["scene"]["name"]
     ids = [env_id for env_id, name in ENV_IDS.items() if name == scene]
     if not ids:
-        raise ValueError(f"no Gymnasium env of scene '{scene}' in sim/envs (ENV_IDS)")
+        return None
     kwargs = {
         "scene": scene,
         "scene_config": dict(task["scene"].get("config") or {}),
@@ -77,9 +81,10 @@ def minari_fields(
     `tree` collects in `task_name` with `params`, holding wrist crops `crop` (px, radius)."""
     task, leaf = _explorer(tree, task_name, params)
     shown = f" with {dict(params)}" if params else ""
-    return {
-        "env_spec": env_spec(task, leaf, crop).to_json(),
-        "algorithm_name": f"pi_explore (p={leaf.config.p}), crux collect",
+    fields: dict[str, Any] = {
+        "algorithm_name": "crux collect"
+        if leaf is None
+        else f"pi_explore (p={leaf.config.p}), crux collect",
         "description": f"Autonomous exploration of the critical segment of task "
         f"{task['task']}: `crux collect {tree}`{shown}. Wrist crops of {crop['px']} px "
         f"showing {float(crop['radius']) * 1e3:.0f} mm about the safe-sphere centre; "
@@ -87,6 +92,10 @@ def minari_fields(
         "code_permalink": tree,
         "requirements": ["crux"],
     }
+    spec = None if leaf is None else env_spec(task, leaf, crop)
+    if spec is not None:  # a tree of several explorations, or a scene without an env: none
+        fields["env_spec"] = spec.to_json()
+    return fields
 
 
 def migrate(name: Path | str) -> tuple[Path, Path]:
