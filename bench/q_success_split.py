@@ -22,6 +22,7 @@ import numpy as np
 import torch
 
 from skills.learning.checkpoint import load_policy
+from skills.learning.dataset import locate
 from skills.learning.q_success import QSuccessCheck, calibrate_veto, calibration_split
 from skills.learning.replay import load_transitions
 from skills.learning.train import LAMBDAS, EpisodeQ, calibrated_thresholds, episode_q, q_scores
@@ -42,7 +43,7 @@ def _row(name: str, lam: dict[str, float], spread: float | None, cal: dict, rep:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("policy", type=Path)
-    ap.add_argument("dataset", type=Path)
+    ap.add_argument("dataset", type=locate, help="dataset folder, Minari id or earlier path")
     args = ap.parse_args()
     torch.set_num_threads(1)
     agent, info = load_policy(args.policy)
