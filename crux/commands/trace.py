@@ -24,10 +24,7 @@ def summary(
     trial: Annotated[int | None, typer.Option(help="one trial only [default: all]")] = None,
 ) -> None:
     """Per node: time RUNNING, successes, failures; then each failure's node, reason, tick."""
-    trace = resolve_trace(run)
-    if not trace.is_file():
-        typer.echo(f"{run}: no trace.sqlite there", err=True)
-        raise typer.Exit(2)
+    trace = _trace(run)
     out = Console(highlight=False)
     if not out.is_terminal:
         out.width = 160  # piped: keep node paths on one line
@@ -41,6 +38,20 @@ def summary(
             _print(out, summarise(db, t))
     finally:
         db.close()
+
+
+def _trace(run: Path) -> Path:
+    """RUN's trace file; exit 2 saying so when there is none or RUN is some other file
+    (sqlite would fail later with a traceback: "file is not a database")."""
+    trace = resolve_trace(run)
+    if not trace.is_file():
+        typer.echo(f"{run}: no trace.sqlite there", err=True)
+        raise typer.Exit(2)
+    with trace.open("rb") as f:
+        if f.read(16) != b"SQLite format 3\x00":
+            typer.echo(f"{trace}: not a trace (no SQLite file): give runs/<id>/", err=True)
+            raise typer.Exit(2)
+    return trace
 
 
 def _print(out: Console, s: TrialSummary) -> None:
@@ -113,10 +124,8 @@ def export_trace(
         raise typer.BadParameter(f"{fmt!r}: the one format is btlog", param_hint="--format")
     if output.suffix != ".btlog":
         raise typer.BadParameter("Groot2 opens only files named *.btlog", param_hint="--output")
-    trace = resolve_trace(run)
-    if not trace.is_file():
-        typer.echo(f"{run}: no trace.sqlite there", err=True)
-        raise typer.Exit(2)
+    trace = _trace(run)
+    output.parent.mkdir(parents=True, exist_ok=True)
     try:
         n = write_btlog(trace, trial, output, load_registry())
     except NoTrial as err:

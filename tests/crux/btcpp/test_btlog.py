@@ -84,3 +84,23 @@ def test_a_trial_exports_to_a_btlog_groot2_replays(tmp_path: Path) -> None:
     assert [t.usec for t in transitions] == sorted(t.usec for t in transitions)
     wrong = CliRunner().invoke(app, ["trace", "export", str(tmp_path), "-o", "x.log"])
     assert wrong.exit_code == 2 and "*.btlog" in wrong.output
+
+
+def test_export_names_a_file_that_is_no_trace_and_makes_the_output_folder(
+    tmp_path: Path,
+) -> None:
+    (tmp_path / "job.yaml").write_text(PLACE)
+    runner = Runner(compile_tree(tmp_path / "job.yaml", context=RunContext()))
+    writer = TraceWriter(tmp_path / "trace.sqlite", runner, meta={"tree": "job.yaml"})
+    runner.on_tick = writer.record
+    runner.run()
+    writer.close()
+    out = tmp_path / "logs" / "new" / "job.btlog"
+    done = CliRunner().invoke(app, ["trace", "export", str(tmp_path), "-o", str(out)])
+    assert done.exit_code == 0, done.output
+    assert out.read_bytes().startswith(MAGIC)
+    report = tmp_path / "job.yaml"  # a run folder's other files: report.md, results.json
+    for command in (["export", str(report), "-o", str(out)], ["summary", str(report)]):
+        wrong = CliRunner().invoke(app, ["trace", *command])
+        assert wrong.exit_code == 2, wrong.output  # a traceback exits 1
+        assert "not a trace (no SQLite file)" in wrong.output
