@@ -19,7 +19,7 @@ from behaviours.context import RunContext
 from crux.compiler import compile_tree
 from crux.runner import Runner
 from crux.trace import TraceWriter, read_table
-from crux.viewer.server import ViewerServer
+from crux.viewer.server import STATIC, ViewerServer
 
 CRUX = str(Path(sys.executable).with_name("crux"))
 TREE = """\
@@ -130,6 +130,12 @@ def test_only_the_page_and_run_images_are_served(server: ViewerServer) -> None:
     assert get(server.url + "run/inside.png") == (200, b"\x89PNG inside")
     assert get(server.url + "run/../outside.png")[0] == 404  # an image, but outside the run
     assert get(server.url + "run/trace.sqlite")[0] == 404
+
+
+def test_every_page_names_its_icon_so_the_browser_asks_no_favicon() -> None:
+    # else the browser's /favicon.ico gets the 404 above: a console error on every page
+    pages = sorted(STATIC.glob("*.html"))
+    assert [p.name for p in pages if '<link rel="icon" href="data:,">' not in p.read_text()] == []
 
 
 def ranged(url: str, header: str) -> tuple[int, str | None, bytes]:
