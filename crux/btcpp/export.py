@@ -35,7 +35,7 @@ class NotExportable(ValueError):
 
 
 # Leaves that answer a question in one tick (BT.CPP's Condition); the others are Actions.
-CONDITIONS = frozenset({"check", "script_condition", "seated"})
+CONDITIONS = frozenset({"check", "script_condition", "seated", "seat_height"})
 
 
 @dataclass

@@ -150,6 +150,7 @@ def test_export_uses_built_ins_and_declares_every_other_node(tmp_path: Path) -> 
     assert used - set(FROM) - set(declared) == set()
     assert {"RetryUntilSuccessful", "Fallback", "Sequence"} <= used
     assert declared["parallel"].tag == "Control"  # decide: after_all has no BT.CPP form
+    assert {declared[c].tag for c in ("check", "seated", "seat_height")} == {"Condition"}
     assert {s.tag for s in declared["parallel"].children} >= {"input_port"}
     detect = declared["detect"]
     ports = {p.attrs["name"]: p for p in detect.children if p.tag.endswith("_port")}
