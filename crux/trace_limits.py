@@ -7,7 +7,9 @@ absent when the run has none):
     contact_force_n   the task's critical_segment.force_threshold: |fz| above it is contact
     max_force_n       the safety envelope's max_force: |F| above it stops the robot
     q_thresholds      JSON {path: {reward, success, high, low}} per q_success node, in Q's
-                      units (lambda * R, the policy's calibrated lambdas when it names one)
+                      units (lambda * R, the policy's calibrated lambdas when it names one);
+                      a node whose policy file cannot be read is left out (it fails, with
+                      that reason, when it ticks)
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from typing import Any
 
 from behaviours.learned import QSuccessConfig
 from crux.runner import Runner, preorder
+from skills.learning.policy_files import PolicyFileError
 from skills.safety import envelope_of
 
 
@@ -33,7 +36,10 @@ def limits(runner: Runner) -> dict[str, Any]:
     for node in preorder(runner.tree.root):
         config = getattr(node, "config", None)
         if isinstance(config, QSuccessConfig):
-            check = config.success_check()
+            try:
+                check = config.success_check()
+            except PolicyFileError:  # the leaf fails with this reason when it starts
+                continue
             r = check.reward
             q[runner.tree.info(node).path] = {
                 "reward": r,
