@@ -14,7 +14,7 @@ from behaviours.manipulation import CONTACT_KEY
 from behaviours.skill_leaf import pose_key
 from crux.compiler import compile_tree
 from crux.evaluation.fault_injection import FaultInjector
-from crux.evaluation.fault_models import FTBiasDrift
+from crux.evaluation.fault_models import FTBiasDrift, FTSpike
 from crux.runner import Runner, RunResult, RunStatus
 from skills.robot import Pose, Robot
 
@@ -50,6 +50,19 @@ def test_tare_passes_a_still_sensor_and_fails_a_drifting_one(tmp_path: Path) -> 
     assert 4.0 < rate < 6.0, result.failure.reason
     taken = float(result.failure.reason.split("took ")[1].split(" N")[0])
     assert 9.0 < taken <= 10.0, result.failure.reason
+
+
+def test_tare_lets_a_short_spike_in_the_hold_pass(tmp_path: Path) -> None:
+    # a knock (100 N for 0.1 s) while the tool is held still is no drift: the check takes the
+    # median rate over the hold's ticks (the last reading alone failed 11 of 100 spike trials)
+    sim = robot("lego_stack")
+    spike = FTSpike(type="ft_spike", phase="start", delay=(2.22, 2.22), force=100.0)
+    injector = FaultInjector(sim, [spike], seed=0)
+    for _ in range(30):
+        injector.below.step()
+    assert not injector.events  # not yet: it fires at the hold's last reading
+    assert _run(tmp_path, TARE, injector.below).outcome == RunStatus.SUCCESS
+    assert [e.kind for e in injector.events] == ["ft_spike"]
 
 
 CHECK = "root:\n  seat_height: {name: check, target: base_brick, height: 0.0284, tolerance: 0.0003}"
