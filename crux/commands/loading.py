@@ -30,6 +30,14 @@ VariantOption = Annotated[
         help="product variant: NAME for tasks/<task>/variants/NAME.yaml, or a file",
     ),
 ]
+CellOption = Annotated[
+    str | None,
+    typer.Option(
+        "--cell",
+        help="cell file (cells/*.yaml, or NAME for cells/NAME.yaml): the robot to command; "
+        "without it, the simulated cell",
+    ),
+]
 ParamOption = Annotated[
     list[str] | None,
     typer.Option("--param", "-p", help="tree param as NAME=VALUE (VALUE is YAML); repeatable"),
