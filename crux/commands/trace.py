@@ -83,8 +83,9 @@ def diff(
     out = Console(highlight=False)
     if not out.is_terminal:
         out.width = 160
-    out.print(f"A: {run_a} ({d['a']['tree']})", markup=False)
-    out.print(f"B: {run_b} ({d['b']['tree']})", markup=False)
+    for side, run in (("a", run_a), ("b", run_b)):
+        tree, n = d[side]["tree"], d["trials"][side]
+        out.print(f"{side.upper()}: {run} ({tree}, {n} trial(s))", markup=False)
     n, ok = d["common_seeds"], d["success"]
     out.print(f"{n} common seed(s): success A {ok['a']}/{n}, B {ok['b']}/{n}", markup=False)
     table = Table(title="trials failed at each node (all trials of each run)")

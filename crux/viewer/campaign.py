@@ -168,6 +168,7 @@ def compare(a: dict[str, Any], b: dict[str, Any]) -> dict[str, Any]:
         "a": {k: a[k] for k in ("run", "tree", "task", "noise", "traced")},
         "b": {k: b[k] for k in ("run", "tree", "task", "noise", "traced")},
         "common_seeds": len(common),
+        "trials": {"a": len(a["trials"]), "b": len(b["trials"])},  # what `nodes` counts over
         "success": {
             "a": sum(by_seed_a[s]["result"] == "success" for s in common),
             "b": sum(by_seed_b[s]["result"] == "success" for s in common),

@@ -121,6 +121,8 @@ async function comparePage() {
   html("div", `A: ${data.a.run} (${data.a.tree}) · ${data.success.a}/${data.common_seeds} success`, runs, { id: "run-a" });
   html("div", `B: ${data.b.run} (${data.b.tree}) · ${data.success.b}/${data.common_seeds} success`, runs, { id: "run-b" });
   $("summary").textContent = `${data.common_seeds} common seeds · ${data.flipped.length} flipped`;
+  // over every trial, not only the common seeds that the lines above count
+  $("nodes-title").textContent = `trials failed at each node (all trials: A ${data.trials.a}, B ${data.trials.b})`;
   const nodes = $("nodes").tBodies[0];
   for (const n of data.nodes) {
     const tr = html("tr", null, nodes, { "data-path": n.path });

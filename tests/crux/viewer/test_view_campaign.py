@@ -138,6 +138,7 @@ def test_untraced_campaign_names_the_failing_nodes_without_replays(
 def test_compare_flips_only_common_seeds(runs: dict[str, Path], serve) -> None:
     status, data = get_json(serve(runs["a"], runs["b"]).url + "api/compare")
     assert status == 200 and data["common_seeds"] == 2
+    assert data["trials"] == {"a": 3, "b": 3}  # the per-node counts are over all of them
     assert [f["seed"] for f in data["flipped"]] == [1, 2]  # seed 0 and 3 are in one run only
     assert [(f["a"]["outcome"], f["b"]["outcome"]) for f in data["flipped"]] == [
         ("failure", "success")
@@ -149,6 +150,8 @@ def test_crux_trace_diff_prints_the_comparison(runs: dict[str, Path]) -> None:
     done = crux("trace", "diff", str(runs["a"]), str(runs["b"]))
     assert done.returncode == 0, done.stderr
     assert "2 common seed(s)" in done.stdout
+    a_line = done.stdout.splitlines()[0]  # how many trials the per-node counts are over
+    assert a_line.startswith(f"A: {runs['a']} (") and a_line.endswith(", 3 trial(s))")
     assert any(
         line.split("│")[1:4] == [" job/stop ", " 3 ", " 0 "] for line in done.stdout.splitlines()
     )
@@ -220,6 +223,8 @@ def test_campaign_page_filters_sorts_and_opens_the_replay_at_the_failure(
 def test_comparison_page_links_into_both_replays(runs: dict[str, Path], serve, page: Page) -> None:
     server = serve(runs["a"], runs["b"])
     page.goto(server.url)
+    title = "trials failed at each node (all trials: A 3, B 3)"
+    expect(page.locator("#nodes-title")).to_have_text(title)
     node = page.locator('#nodes tbody tr[data-path="job/stop"] td')
     expect(node).to_have_text(["job/stop", "3", "0", "-3"])
     flipped = page.locator("#flipped tbody tr")
