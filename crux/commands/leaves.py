@@ -17,6 +17,7 @@ from pydantic import BaseModel
 from pydantic_core import PydanticUndefined
 
 from behaviours.registry import Children, Construct, LeafSpec, load_registry
+from crux.problems import did_you_mean
 
 EXIT_INVALID = 2
 
@@ -33,10 +34,9 @@ def leaves(
     if names:
         unknown = [n for n in names if n not in registry]
         if unknown:
-            typer.echo(
-                f"unknown node type(s): {', '.join(unknown)} (crux leaves lists them all)",
-                err=True,
-            )
+            hints = [did_you_mean(n, (s.name for s in specs)) for n in unknown]
+            said = ", ".join(f"{n} ({h})" if h else n for n, h in zip(unknown, hints, strict=True))
+            typer.echo(f"unknown node type(s): {said}; crux leaves lists them all", err=True)
             raise typer.Exit(EXIT_INVALID)
         specs = [s for s in specs if s.name in names]
     typer.echo("\n\n".join(describe(spec) for spec in specs))

@@ -29,4 +29,5 @@ def test_crux_leaves_shows_the_named_types_and_refuses_unknown_ones() -> None:
     assert one.exit_code == 0 and one.output.startswith("q_success  (leaf, behaviours.learned)")
     assert "\n\n" not in one.output.strip()
     bad = CliRunner().invoke(app, ["leaves", "q_sucess"])
-    assert bad.exit_code == 2 and "unknown node type(s): q_sucess" in bad.output
+    assert bad.exit_code == 2, bad.output
+    assert "unknown node type(s): q_sucess (did you mean 'q_success'?)" in bad.output
