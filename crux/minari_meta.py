@@ -27,7 +27,6 @@ from behaviours.collection import ExploreInsert, recordables
 from crux.compiler import compile_tree
 from crux.problems import Problems, TreeInvalid
 from crux.task import load_task
-from sim.envs import ENV_IDS
 from skills.learning.dataset import (
     METADATA_FILE,
     VERSIONED,
@@ -61,6 +60,8 @@ def env_spec(
 ) -> EnvSpec | None:
     """The spec of the env the data came from (see module docstring); None for a scene
     without a critical-segment env in `sim.envs`."""
+    from sim.envs import ENV_IDS  # here: sim.envs builds scenes, which validate must not import
+
     scene = task["scene"]["name"]
     ids = [env_id for env_id, name in ENV_IDS.items() if name == scene]
     if not ids:
