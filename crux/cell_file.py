@@ -150,9 +150,48 @@ def _fields(loc: tuple[str | int, ...]) -> list[str]:
     return list(getattr(model, "model_fields", {}))
 
 
+# What each fixed-length list holds, by key (its length is the count): a list of the wrong
+# length is one problem at the list, not one per missing index.
+_N, _NM = "N", "Nm"
+_VALUES: dict[str, tuple[str, ...]] = {
+    **dict.fromkeys(("lower_torque", "upper_torque"), (_NM,) * 7),
+    **dict.fromkeys(("lower_force", "upper_force"), (_N, _N, _N, _NM, _NM, _NM)),
+    **dict.fromkeys(("position", "com"), ("m",) * 3),
+    "quaternion": ("w", "x", "y", "z"),
+}
+
+
+def _values(key: str) -> str:
+    """'6 values (N, N, N, Nm, Nm, Nm)' or '7 values (Nm each)'."""
+    held = _VALUES[key]
+    each = f"{held[0]} each" if len(set(held)) == 1 else ", ".join(held)
+    return f"{len(held)} values ({each})"
+
+
+def _wrong_length(e: Any) -> tuple[str | int, ...] | None:
+    """The list's loc where `e` says a fixed-length list has too few or too many values."""
+    loc = tuple(e["loc"])
+    if e["type"] == "too_long" and loc and str(loc[-1]) in _VALUES:
+        return loc
+    if e["type"] == "missing" and len(loc) > 1 and isinstance(loc[-1], int):
+        return loc[:-1] if str(loc[-2]) in _VALUES else None
+    return None
+
+
 def _report(err: ValidationError, root: yaml.Node, shown: str, problems: Problems) -> None:
-    for e in err.errors(include_url=False):
+    errors = err.errors(include_url=False)
+    short = {lst: len(e["input"]) for e in errors if (lst := _wrong_length(e)) is not None}
+    said: set[tuple[str | int, ...]] = set()
+    for e in errors:
         loc = tuple(e["loc"])
+        lst = next((lst for lst in short if loc[: len(lst)] == lst), None)
+        if lst is not None:  # one problem at the list, its values' own wait for the right count
+            if lst not in said:
+                said.add(lst)
+                where = ".".join(str(p) for p in lst)
+                count = f"{_values(str(lst[-1]))}, got {short[lst]}"
+                problems.at(shown, locate(root, lst), f"'{where}': {count}")
+            continue
         where = ".".join(str(p) for p in loc)
         hint = ""
         at_key = e["type"] in ("extra_forbidden", "missing")  # the key itself; else its value

@@ -143,3 +143,20 @@ def test_crux_validate_and_schema_take_a_cell(tmp_path: Path) -> None:
     assert f"{bad}:4:16: 'robot.torque_rate'" in refused.stderr
     schema = crux("schema", "--kind", "cell")
     assert schema.returncode == 0 and '"title": "Crux cell"' in schema.stdout
+
+
+def test_a_list_of_the_wrong_length_is_one_problem_at_the_list(tmp_path: Path) -> None:
+    found = problems_of(
+        tmp_path,
+        STANDIN + "robot:\n  collision:\n    lower_force: [300, 20]\n"
+        "    upper_torque: [87, 87, 87, 87, 12, 12, 12, 12]\n"
+        "  tcp: {quaternion: [1, 0, 0]}\n  payload: {com: [0, 0]}\n",
+    )
+    assert found == [
+        "cell.yaml:5:18: 'robot.collision.lower_force': 6 values (N, N, N, Nm, Nm, Nm), got 2",
+        "cell.yaml:6:19: 'robot.collision.upper_torque': 7 values (Nm each), got 8",
+        "cell.yaml:7:21: 'robot.tcp.quaternion': 4 values (w, x, y, z), got 3",
+        "cell.yaml:8:18: 'robot.payload.com': 3 values (m each), got 2",
+    ]
+    right = STANDIN + "robot:\n  collision:\n    lower_force: [20, 20, 20, 15, 15, 15]\n"
+    assert problems_of(tmp_path, right + "    upper_torque: [87, 87, 87, 87, 12, 12, 12]\n") == []
