@@ -78,12 +78,21 @@ def locate(name: Path | str) -> Path:
     the data root (`crux/NAME-v0`), or an earlier path whose dataset was migrated
     (`data/NAME`, now `data/crux/NAME-v0`: the paths in policies' sidecars and commands)."""
     path = Path(name)
-    for candidate in (path, data_root() / path, id_folder(path)):
+    root = data_root()
+    others: dict[Path, str] = {}  # each place once, only places a dataset could be
+    if not path.is_absolute() and not Path(os.path.abspath(path)).is_relative_to(
+        os.path.abspath(root)
+    ):  # `data/NAME` is a path below the root already, no id `data/NAME` in it
+        others[root / path] = "a Minari id"
+    others.setdefault(id_folder(path), "a migrated dataset")
+    others.pop(path, None)
+    for candidate in (path, *others):
         if (candidate / "data" / METADATA_FILE).is_file():
             return candidate
+    nor = " or ".join(f"{what} at {place}" for place, what in others.items())
     raise DatasetFileError(
-        f"{path / 'data' / METADATA_FILE}: no such file (not a dataset?), nor a Minari id at "
-        f"{data_root() / path} or a migrated dataset at {id_folder(path)}"
+        f"{path / 'data' / METADATA_FILE}: no such file (not a dataset?)"
+        + (f", nor {nor}" if nor else "")
     )
 
 

@@ -14,7 +14,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from skills.learning.dataset import DatasetFileError, DatasetWriter, Episode, episode_attrs
+from skills.learning.dataset import (
+    DatasetFileError,
+    DatasetWriter,
+    Episode,
+    episode_attrs,
+    locate,
+)
 
 CRUX = str(Path(sys.executable).parent / "crux")
 CROP = 16
@@ -97,3 +103,28 @@ def test_a_missing_dataset_is_a_clear_error(tmp_path: Path) -> None:
     done = data_info(tmp_path / "nothing")
     assert done.returncode == 2, done.stderr
     assert "metadata.json: no such file (not a dataset?)" in done.stderr
+
+
+@pytest.mark.parametrize(
+    ("name", "elsewhere", "there"),
+    [  # each place named once, and only places a dataset could be (no data/data/NAME)
+        ("data/nosuch", ", nor a migrated dataset at data/crux/nosuch-v0", "data/crux/nosuch-v0"),
+        (
+            "nosuch",
+            ", nor a Minari id at data/nosuch or a migrated dataset at crux/nosuch-v0",
+            "crux/nosuch-v0",
+        ),
+        ("crux/nosuch-v0", ", nor a Minari id at data/crux/nosuch-v0", "data/crux/nosuch-v0"),
+        ("data/crux/nosuch-v0", "", "data/crux/nosuch-v0"),
+    ],
+)
+def test_a_missing_dataset_names_the_places_it_could_be(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, name: str, elsewhere: str, there: str
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.delenv("MINARI_DATASETS_PATH", raising=False)
+    with pytest.raises(DatasetFileError) as err:
+        locate(name)
+    assert str(err.value) == f"{name}/data/metadata.json: no such file (not a dataset?){elsewhere}"
+    DatasetWriter.create(tmp_path / there, CROP, "crux/nosuch-v0")
+    assert locate(name) == Path(there)  # the place the message named
