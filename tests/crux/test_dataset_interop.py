@@ -117,6 +117,9 @@ def test_migrate_moves_an_earlier_dataset_to_its_id_and_keeps_its_hash(
     for seed in (1, 2):
         writer.append(old_episode(seed))
     sha = dataset_hash(old)  # what a policy's sidecar recorded
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path))
+    with pytest.raises(TypeError):  # Minari takes every folder for an id: migrate first (docs)
+        minari.list_local_datasets()
     monkeypatch.chdir(ROOT)  # the tree and task paths in metadata.json are the project's
     runner = CliRunner()
     done = runner.invoke(app, ["data", "migrate", str(old)])
