@@ -6,4 +6,5 @@ description: the franka-sim protocol server on loopback (the Franka network prot
 backend: fr3
 robot:
   host: 127.0.0.1
+  arm: franka_sim            # the protocol server: nothing answering means `make franka-sim`
   realtime: ignore           # the server runs on a kernel without real-time scheduling

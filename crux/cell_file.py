@@ -79,6 +79,11 @@ class Robot(UserModel):
         max_length=253,
         description="the FCI address (backend fr3 only)",
     )
+    arm: Literal["fr3", "franka_sim"] = Field(
+        "fr3",
+        description="what answers at `host` (backend fr3 only): an FR3's FCI, or the "
+        "franka-sim protocol server (`make franka-sim` starts it)",
+    )
     realtime: Literal["enforce", "ignore"] = Field(
         "enforce",
         description="libfranka's RealtimeConfig: ignore only on a kernel without real-time "
@@ -93,6 +98,13 @@ class Robot(UserModel):
         description="the TCP in the flange frame",
     )
     payload: Payload = Field(default_factory=Payload)
+
+    def unreachable(self, why: str) -> str:
+        """Why nothing answers at `host`: libfranka's `why` speaks of an FR3's Desk and FCI,
+        which mean nothing for the protocol server."""
+        if self.arm == "franka_sim":
+            return "no franka-sim protocol server answers there: start it with `make franka-sim`"
+        return why
 
 
 class FTSensor(UserModel):
@@ -218,7 +230,7 @@ def _cross_check(cell: CellFile, root: yaml.Node, shown: str, problems: Problems
             hint="the FCI address of the arm (127.0.0.1 for the franka-sim server)",
         )
     if cell.backend == STANDIN:
-        for key in ("host", "realtime"):
+        for key in ("host", "realtime", "arm"):
             if key in cell.robot.model_fields_set:
                 problems.at(
                     shown,

@@ -102,5 +102,5 @@ def _reason(cell: CellFile, device: str, err: Exception) -> str:
     if device not in ("robot", "gripper"):
         return text
     if type(err).__name__ == "NetworkException":
-        return f"could not reach {cell.robot.host}: {text}"
+        return f"could not reach {cell.robot.host}: {cell.robot.unreachable(text)}"
     return f"{cell.robot.host}: {text}"

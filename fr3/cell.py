@@ -67,7 +67,9 @@ def open_robot(cell: CellFile, **overrides: Any) -> FR3Robot:
     try:
         arm = franka.Robot(host, mode)
         hand = franka.Gripper(host)
-    except (franka.NetworkException, franka.RealtimeException) as exc:
+    except franka.NetworkException as exc:
+        raise DeviceUnavailable(f"the FR3 at {host}: {cell.robot.unreachable(str(exc))}") from exc
+    except franka.RealtimeException as exc:
         raise DeviceUnavailable(f"the FR3 at {host}: {exc}") from exc
     p = cell.robot.payload
     if p.mass > 0:

@@ -160,3 +160,11 @@ def test_a_list_of_the_wrong_length_is_one_problem_at_the_list(tmp_path: Path) -
     ]
     right = STANDIN + "robot:\n  collision:\n    lower_force: [20, 20, 20, 15, 15, 15]\n"
     assert problems_of(tmp_path, right + "    upper_torque: [87, 87, 87, 87, 12, 12, 12]\n") == []
+
+
+def test_the_standin_has_no_arm_to_name(tmp_path: Path) -> None:
+    found = problems_of(tmp_path, STANDIN + "robot:\n  arm: franka_sim\n")
+    assert found == [
+        "cell.yaml:4:3: 'robot.arm': the stand-in is no network robot (remove it, or use "
+        "backend 'fr3')"
+    ]

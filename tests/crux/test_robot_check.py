@@ -40,6 +40,18 @@ def test_the_template_names_every_device_that_did_not_answer() -> None:
     assert done.stderr == "not ready: robot, gripper, F/T sensor, camera\n"
 
 
+def test_without_the_protocol_server_its_cell_says_to_start_it(tmp_path: Path) -> None:
+    cell = tmp_path / "franka_sim.yaml"  # the shipped cell at an address nothing serves
+    cell.write_text((ROOT / "cells/franka_sim.yaml").read_text().replace("127.0.0.1", "127.0.0.3"))
+    done = check(cell)
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    why = "no franka-sim protocol server answers there: start it with `make franka-sim`"
+    assert done.stdout.splitlines() == [
+        f"robot    FAILED  could not reach 127.0.0.3: {why}",
+        f"gripper  FAILED  could not reach 127.0.0.3: {why}",
+    ]
+
+
 def test_against_the_protocol_server_the_robot_and_gripper_answer(
     franka_sim: FrankaSim,  # noqa: F811
 ) -> None:

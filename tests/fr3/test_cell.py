@@ -47,6 +47,17 @@ def test_an_unreachable_robot_is_named_by_its_host() -> None:
         open_robot(bare)
 
 
+def test_an_absent_protocol_server_says_to_start_it() -> None:
+    """The cell's `robot.arm` says the protocol server, not an FR3, should answer."""
+    absent = cell("franka_sim").robot.model_copy(update={"host": "127.0.0.3"})
+    with pytest.raises(DeviceUnavailable) as err:
+        open_robot(cell("franka_sim").model_copy(update={"robot": absent}))
+    assert str(err.value) == (
+        "the FR3 at 127.0.0.3: no franka-sim protocol server answers there: start it with "
+        "`make franka-sim`"
+    )
+
+
 def test_an_evaluation_needs_the_standin_cell() -> None:
     with pytest.raises(ValueError, match="an evaluation needs a scene: backend fr3_standin"):
         cell_drive("cells/franka_sim.yaml")
