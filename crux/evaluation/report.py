@@ -36,28 +36,33 @@ def wilson(k: int, n: int) -> tuple[float, float]:
     return (max(0.0, centre - half), min(1.0, centre + half))
 
 
-_NUMBER = re.compile(r"(?<![\w.])-?\d+(?:\.\d+)?")  # not the digits inside a name (pick2)
+# A measured number, or a range the reason gives ("9.4 to 17.0"); not the digits inside a
+# name (pick2).
+_NUMBER = re.compile(r"(?<![\w.])(-?\d+(?:\.\d+)?)(?: to (-?\d+(?:\.\d+)?))?")
+_SLOT = "\0"  # where a number stood (no reason holds a NUL)
 
 
 def grouped_causes(causes: dict[str, int]) -> list[tuple[int, str]]:
-    """(count, text) per failure cause, most frequent first. Causes that differ only in their
-    last number (what was measured: "still 24.9 mm above the goal") are one line with that
-    number's range, so 215 yaw-search misses read as one line, not twenty; any other number
-    (a search radius, a node's name) keeps causes apart."""
-    groups: dict[tuple[str, tuple[str, ...]], list[tuple[str, int]]] = {}
+    """(count, text) per node and cause, most frequent first. Causes of one node that differ
+    only in their numbers (what was measured: "drifting 4.92 N/s", "still 24.9 mm above the
+    goal", or a parameter) are one line with each number's range over them, so 100 trials
+    failing one check read as one line, not one per measured value; another node stays apart."""
+    groups: dict[tuple[str, str], list[tuple[list[tuple[str, str]], int]]] = {}
     for cause, n in causes.items():
-        numbers = _NUMBER.findall(cause)
-        groups.setdefault((_NUMBER.sub("#", cause), tuple(numbers[:-1])), []).append((cause, n))
+        head, colon, reason = cause.partition(": ")
+        node, text = (head + colon, reason) if colon else ("", cause)
+        key = (node, _NUMBER.sub(_SLOT, text))
+        spans = [(m[1], m[2] or m[1]) for m in _NUMBER.finditer(text)]
+        groups.setdefault(key, []).append((spans, n))
     out = []
-    for (pattern, fixed), members in groups.items():
-        text = members[0][0]
-        if len(members) > 1:
-            last = [_NUMBER.findall(cause)[-1] for cause, _ in members]
-            lo, hi = min(last, key=float), max(last, key=float)
-            pieces = pattern.split("#")
-            values = [*fixed, lo if float(lo) == float(hi) else f"{lo} to {hi}", ""]
-            text = "".join(p + v for p, v in zip(pieces, values, strict=True))
-        out.append((sum(n for _, n in members), text))
+    for (node, pattern), members in groups.items():
+        ranges = []
+        for slot in zip(*(spans for spans, _ in members), strict=True):
+            lo, hi = min((a for a, _ in slot), key=float), max((b for _, b in slot), key=float)
+            ranges.append(lo if float(lo) == float(hi) else f"{lo} to {hi}")
+        pieces = pattern.split(_SLOT)
+        text = "".join(p + v for p, v in zip(pieces, [*ranges, ""], strict=True))
+        out.append((sum(n for _, n in members), node + text))
     return sorted(out, key=lambda item: -item[0])
 
 

@@ -26,10 +26,24 @@ def test_causes_differing_only_in_numbers_are_one_line_with_the_range() -> None:
         "pick3/grasp: nothing between the fingers": 4,
     }
     assert grouped_causes(causes) == [
-        (50, "seat/yaw: no opening within 1.5 mm (still 20.0 mm above the goal)"),
-        (42, "seat/yaw: no opening within 1.0 mm (still 19.5 to 26.1 mm above the goal)"),
+        (92, "seat/yaw: no opening within 1.0 to 1.5 mm (still 19.5 to 26.1 mm above the goal)"),
         (4, "pick3/grasp: nothing between the fingers"),  # other nodes stay apart
         (3, "pick2/grasp: nothing between the fingers"),
+    ]
+
+
+def test_every_number_of_one_nodes_cause_is_a_range_the_reasons_own_ranges_too() -> None:
+    """The tare's reason carries the measured rate and its own range: 100 trials, one line."""
+    why = "F/T bias drifting {} N/s in free space (> 1.5 N/s; the tare took {} N off): check"
+    causes = {
+        f"mppe/place/insert/tare_free: {why.format(rate, took)}": n
+        for rate, took, n in (("4.92", "9.4 to 17.0", 40), ("5.24", "7.0 to 14.3", 30),
+                              ("4.80", "21.0", 29), ("5.00", "12.0 to 12.5", 1))
+    }  # fmt: skip
+    causes["mppe/place/seat/tare_free: " + why.format("5.60", "3.0")] = 2
+    assert grouped_causes(causes) == [
+        (100, "mppe/place/insert/tare_free: " + why.format("4.80 to 5.24", "7.0 to 21.0")),
+        (2, "mppe/place/seat/tare_free: " + why.format("5.60", "3.0")),
     ]
 
 
