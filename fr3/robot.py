@@ -63,6 +63,11 @@ SWITCH_INTERVAL_S = 2e-4  # the GIL hand-over the loop thread waits for at most
 LATE_S = 0.0015  # a period this long: a packet was missed (LoopConfig.max_cycle_s' default)
 RATE_MARGIN = 0.99  # of the torque rate: the robot checks the same bound on its side
 STATS_CYCLES = 600_000  # the loop statistics' window: the last 10 minutes of cycles
+# a command whose target moved at least this far from the last one (m, rad) moves the reference
+MOVED = (1e-4, 1e-3)
+# LoopStats' tracking error, by what the reference did: each cycle is one of these
+TRACKING = ("tracking_moving_mm", "tracking_still_mm", "tracking_force_mm")
+MOVING, STILL, FORCE = range(3)
 
 
 @dataclass(frozen=True)
@@ -106,13 +111,24 @@ class _Snapshot:
 
 
 class LoopStats:
-    """Per-cycle wall-clock period and compute time, and the TCP's translation tracking error
-    (|target - TCP|), over the last STATS_CYCLES cycles."""
+    """Per-cycle wall-clock period and compute time, and the TCP's translation tracking error,
+    over the last STATS_CYCLES cycles.
+
+    The error is the one the law acts on that cycle: the tree's latest target minus the TCP
+    (forward kinematics of the q read that cycle), force axes removed, in mm. It is kept apart
+    by what the reference did, because the three mean different things: `moving`, within a
+    period of a command that moved the target (a move's 15 Hz reference: the compliant law
+    lags it by design, about 2 v sqrt(Lambda / K) plus up to one period's step: 2 cm at a
+    steady 0.1 m/s and 600 N/m, more at a move's peak speed; no slow arm); `still`, the
+    target unchanged for a period (a move settling, its lag decaying, then a hold: its median
+    is the accuracy to compare with a tolerance); `force`, a command with force axes (contact:
+    the error on its impedance axes)."""
 
     def __init__(self) -> None:
         self._period = np.zeros(STATS_CYCLES)
         self._compute = np.zeros(STATS_CYCLES)
         self._error = np.zeros(STATS_CYCLES)
+        self._kind = np.zeros(STATS_CYCLES, dtype=np.int8)
         self.reset()
 
     def reset(self) -> None:
@@ -120,17 +136,20 @@ class LoopStats:
         self.cycles = 0
         self._last: int | None = None
 
-    def record(self, t_read: int, t_written: int, error: float) -> None:
+    def record(self, t_read: int, t_written: int, error: float, kind: int) -> None:
+        """One cycle; `kind`: MOVING, STILL or FORCE (see the class docstring)."""
         i = self.cycles % STATS_CYCLES
         self._period[i] = np.nan if self._last is None else (t_read - self._last) * 1e-9
         self._compute[i] = (t_written - t_read) * 1e-9
         self._error[i] = error
+        self._kind[i] = kind
         self._last = t_read
         self.cycles += 1
 
     def summary(self) -> dict[str, Any]:
-        """p50/p99/max of the period and compute time (ms) and the tracking error (mm), and
-        how many periods were later than LATE_S."""
+        """p50/p99/max of the period and compute time (ms) and of the tracking error (mm) per
+        TRACKING kind (NaN where no cycle was of it), and how many periods were later than
+        LATE_S."""
         n = min(self.cycles, STATS_CYCLES)
 
         def pcts(a: NDArray, scale: float) -> dict[str, float]:
@@ -150,7 +169,10 @@ class LoopStats:
             "late": int(np.sum(periods[np.isfinite(periods)] > LATE_S)),
             "period_ms": pcts(self._period, 1e3),
             "compute_ms": pcts(self._compute, 1e3),
-            "tracking_error_mm": pcts(self._error, 1e3),
+            **{
+                name: pcts(np.where(self._kind == kind, self._error, np.nan), 1e3)
+                for kind, name in enumerate(TRACKING)
+            },
         }
 
 
@@ -204,6 +226,7 @@ class FR3Robot:
         self._snap = _Snapshot(0.0, q, dq, terms.tcp, terms.jacobian @ dq)
         self._goal = self._goal_of(CartesianCommand(target=terms.tcp))
         self._pause_goal: tuple[CartesianCommand, Setpoint] | None = None
+        self._moved_at: int | None = None  # the cycle a command last moved the target
 
     # ---- lifecycle ---------------------------------------------------------------------------
     def start(self) -> FR3Robot:
@@ -265,6 +288,9 @@ class FR3Robot:
 
     def command(self, cmd: CartesianCommand) -> None:
         if self.fault is None:
+            moved = self._goal[0].target.distance(cmd.target)
+            if moved[0] >= MOVED[0] or moved[1] >= MOVED[1]:
+                self._moved_at = self._cycles
             self._goal = self._goal_of(cmd)
             self._pause_goal = None  # the tree is back: the pause's hold ends
 
@@ -361,7 +387,7 @@ class FR3Robot:
             step = cfg.torque_rate * RATE_MARGIN * CYCLE_S
             tau = np.clip(tau, ref - step, ref + step)
             torques = self._make_torques(tau.tolist())
-            self.stats.record(t_read, time.perf_counter_ns(), float(np.linalg.norm(error[:3])))
+            self.stats.record(t_read, time.perf_counter_ns(), *self._tracking(error, sp))
             ctl.writeOnce(torques)
         except Exception as exc:  # libfranka's reflexes and network errors: stop at once
             self._latch("arm_error", 0.0, 0.0, f"{type(exc).__name__}: {exc}")
@@ -372,6 +398,17 @@ class FR3Robot:
             self._cond.notify_all()
         if self._stop_at is not None and self._cycles >= self._stop_at:
             self._finish()
+
+    def _tracking(self, error: NDArray, sp: Setpoint) -> tuple[float, int]:
+        """The translation error the law acts on (force axes removed, m) and its kind."""
+        free = (sp.rot6.T @ error) * (1.0 - sp.force_select)
+        if sp.force_select.any():
+            kind = FORCE
+        elif self._moved_at is not None and self._cycles - self._moved_at <= self._period / CYCLE_S:
+            kind = MOVING
+        else:
+            kind = STILL
+        return float(np.linalg.norm(free[:3])), kind
 
     def _paused(self, after_s: float) -> bool:
         """No step() for `after_s` of wall time on a running robot (a lock-step plant's clock

@@ -151,12 +151,9 @@ def _cell_robot(context: RunContext, spec: str, seed: int) -> CellRobot:
 
 
 def _loop_line(out: Console, loop: dict[str, Any]) -> None:
-    period, error = loop["period_ms"], loop["tracking_error_mm"]
-    out.print(
-        f"1 kHz loop: {loop['cycles']} cycles, period p50 {period['p50']} / p99 {period['p99']} "
-        f"/ max {period['max']} ms, tracking error p50 {error['p50']} / max {error['max']} mm",
-        markup=False,
-    )
+    from crux.evaluation.report import loop_line  # matplotlib: only for a cell's run
+
+    out.print(loop_line(loop), markup=False)
 
 
 def _trace(

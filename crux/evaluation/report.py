@@ -136,7 +136,9 @@ def summarise(rows: list[dict[str, Any]], faults: list[str] | None = None) -> di
     }
 
 
-LOOP_FIELDS = ("period_ms", "compute_ms", "tracking_error_mm")  # FR3Robot.loop_report's
+# FR3Robot.loop_report's (fr3/robot.py LoopStats: the tracking error by what the reference did)
+LOOP_FIELDS = ("period_ms", "compute_ms", "tracking_moving_mm", "tracking_still_mm",
+               "tracking_force_mm")  # fmt: skip
 
 
 def loop_summary(rows: list[dict[str, Any]]) -> dict[str, Any] | None:
@@ -148,10 +150,11 @@ def loop_summary(rows: list[dict[str, Any]]) -> dict[str, Any] | None:
         return None
     out: dict[str, Any] = {"trials": len(loops), "cycles": sum(lp["cycles"] for lp in loops)}
     for name in LOOP_FIELDS:
-        p50 = [lp[name]["p50"] for lp in loops if math.isfinite(lp[name]["p50"])]
-        worst = {
-            k: [lp[name][k] for lp in loops if math.isfinite(lp[name][k])] for k in ("p99", "max")
-        }
+        had = [lp[name] for lp in loops if name in lp]
+        if not had:  # a field an earlier run did not write
+            continue
+        p50 = [st["p50"] for st in had if math.isfinite(st["p50"])]
+        worst = {k: [st[k] for st in had if math.isfinite(st[k])] for k in ("p99", "max")}
         out[name] = {
             "p50": round(float(np.median(p50)), 4) if p50 else None,
             "p99": max(worst["p99"], default=None),
@@ -299,24 +302,55 @@ def write_rows(rows: list[dict[str, Any]], run_dir: Path) -> Path:
     return path
 
 
+def loop_line(loop: dict[str, Any]) -> str:
+    """One run's loop (FR3Robot.loop_report) in a line, as precise as the report's table."""
+    period = loop["period_ms"]
+    err = {name: loop[name] for name in LOOP_FIELDS[2:]}
+
+    def p50_max(st: dict[str, float]) -> str:
+        return " / ".join(_num(v if math.isfinite(v) else None) for v in (st["p50"], st["max"]))
+
+    return (
+        f"1 kHz loop: {loop['cycles']} cycles, period p50 {_num(period['p50'])} / p99 "
+        f"{_num(period['p99'])} / max {_num(period['max'])} ms; tracking error p50 / max: "
+        f"reference moving (the law's lag) {p50_max(err['tracking_moving_mm'])} mm, still "
+        f"{p50_max(err['tracking_still_mm'])} mm, force mode "
+        f"{p50_max(err['tracking_force_mm'])} mm"
+    )
+
+
+TRACKING_NOTE = (
+    " The tracking error is the target minus the TCP that the impedance law acts on each cycle"
+    " (force axes removed). While a move's 15 Hz reference slides, the compliant law lags it by"
+    " design (about 2 v sqrt(inertia / stiffness) plus up to one period's step: 2 cm at a steady"
+    " 0.1 m/s and 600 N/m, more at a move's peak speed), so read the arm's accuracy off the still"
+    " reference's p50 (its tail is a move's lag decaying while the move settles) and contact off"
+    " force mode."
+)
+
+
 def _loop_lines(loop: dict[str, Any] | None) -> list[str]:
     """The hardware backend's section: loop jitter (period), compute time, tracking error."""
     if loop is None:
         return []
     rows = {"period_ms": "cycle period, ms (jitter)", "compute_ms": "compute per cycle, ms",
-            "tracking_error_mm": "tracking error (target to TCP), mm"}  # fmt: skip
+            "tracking_moving_mm": "tracking error, reference moving (the law's lag), mm",
+            "tracking_still_mm": "tracking error, reference still (settled, holding), mm",
+            "tracking_force_mm": "tracking error in force mode (impedance axes), mm"}  # fmt: skip
     lines = [
         "",
         "## The FR3 backend's 1 kHz loop",
         "",
         f"{loop['cycles']} cycles in {loop['trials']} trial(s). Wall-clock times: in lock-step "
-        "with the stand-in the period is how fast the plant steps, not the robot's clock.",
+        "with the stand-in the period is how fast the plant steps, not the robot's clock."
+        + (TRACKING_NOTE if any(name in loop for name in LOOP_FIELDS[2:]) else ""),
         "",
         "| | p50 (median trial) | p99 (worst trial) | max |",
         "|---|---|---|---|",
     ]
     for name, label in rows.items():
-        st = loop[name]
+        if (st := loop.get(name)) is None:
+            continue
         lines.append(f"| {label} | {_num(st['p50'])} | {_num(st['p99'])} | {_num(st['max'])} |")
     return lines
 

@@ -63,7 +63,37 @@ def test_tracks_a_move_like_the_simulated_cell(fresh: SimRobot, backend: Any) ->
     assert state.ee_pose.distance(fresh.state().ee_pose)[0] < 1e-6
     report = robot.loop_report()
     assert report["cycles"] == 2000
-    assert report["tracking_error_mm"]["max"] == pytest.approx(150.0, abs=0.5)  # the step
+    # the step is the moving reference's error for a period, then the reference is still
+    assert report["tracking_moving_mm"]["max"] == pytest.approx(150.0, abs=0.5)
+    assert report["tracking_still_mm"]["p50"] < 1.0
+    assert np.isnan(report["tracking_force_mm"]["max"])  # no force-mode cycle
+
+
+def test_the_tracking_error_says_lag_while_the_reference_slides_and_accuracy_at_rest(
+    fresh: SimRobot, backend: Any
+) -> None:
+    """A move's reference at 0.1 m/s, as skills/motion.py slides it once a period: the
+    compliant law lags it by centimetres (by design); once it is still the TCP settles on it;
+    a press's force axis is no error (the law does not act on it)."""
+    robot = backend(fresh)
+    home = robot.state().ee_pose
+    goal = Pose(home.p + [0.0, 0.0, -0.1], home.q)
+    for i in range(1, 16):  # 0.1 m in 1 s
+        robot.command(CartesianCommand(target=home.interpolate(goal, i / 15)))
+        robot.step()
+    for _ in range(15):  # settle on it for 1 s, commanding the same target as the move does
+        robot.command(CartesianCommand(target=goal))
+        robot.step()
+    below = Pose(goal.p - [0.0, 0.0, 0.05], goal.q)  # 5 cm into the force axis
+    wrench = np.array([0.0, 0.0, -1.0, 0.0, 0.0, 0.0])
+    for _ in range(5):
+        robot.command(CartesianCommand(target=below, force_axes=(2,), wrench=wrench))
+        robot.step()
+    report = robot.loop_report()
+    moving, still, force = (report[f"tracking_{k}_mm"] for k in ("moving", "still", "force"))
+    assert 15.0 < moving["p50"] < 30.0  # the lag, about 2 v sqrt(Lambda / K): no slow arm
+    assert still["p50"] < 2.0 and still["max"] < moving["max"]  # settled, after the lag decays
+    assert force["max"] < 1.0  # 50 mm below on z, force-controlled: not an error of the law
 
 
 def test_a_missed_cycle_stops_the_arm_and_the_envelope_adopts_it(

@@ -35,11 +35,12 @@ def test_the_lego_tree_runs_through_the_hardware_backend(tmp_path: Path) -> None
     assert doc["summary"]["success"] >= 4
     loop = doc["summary"]["loop"]
     assert loop["trials"] == 5 and loop["cycles"] > 5 * 10_000  # 1 kHz for > 10 s each
-    assert 0 < loop["tracking_error_mm"]["p50"] < 20.0
+    assert 0 < loop["tracking_still_mm"]["p50"] < 5.0  # settling and holding (2.9 mm seen)
+    assert loop["tracking_moving_mm"]["max"] < 100.0  # the law's lag, below its 0.1 m clip
     report = (tmp_path / "report.md").read_text()
     assert "- cell: `cells/fr3_standin.yaml`" in report
     assert "| cycle period, ms (jitter) |" in report
-    assert "| tracking error (target to TCP), mm |" in report
+    assert "| tracking error, reference still (settled, holding), mm |" in report
 
 
 def test_a_cell_that_commands_a_robot_is_refused(tmp_path: Path) -> None:

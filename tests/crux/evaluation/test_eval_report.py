@@ -4,12 +4,14 @@ at more than REPORT_TRIALS trials it lists only the misses, and trials.csv holds
 from __future__ import annotations
 
 import csv
+import math
 from pathlib import Path
 from typing import Any
 
 from crux.evaluation.report import (
     REPORT_TRIALS,
     grouped_causes,
+    loop_line,
     summarise,
     write_report,
     write_rows,
@@ -112,7 +114,9 @@ def _loop(p99_ms: float, error_mm: float) -> dict[str, Any]:
         "cycles": 1000,
         "period_ms": {"p50": 1.0, "p99": p99_ms, "max": 2 * p99_ms},
         "compute_ms": {"p50": 0.2, "p99": 0.4, "max": 0.9},
-        "tracking_error_mm": {"p50": error_mm, "p99": 3 * error_mm, "max": 4 * error_mm},
+        "tracking_moving_mm": {"p50": error_mm, "p99": 3 * error_mm, "max": 4 * error_mm},
+        "tracking_still_mm": {"p50": 0.1234, "p99": 0.5, "max": 2.0},
+        "tracking_force_mm": {"p50": math.nan, "p99": math.nan, "max": math.nan},  # no contact
     }
 
 
@@ -124,12 +128,31 @@ def test_a_hardware_backend_reports_its_loop_jitter_and_tracking_error(tmp_path:
         "cycles": 3000,
         "period_ms": {"p50": 1.0, "p99": 3.1, "max": 6.2},  # the worst trial's tail
         "compute_ms": {"p50": 0.2, "p99": 0.4, "max": 0.9},
-        "tracking_error_mm": {"p50": 3.0, "p99": 12.0, "max": 16.0},  # the median trial's p50
+        "tracking_moving_mm": {"p50": 3.0, "p99": 12.0, "max": 16.0},  # the median trial's p50
+        "tracking_still_mm": {"p50": 0.1234, "p99": 0.5, "max": 2.0},
+        "tracking_force_mm": {"p50": None, "p99": None, "max": None},
     }
     doc_rows = [r | {"loop": None} for r in rows]  # the simulated cell: no section, no key
     assert "loop" not in summarise(doc_rows, [])
     report = _report(rows, tmp_path)
     assert "## The FR3 backend's 1 kHz loop" in report
     assert "| cycle period, ms (jitter) | 1.00 | 3.10 | 6.20 |" in report
-    assert "| tracking error (target to TCP), mm | 3.00 | 12.00 | 16.00 |" in report
+    assert (
+        "| tracking error, reference moving (the law's lag), mm | 3.00 | 12.00 | 16.00 |" in report
+    )
+    assert (
+        "| tracking error, reference still (settled, holding), mm | 0.12 | 0.50 | 2.00 |" in report
+    )
+    assert "| tracking error in force mode (impedance axes), mm | - | - | - |" in report
+    assert "the compliant law lags it by design" in report
+    # crux run's line: the report's precision, each kind named
+    assert loop_line(rows[0]["loop"]) == (
+        "1 kHz loop: 1000 cycles, period p50 1.00 / p99 1.10 / max 2.20 ms; tracking error "
+        "p50 / max: reference moving (the law's lag) 2.00 / 8.00 mm, still 0.12 / 2.00 mm, "
+        "force mode - / - mm"
+    )
+    earlier = [
+        r | {"loop": {k: v for k, v in r["loop"].items() if "tracking" not in k}} for r in rows
+    ]
+    assert "tracking error" not in _report(earlier, tmp_path)  # a run before the split
     assert "1 kHz loop" not in _report(doc_rows, tmp_path)
