@@ -18,7 +18,7 @@ import os
 import platform
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import MISSING, asdict, dataclass, field, fields, replace
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -87,12 +87,22 @@ def _write_whole(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
+def _with_new_fields(saved: dict[str, Any]) -> dict[str, Any]:
+    """Saved settings with each TrialSpec field they predate at its default: an evaluation
+    of an earlier version ran with what that field's default now means, so it resumes."""
+    base = saved.get("base")
+    if not isinstance(base, dict):
+        return saved
+    defaults = {f.name: f.default for f in fields(TrialSpec) if f.default is not MISSING}
+    return {**saved, "base": {**json.loads(json.dumps(defaults)), **base}}
+
+
 def _finished(run_dir: Path, settings: dict[str, Any]) -> dict[int, tuple[dict, float]]:
     """The trials already in `run_dir` (index -> row, wall s), after checking its settings."""
     saved = run_dir / SETTINGS_FILE
     if not saved.exists():
         return {}
-    before = json.loads(saved.read_text())
+    before = _with_new_fields(json.loads(saved.read_text()))
     now = json.loads(json.dumps(settings))  # as it would be saved: tuples become lists
     if before != now:
         changed = [k for k in now["base"] if before.get("base", {}).get(k) != now["base"][k]]

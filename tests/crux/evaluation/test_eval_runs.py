@@ -15,7 +15,13 @@ import pytest
 from project import ROOT
 
 from behaviours.context import RunContext
-from crux.evaluation.campaign import TRIALS_FILE, Evaluation, ResumeError, evaluate
+from crux.evaluation.campaign import (
+    SETTINGS_FILE,
+    TRIALS_FILE,
+    Evaluation,
+    ResumeError,
+    evaluate,
+)
 from crux.evaluation.trial import TrialSpec, run_trial, trial_task
 from crux.trace import read_table
 
@@ -177,6 +183,13 @@ def test_a_resumed_evaluation_keeps_the_finished_trials_and_runs_the_rest(
     # trial 1 was recorded twice: its trace holds the second recording only
     ticks = [r for r in read_table(run / "trace.sqlite", "ticks") if r["trial"] == 1]
     assert [r["tick"] for r in ticks] == list(range(fresh["rows"][1]["ticks"]))
+    # a folder of an earlier version, before TrialSpec had trace_frames and cell: it ran with
+    # their defaults, so it resumes (nothing left to run)
+    saved = json.loads((run / SETTINGS_FILE).read_text())
+    for key in ("trace_frames", "cell"):
+        del saved["base"][key]
+    (run / SETTINGS_FILE).write_text(json.dumps(saved))
+    assert evaluate(Evaluation(base, trials=3), run, resume=True)["rows"] == fresh["rows"]
     with pytest.raises(ResumeError, match="seed"):
         evaluate(Evaluation(replace(base, seed=6), trials=3), run, resume=True)
     assert json.loads((run / "results.json").read_text())["rows"] == fresh["rows"]  # untouched
