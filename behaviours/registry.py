@@ -133,9 +133,12 @@ class LeafSpec:
 
     @property
     def summary(self) -> str:
-        """First line of the class docstring, shown in the schema and in `crux show`."""
-        doc = inspect.getdoc(self.cls) or ""
-        return doc.splitlines()[0] if doc else ""
+        """The class docstring's first sentence, shown in the schema, `crux leaves` and the
+        BT.CPP model: its first paragraph joined, up to the first ". " (a sentence that wraps
+        is whole, not cut at the line)."""
+        paragraph = " ".join((inspect.getdoc(self.cls) or "").split("\n\n", 1)[0].split())
+        head, stop, _ = paragraph.partition(". ")
+        return head + "." if stop else paragraph
 
 
 def _check_leaf(name: str, cls: type[Leaf]) -> None:

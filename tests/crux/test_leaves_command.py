@@ -31,3 +31,17 @@ def test_crux_leaves_shows_the_named_types_and_refuses_unknown_ones() -> None:
     bad = CliRunner().invoke(app, ["leaves", "q_sucess"])
     assert bad.exit_code == 2, bad.output
     assert "unknown node type(s): q_sucess (did you mean 'q_success'?)" in bad.output
+
+
+def test_a_help_line_is_the_docstrings_whole_first_sentence() -> None:
+    """tare's first sentence wraps over three docstring lines: the help line is all of it."""
+    tare = CliRunner().invoke(app, ["leaves", "tare"])
+    assert tare.exit_code == 0, tare.output
+    help_line = tare.output.splitlines()[1]
+    assert help_line.startswith("  Tare the F/T where nothing touches the tool")
+    assert "FAIL when the tared reading moved faster than `max_drift` N/s" in help_line
+    assert help_line.endswith(".")  # the sentence's end, not the docstring line's
+    grasp = load_registry().leaf("grasp")
+    assert grasp is not None and grasp.summary == (
+        "Close with a force; FAILURE when the fingers close on nothing."
+    )  # cut at the first sentence's end
