@@ -21,7 +21,7 @@ from typing import Annotated, Any, Literal
 import yaml
 from pydantic import Field, ValidationError
 
-from crux.problems import Problems, did_you_mean, echo
+from crux.problems import Problems, did_you_mean, validation_message
 from crux.yaml_source import compose_file, locate, to_python
 from skills import hardware as hw
 from skills.user_model import Quaternion, UserModel
@@ -204,19 +204,11 @@ def _report(err: ValidationError, root: yaml.Node, shown: str, problems: Problem
                 count = f"{_values(str(lst[-1]))}, got {short[lst]}"
                 problems.at(shown, locate(root, lst), f"'{where}': {count}")
             continue
-        where = ".".join(str(p) for p in loc)
         hint = ""
         at_key = e["type"] in ("extra_forbidden", "missing")  # the key itself; else its value
         if e["type"] == "extra_forbidden":
-            message = f"unknown key {echo(where)}"
             hint = did_you_mean(str(loc[-1]), _fields(loc[:-1]))
-        elif e["type"] == "missing":
-            message = f"'{where}' is required"
-        else:
-            message = f"'{where}': {e['msg']}" if where else e["msg"]
-            if not isinstance(e["input"], dict | list):
-                message += f", got {echo(e['input'])}"
-        problems.at(shown, locate(root, loc, key=at_key), message, hint=hint)
+        problems.at(shown, locate(root, loc, key=at_key), validation_message(e), hint=hint)
 
 
 def _cross_check(cell: CellFile, root: yaml.Node, shown: str, problems: Problems) -> None:

@@ -14,8 +14,9 @@ from __future__ import annotations
 
 import difflib
 from collections import Counter
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import yaml
 
@@ -95,6 +96,21 @@ def echo(value: object) -> str:
     text = value if isinstance(value, str) else ascii(value)
     quoted = ascii(text[:MAX_ECHO]) if isinstance(value, str) else text[:MAX_ECHO]
     return quoted if len(text) <= MAX_ECHO else f"{quoted}... ({len(text)} characters)"
+
+
+def validation_message(error: Mapping[str, Any]) -> str:
+    """The one wording of a pydantic validation error (`ValidationError.errors()` entry) in a
+    YAML file: an unknown key, a missing one, or a bad value with what was given when that is
+    a scalar. Where it points (the key or its value) is the caller's: files differ there."""
+    where = ".".join(str(p) for p in error["loc"])
+    if error["type"] == "extra_forbidden":
+        return f"unknown key {echo(where)}"
+    if error["type"] == "missing":
+        return f"'{where}' is required"
+    message = f"'{where}': {error['msg']}" if where else str(error["msg"])
+    if not isinstance(error["input"], dict | list):
+        message += f", got {echo(error['input'])}"
+    return message
 
 
 def _printable(text: str, ascii_only: bool = False) -> str:

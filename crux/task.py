@@ -26,7 +26,7 @@ from pydantic import BaseModel, Field, ValidationError
 
 from crux.evaluation.fault_models import Fault, untagged
 from crux.meshes import mesh_problem
-from crux.problems import Problems, did_you_mean, echo
+from crux.problems import Problems, did_you_mean, echo, validation_message
 from crux.variants import Variant, check_removals, check_tightens, in_overlay
 from crux.yaml_source import compose_file, deep_merge, find, locate, to_python
 from sim.scene_configs import SCENE_CONFIGS
@@ -98,15 +98,7 @@ def _report(
         elif loc and str(loc[0]) in roots:
             node, file = roots[str(loc[0])]
             loc = loc[1:]
-        where = ".".join(str(p) for p in e["loc"])
-        if extra:
-            message = f"unknown key {echo(where)}"
-        elif e["type"] == "missing":
-            message = f"'{where}' is required"
-        else:
-            message = f"'{where}': {e['msg']}" if where else e["msg"]
-            if not isinstance(e["input"], dict | list):
-                message += f", got {echo(e['input'])}"
+        message = validation_message(e)
         hint = ""
         if extra and len(e["loc"]) >= 1:
             fields = _fields_at(tuple(e["loc"][:-1]), scene_model)

@@ -15,7 +15,7 @@ import yaml
 from pydantic import ConfigDict, Field, ValidationError, model_validator
 
 from crux.compiler import validate_tree
-from crux.problems import Problems, did_you_mean, echo
+from crux.problems import Problems, did_you_mean, validation_message
 from crux.task import load_task
 from crux.yaml_source import compose_file, deep_merge, locate, to_python
 from skills.learning.config import TrainConfig
@@ -130,18 +130,10 @@ def _fields(loc: tuple[str | int, ...]) -> list[str]:
 def _report(err: ValidationError, root: yaml.Node, shown: str, problems: Problems) -> None:
     for e in err.errors(include_url=False):
         loc = tuple(e["loc"])
-        where = ".".join(str(p) for p in loc)
         hint = ""
         if e["type"] == "extra_forbidden":
-            message = f"unknown key {echo(where)}"
             hint = did_you_mean(str(loc[-1]), _fields(loc[:-1]))
-        elif e["type"] == "missing":
-            message = f"'{where}' is required"
-        else:
-            message = f"'{where}': {e['msg']}" if where else e["msg"]
-            if not isinstance(e["input"], dict | list):
-                message += f", got {echo(e['input'])}"
-        problems.at(shown, locate(root, loc, key=True), message, hint=hint)
+        problems.at(shown, locate(root, loc, key=True), validation_message(e), hint=hint)
 
 
 def load_sweep(path: Path) -> SweepSpec:
