@@ -13,22 +13,18 @@ import subprocess
 from pathlib import Path
 
 import pytest
+from doc_blocks import fenced_blocks
 from project import ROOT
 from typer.testing import CliRunner
 
 from crux.cli import app
 
 DOC = ROOT / "docs" / "tutorial.md"
-FENCE = re.compile(r"^```(\w+)([^\n]*)\n(.*?)^```", re.M | re.S)
 SHORTER = {"--episodes 12": "--episodes 1", "--trials 2": "--trials 1"}
 
 
 def blocks() -> list[tuple[str, dict[str, str], str]]:
-    found = []
-    for lang, info, body in FENCE.findall(DOC.read_text()):
-        attrs = dict(token.split("=", 1) for token in info.split())
-        found.append((lang, attrs, body))
-    return found
+    return fenced_blocks(DOC)
 
 
 def test_the_page_writes_its_files_and_runs_its_steps() -> None:

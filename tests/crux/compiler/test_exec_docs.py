@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import re
 import subprocess
 import sys
 import textwrap
@@ -10,6 +9,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from doc_blocks import fenced_blocks
 from project import ROOT
 
 from crux.compiler import compile_tree, validate_tree
@@ -17,15 +17,10 @@ from crux.problems import TreeInvalid
 from crux.runner import Runner, RunStatus
 
 DOC = ROOT / "docs" / "trees.md"
-FENCE = re.compile(r"^```(\w+)([^\n]*)\n(.*?)^```", re.M | re.S)
 
 
 def blocks() -> list[tuple[str, dict[str, str], str]]:
-    found = []
-    for lang, info, body in FENCE.findall(DOC.read_text()):
-        attrs = dict(token.split("=", 1) for token in info.split())
-        found.append((lang, attrs, body))
-    return found
+    return fenced_blocks(DOC)
 
 
 def test_the_page_has_examples_of_every_kind() -> None:

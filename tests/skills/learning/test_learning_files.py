@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 import torch
 from project import ROOT
+from random_episodes import random_episode
 from torch_threads import one_thread  # noqa: F401 (autouse fixture)
 from typer.testing import CliRunner
 
@@ -35,24 +36,7 @@ from skills.learning.train import TrainJob, train
 
 
 def _episode(rng: np.random.Generator, steps: int, success: bool) -> Episode:
-    obs = {
-        "wrist": rng.integers(0, 256, (steps + 1, 16, 16, 3), dtype=np.uint8),
-        "ft": rng.normal(size=(steps + 1, 6)).astype(np.float32),
-        "ctrl_error": rng.normal(scale=1e-3, size=(steps + 1, 6)).astype(np.float32),
-        "ee_velocity": rng.normal(scale=1e-2, size=(steps + 1, 6)).astype(np.float32),
-        "prev_action": rng.uniform(-1, 1, (steps + 1, 4)).astype(np.float32),
-    }
-    term = np.zeros(steps, bool)
-    term[-1] = success
-    return Episode(
-        observations=obs,
-        actions=rng.uniform(-1, 1, (steps, 4)).astype(np.float32),
-        rewards=10.0 * term,
-        terminations=term,
-        truncations=~term & (np.arange(steps) == steps - 1),
-        infos={"tcp_rel_goal": np.zeros((steps + 1, 4), np.float32)},
-        attrs={"success": success},
-    )
+    return random_episode(rng, steps, success)
 
 
 @pytest.fixture(scope="module")

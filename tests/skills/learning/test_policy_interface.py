@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from project import ROOT
+from random_episodes import random_episode
 from safetensors import safe_open
 from safetensors.numpy import load_file
 from skills_cell import task
@@ -95,27 +96,12 @@ def test_crux_validate_refuses_a_policy_trained_for_other_actions(tmp_path: Path
     assert "trained at 15 Hz, but the robot ticks at 30 Hz" in mismatches(info, segment, 1 / 30)[0]
 
 
+SEGMENT = {"action_period": 1 / 15, "action_translation": 0.003, "action_rotation": 0.01,
+           "action_insert_force": 12.0}  # what a collection records of its segment  # fmt: skip
+
+
 def _episode(rng: np.random.Generator, steps: int, success: bool) -> Episode:
-    obs = {
-        "wrist": rng.integers(0, 256, (steps + 1, 16, 16, 3), dtype=np.uint8),
-        "ft": rng.normal(size=(steps + 1, 6)).astype(np.float32),
-        "ctrl_error": rng.normal(scale=1e-3, size=(steps + 1, 6)).astype(np.float32),
-        "ee_velocity": rng.normal(scale=1e-2, size=(steps + 1, 6)).astype(np.float32),
-        "prev_action": rng.uniform(-1, 1, (steps + 1, 4)).astype(np.float32),
-    }
-    term = np.zeros(steps, bool)
-    term[-1] = success
-    attrs = {"success": success, "action_period": 1 / 15, "action_translation": 0.003,
-             "action_rotation": 0.01, "action_insert_force": 12.0}  # fmt: skip
-    return Episode(
-        observations=obs,
-        actions=rng.uniform(-1, 1, (steps, 4)).astype(np.float32),
-        rewards=10.0 * term,
-        terminations=term,
-        truncations=~term & (np.arange(steps) == steps - 1),
-        infos={"tcp_rel_goal": np.zeros((steps + 1, 4), np.float32)},
-        attrs=attrs,
-    )
+    return random_episode(rng, steps, success, SEGMENT)
 
 
 def test_crux_train_writes_what_the_episodes_recorded(tmp_path: Path) -> None:
