@@ -102,6 +102,10 @@ def collect_command(
         typer.echo(str(err), err=True)
         raise typer.Exit(EXIT_INVALID) from None
     console.print(f"done: {_line(final)}", markup=False)
-    console.print(f"dataset {dataset_id(out)} at {out} (Minari: docs/collection.md)", markup=False)
+    console.print(
+        f"dataset {dataset_id(out)} at {out} (Minari: docs/collection.md)",
+        markup=False,
+        soft_wrap=True,
+    )
     if final.last_reason:
         console.print(f"last aborted run: {final.last_reason}", markup=False)

@@ -153,7 +153,8 @@ def test_plugin_leaf_is_validated_run_and_in_the_schema(tmp_path: Path) -> None:
     assert "SUCCESS after 3 ticks" in ran.stdout  # three blinks, one per tick
 
     schema = json.loads(crux(python, "schema").stdout)
-    assert schema["$defs"]["node.blink"]["description"] == (
+    node_types = schema["$defs"]["node"]["anyOf"][0]["allOf"][0]["properties"]
+    assert node_types["blink"]["description"] == (
         "Blink the stack light `times` times, then succeed."
     )
 
