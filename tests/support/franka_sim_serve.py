@@ -8,6 +8,7 @@ ordered shutdown on SIGINT.
 """
 
 import logging
+import os
 import sys
 
 from franka_sim import FrankaSimServer
@@ -17,6 +18,12 @@ HOST = "127.0.0.1"
 
 
 def main() -> None:
+    mjcf = os.environ.get("FR3_MJCF", "")
+    if not os.path.isfile(mjcf):  # franka-sim would git-clone a model: nothing downloads here
+        sys.exit(
+            f"franka_sim_serve: FR3_MJCF={mjcf!r} is no file; run `make franka-sim`, which "
+            "writes the cell's FR3 model (python -m sim.franka_sim_model FILE) and sets it"
+        )
     logging.basicConfig(
         level=logging.INFO, format="%(asctime)s %(levelname)s %(name)s: %(message)s"
     )
