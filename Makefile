@@ -69,8 +69,10 @@ demo: $(STAMP)
 		--trials 1 --seed 0 --video --trace
 
 test: $(STAMP) $(FS_STAMP)
-	# Two pytest-xdist workers, one per core; tests/conftest.py keeps each file on one worker.
-	MUJOCO_GL=egl $(PY) -m pytest -q -n 2 --dist loadgroup
+	# The live 1 kHz loops first, on their own (pyproject's live_loop marker); then the rest on
+	# two pytest-xdist workers, one per core (tests/conftest.py keeps each file on one worker).
+	MUJOCO_GL=egl $(PY) -m pytest -q -m live_loop
+	MUJOCO_GL=egl $(PY) -m pytest -q -n 2 --dist loadgroup -m "not live_loop"
 
 # Style, then the type gate: mypy over crux/ behaviours/ skills/ sim/ ([tool.mypy] in
 # pyproject.toml) at zero errors.

@@ -393,6 +393,7 @@ class FR3Robot:
             s, dt = ctl.readOnce()
             t_read = time.perf_counter_ns()
             dt_s = float(dt.to_sec())
+            lost = round(dt_s / CYCLE_S) > 1  # cycles passed without a state of ours
             self._cycles += max(1, round(dt_s / CYCLE_S))
             if dt_s > cfg.max_cycle_s and self.fault is None and self.stats.cycles > 0:
                 self._latch(
@@ -416,9 +417,11 @@ class FR3Robot:
                     terms.jmj,
                 )  # fmt: skip
             # libfranka's limitRate against the torque the robot reports it applied (a
-            # reference of our own drifts from the robot's when a cycle is lost)
+            # reference of our own drifts from the robot's when a cycle is lost). After a lost
+            # cycle the torque holds for one: the command that answered it late may be applied
+            # without being the robot's reference yet (franka-sim: a reflex on the next step)
             ref = np.asarray(s.tau_J_d, dtype=float)
-            step = cfg.torque_rate * RATE_MARGIN * CYCLE_S
+            step = 0.0 if lost else cfg.torque_rate * RATE_MARGIN * CYCLE_S
             tau = np.clip(tau, ref - step, ref + step)
             torques = self._make_torques(tau.tolist())
             self.stats.record(t_read, time.perf_counter_ns(), *self._tracking(error, sp))

@@ -9,10 +9,10 @@ import sys
 from pathlib import Path
 
 import pytest
-from franka_sim import FRANKA_SIM_GROUP, FrankaSim, franka_sim  # noqa: F401 (the fixture)
+from franka_sim import FRANKA_SIM_GROUP, LIVE_LOOP, FrankaSim, franka_sim  # noqa: F401 (the fixture)
 from project import ROOT
 
-pytestmark = FRANKA_SIM_GROUP  # 127.0.0.x: no other test's server may answer meanwhile
+pytestmark = [FRANKA_SIM_GROUP, LIVE_LOOP]  # 127.0.0.x: no other test's server may answer meanwhile
 
 CRUX = str(Path(sys.executable).parent / "crux")
 

@@ -11,18 +11,20 @@ from typing import Any
 
 import numpy as np
 import pytest
-from franka_sim import FRANKA_SIM_GROUP, FrankaSim, franka_sim  # noqa: F401 (the fixture)
+from franka_sim import FRANKA_SIM_GROUP, LIVE_LOOP, FrankaSim, franka_sim  # noqa: F401 (the fixture)
 
 from control.impedance import Q_HOME
 from fr3.robot import FR3Robot, LoopConfig
 
 franka = pytest.importorskip("pylibfranka", reason="the fr3 extra: pip install 'crux[fr3]'")
 
-pytestmark = FRANKA_SIM_GROUP
+pytestmark = [FRANKA_SIM_GROUP, LIVE_LOOP]
 # The server steps MuJoCo in Python on the same 2 shared cores: it runs below real time and its
-# packets come late, which a robot's do not. The loop's own limits are tested against the
-# stand-in (test_standin.py); here they are loose enough not to trip on the server's pace.
-SLOW_SERVER = LoopConfig(handle_signals=False, max_cycle_s=0.05, stale_after_s=1.0)
+# packets come late, which a robot's do not (10-20 ms apart is common here, and a stall of
+# 94-112 ms was measured with nothing else of the suite running). The loop's own limits are
+# tested against the stand-in (test_standin.py); here they are loose enough not to trip on the
+# server's pace.
+SLOW_SERVER = LoopConfig(handle_signals=False, max_cycle_s=0.25, stale_after_s=1.0)
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -127,8 +129,10 @@ def test_hand_guiding_floats_the_arm_within_the_robots_rate_limit(arm: Any, hand
         assert tuple(marks) == GUIDED_MARKS and robot.gripper_error is None
         width = np.asarray(rows["width"])
         assert width[: len(width) // 4].max() > 0.06 and width.min() < 0.01  # closed, opened
+        # floats, does not fall: the server's joints have no friction, so what the hold's
+        # last torques set moving drifts on (3.5-14.6 mm over the recording's 6.7 s, 8 runs)
         floated = max(np.linalg.norm(np.asarray(ee[:3]) - start.p) for ee in rows["ee"])
-        assert floated < 5e-3
+        assert floated < 0.03
         held = robot.state().ee_pose
         for _ in range(8):
             robot.step()

@@ -129,6 +129,45 @@ def test_a_missed_cycle_stops_the_arm_and_the_envelope_adopts_it(
     assert fresh.data.ctrl[fresh.model.actuator("fr3_gripper").id] == gripper_target
 
 
+def test_after_a_lost_cycle_the_torque_holds_for_one(fresh: SimRobot, backend: Any) -> None:
+    """A state 2 ms after the last: the command answering it repeats the torque the robot
+    reports (the late one may not be the robot's reference yet: franka-sim's reflex); the
+    cycles around it move at the rate limit as before."""
+    robot = backend(fresh, LoopConfig(max_cycle_s=0.01))
+    ctl = robot._ctl
+    assert isinstance(ctl, StandinControl)
+    read, write = ctl.readOnce, ctl.writeOnce
+    sent: list[tuple[bool, np.ndarray, np.ndarray]] = []  # (lost, reported, written)
+    reads = 0
+
+    def late() -> tuple[Any, Duration]:
+        nonlocal reads
+        reads += 1
+        state, dt = read()
+        lost = reads in (5, 6)  # in the move's first 19 cycles, all at the rate limit
+        sent.append((lost, np.asarray(state.tau_J_d), np.zeros(7)))
+        return state, Duration(0.002) if lost else dt
+
+    def record(torques: Any) -> None:
+        sent[-1] = (sent[-1][0], sent[-1][1], np.asarray(torques.tau_J))
+        write(torques)
+
+    ctl.readOnce, ctl.writeOnce = late, record  # type: ignore[method-assign]
+    home = robot.state().ee_pose
+    robot.command(CartesianCommand(target=Pose(home.p + [0.0, 0.0, -0.2], home.q)))
+    for _ in range(8):
+        robot.step()
+    assert robot.fault is None and len(sent) > 20
+    step = 1000.0 * 0.99 * 1e-3
+    for lost, reported, written in sent:
+        if lost:
+            np.testing.assert_array_equal(written, reported)
+        else:
+            assert np.abs(written - reported).max() <= step + 1e-9
+    for _, reported, written in sent[6:12]:  # and after them at the limit again
+        assert np.abs(written - reported).max() == pytest.approx(step)
+
+
 def test_a_reflex_from_the_connection_stops_the_arm(fresh: SimRobot, backend: Any) -> None:
     """Pressing the fingers into the table: a joint's external torque beyond the cell's
     upper collision threshold aborts the control like libfranka's reflex."""
@@ -144,6 +183,7 @@ def test_a_reflex_from_the_connection_stops_the_arm(fresh: SimRobot, backend: An
     assert "reflex" in robot.fault.detail
 
 
+@pytest.mark.live_loop  # the loop in its thread on the wall clock
 def test_the_stale_state_of_a_stuck_loop_stops_the_arm() -> None:
     """A connection that stops answering (the loop's thread is stuck in readOnce): step()
     waits at most a period plus stale_after_s, then latches the stop."""
@@ -180,6 +220,7 @@ def threaded(sim: SimRobot, **config: Any) -> FR3Robot:
     return standin_robot(sim, LoopConfig(max_cycle_s=1.0, **config), realtime=True)
 
 
+@pytest.mark.live_loop  # the loop in its thread on the wall clock
 def test_sigterm_stops_in_a_controlled_way_without_opening_the_gripper() -> None:
     sim = SimRobot(seed=0)
     sim.gripper(0.03, 20.0)  # a grasp the stop must keep
@@ -208,6 +249,7 @@ def test_sigterm_stops_in_a_controlled_way_without_opening_the_gripper() -> None
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # handlers put back
 
 
+@pytest.mark.live_loop  # the loop in its thread on the wall clock
 def test_a_paused_tree_holds_the_pose_on_a_running_robot() -> None:
     """No step() (a breakpoint) for pause_hold_s: the loop holds where the arm is, though
     the last command pointed 0.3 m away; the next command resumes."""

@@ -11,11 +11,18 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
-from franka_sim import FRANKA_SIM_GROUP, GRIPPER_PORT, ROBOT_PORT, VENV, running_franka_sim
+from franka_sim import (
+    FRANKA_SIM_GROUP,
+    GRIPPER_PORT,
+    LIVE_LOOP,
+    ROBOT_PORT,
+    VENV,
+    running_franka_sim,
+)
 
 from sim.franka_sim_model import CELL_MJCF, write_franka_sim_mjcf
 
-pytestmark = FRANKA_SIM_GROUP
+pytestmark = [FRANKA_SIM_GROUP, LIVE_LOOP]
 
 
 def test_model_is_the_cells_arm_with_links_renamed(tmp_path: Path) -> None:
