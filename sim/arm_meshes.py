@@ -10,8 +10,10 @@ the Panda's kinematics):
   and with each other through a bit of their own (`SELF`; MuJoCo leaves parent-child pairs
   out), as the real arm would: the capsules passed through each other. In lego_stack's scripted
   routine no two links come within 2 cm. The .stl geoms are in group 3 (hidden).
-- they look like the visual .dae meshes, read with trimesh (through pycollada) once per process,
-  merged per link and colour and decimated (`VISUAL_KEEP`): contype 0, group 2.
+- they look like the visual .dae meshes, read with trimesh (through pycollada), merged per link
+  and colour and decimated (`VISUAL_KEEP`): contype 0, group 2. That takes ~1.5 s in every
+  process that builds a cell (each eval worker, each CLI call), so the result is kept on disk
+  (`cache_folder`) and later processes read ~1 MB of STL instead (0.15 s).
 - the fingers keep fr3.xml's boxes, in contact and in look: the grasps were tuned on their
   contacts, and the wrist camera sees them: the shipped policies were trained on that image.
   With finger.dae drawn instead, every crop the learned insert sees changed (7-16 % of its
@@ -26,11 +28,15 @@ from __future__ import annotations
 
 import importlib.metadata
 import importlib.util
+import os
 import sys
+import tempfile
+import zipfile
 from collections import defaultdict
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -50,6 +56,7 @@ VISIBLE = 2  # the group fr3.xml gives the robot's geoms
 # (20k) looks the same at the cameras' resolutions and costs ~1-2 ms more than the capsules.
 VISUAL_KEEP = 0.15
 MIN_DECIMATED = 200  # faces: smaller parts are kept whole
+CACHE_FORMAT = 1  # bump when VisualPart or what _convert computes changes (`cache_folder`)
 _CONTACT_FIELDS = ("contype", "conaffinity", "condim", "friction", "solref", "solimp", "priority")
 
 
@@ -95,9 +102,56 @@ def mesh_dir() -> Path | None:
     return folder
 
 
+def cache_folder() -> Path:
+    """Where the decimated visual meshes are kept: one folder per example-robot-data version
+    and decimation (`$XDG_CACHE_HOME/crux`, else `~/.cache/crux`); a change of either makes a
+    new folder, so no stale entry is ever read."""
+    root = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "crux"
+    version = importlib.metadata.version(DISTRIBUTION)
+    return root / f"arm_meshes-{version}-keep{VISUAL_KEEP}-min{MIN_DECIMATED}-v{CACHE_FORMAT}"
+
+
 @cache
 def visual_parts(name: str) -> tuple[VisualPart, ...]:
-    """`visual/NAME.dae` as one mesh per colour (read once per process)."""
+    """`visual/NAME.dae` as one mesh per colour: from the disk cache when it holds it, else
+    converted and written there (atomically: a crash or a racing process leaves no partial
+    file; an unwritable cache only costs the conversion). Once per process."""
+    file = cache_folder() / f"{name}.npz"
+    try:
+        with np.load(file, allow_pickle=False) as saved:
+            count = len(saved["rgba"])
+            return tuple(
+                VisualPart(saved[f"stl{i}"].tobytes(), _rgba(saved["rgba"][i]))
+                for i in range(count)
+            )
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile):  # absent or damaged: convert
+        pass
+    parts = _convert(name)
+    arrays: dict[str, Any] = {
+        f"stl{i}": np.frombuffer(part.stl, np.uint8) for i, part in enumerate(parts)
+    }
+    arrays["rgba"] = np.array([p.rgba for p in parts])
+    tmp = None
+    try:
+        file.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=file.parent, suffix=".tmp", delete=False) as out:
+            tmp = Path(out.name)
+            np.savez(out, **arrays)
+        os.replace(tmp, file)
+    except OSError as exc:
+        print(f"sim: could not keep the arm meshes in {file.parent}: {exc}", file=sys.stderr)
+        if tmp is not None:
+            tmp.unlink(missing_ok=True)
+    return parts
+
+
+def _rgba(row: NDArray[np.float64]) -> tuple[float, float, float, float]:
+    r, g, b, a = (float(c) for c in row)
+    return r, g, b, a
+
+
+def _convert(name: str) -> tuple[VisualPart, ...]:
+    """Read, merge per colour and decimate one .dae (the module docstring's ~1.5 s)."""
     import fast_simplification  # the sim extra's: imported only where mesh_dir() found it
 
     folder = mesh_dir()

@@ -91,11 +91,10 @@ def build_spec(
     scene: Scene | None = None,
     wrist: CameraConfig = CameraConfig(),
     overview: CameraConfig = CameraConfig(),
-    meshes: bool = False,
+    meshes: bool = True,
 ) -> mujoco.MjSpec:
-    """The cell as an MjSpec: the robot from `fr3.xml` (with `meshes`, opt-in, the Panda's
-    meshes on it where the `sim` extra is installed: `sim/arm_meshes.py`), fixtures, cameras,
-    then `scene`."""
+    """The cell as an MjSpec: the robot from `fr3.xml` (with `meshes`, the Panda's meshes on it
+    where the `sim` extra is installed: `sim/arm_meshes.py`), fixtures, cameras, then `scene`."""
     spec = mujoco.MjSpec.from_file(str(FR3_XML))
     if meshes and arm_meshes.dress(spec):
         # The cameras' clip planes are fractions of the extent (vis.map.znear, zfar), which the
@@ -171,7 +170,7 @@ def build_model(
     scene: Scene | None = None,
     wrist: CameraConfig = CameraConfig(),
     overview: CameraConfig = CameraConfig(),
-    meshes: bool = False,
+    meshes: bool = True,
 ) -> mujoco.MjModel:
     """Compile the cell (see `build_spec`)."""
     return build_spec(scene, wrist, overview, meshes).compile()

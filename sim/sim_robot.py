@@ -47,9 +47,7 @@ class SimRobotConfig:
     wrist: CameraConfig = field(default_factory=CameraConfig)
     overview: CameraConfig = field(default_factory=lambda: CameraConfig(320, 240, 50.0))
     settle_s: float = 0.3  # held still after reset, before the F/T tare
-    # True: the Panda's meshes where installed (sim/arm_meshes.py). Opt-in: loaded in a spawned
-    # eval worker under load they took minutes (docs/architecture.md)
-    arm_meshes: bool = False
+    arm_meshes: bool = True  # the Panda's where installed (sim/arm_meshes.py); False: capsules
 
 
 class GroundTruth:

@@ -1,11 +1,13 @@
 """The Panda's meshes on the simulated FR3 (sim/arm_meshes.py) change its shapes and nothing
 else: the same kinematics (pinocchio to 1e-9), inertias, fingers and wrist images; the links
 touch the table and each other through their meshes; without the package, the capsules and
-one line saying so."""
+one line saying so; the converted meshes are kept on disk for the next process."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from itertools import chain
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -181,3 +183,54 @@ def _geoms(m: mujoco.MjModel, body: str, contype: int) -> list:
         for i in range(m.ngeom)
         if m.geom_bodyid[i] == bid and m.geom_contype[i] == contype
     ]
+
+
+@pytest.fixture
+def cache_home(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> Iterator[Path]:
+    """An empty disk cache of the converted meshes; the process's own cache cleared around."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    arm_meshes.visual_parts.cache_clear()
+    yield tmp_path
+    arm_meshes.visual_parts.cache_clear()
+
+
+def test_the_converted_meshes_are_kept_on_disk_and_read_back(
+    cache_home: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The first process converts and writes the cache; a later one reads the same parts
+    from it without converting."""
+    parts = arm_meshes.visual_parts("link3")
+    kept = arm_meshes.cache_folder() / "link3.npz"
+    assert kept.is_file() and kept.is_relative_to(cache_home)
+    assert [p.name for p in kept.parent.iterdir()] == ["link3.npz"]  # no temporary file left
+    arm_meshes.visual_parts.cache_clear()
+
+    def no_conversion(name: str) -> None:
+        raise AssertionError(f"{name} converted again")
+
+    monkeypatch.setattr(arm_meshes, "_convert", no_conversion)
+    assert arm_meshes.visual_parts("link3") == parts
+
+
+def test_a_damaged_cache_file_is_converted_again(cache_home: Path) -> None:
+    parts = arm_meshes.visual_parts("link5")
+    kept = arm_meshes.cache_folder() / "link5.npz"
+    kept.write_bytes(kept.read_bytes()[:1000])  # a file cut short
+    arm_meshes.visual_parts.cache_clear()
+    assert arm_meshes.visual_parts("link5") == parts
+    arm_meshes.visual_parts.cache_clear()
+    with np.load(kept, allow_pickle=False) as saved:  # rewritten whole
+        assert len(saved["rgba"]) == len(parts)
+
+
+def test_an_unwritable_cache_costs_only_the_conversion(
+    cache_home: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    blocked = cache_home / "not-a-folder"
+    blocked.write_text("")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(blocked))
+    parts = arm_meshes.visual_parts("link2")
+    assert parts and all(len(p.stl) > 84 for p in parts)
+    err = capsys.readouterr().err
+    assert "could not keep the arm meshes in" in err and "not-a-folder" in err
+    assert [p.name for p in cache_home.iterdir()] == ["not-a-folder"]
