@@ -65,9 +65,14 @@ def test_the_simulated_sensor_streams_fresh_tared_readings(ft: BotaFT) -> None:
     ft.tare(DOWN)
     time.sleep(0.1)
     first = ft.latest()
-    w = ft.wrench(DOWN)
+    readings = []
+    for _ in range(10):  # over 50 ms, as the tare itself averages: one frame's torque
+        readings.append(ft.wrench(DOWN))  # exceeds 0.1 Nm in ~1 % of frames
+        time.sleep(0.005)
+    w = np.mean(readings, axis=0)
     assert ft.problem is None
-    assert np.linalg.norm(w[:3]) < 1.0 and np.linalg.norm(w[3:]) < 0.1  # noise about the tare
+    # noise about the tare; untared, the simulated sensor reads ~5 N and 0.44 Nm here
+    assert np.linalg.norm(w[:3]) < 1.0 and np.linalg.norm(w[3:]) < 0.1
     time.sleep(0.05)
     later = ft.latest()
     assert first is not None and later is not None and later.timestamp != first.timestamp
