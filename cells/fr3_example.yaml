@@ -16,7 +16,7 @@ robot:
     lower_force: [20.0, 20.0, 20.0, 15.0, 15.0, 15.0]
     upper_force: [100.0, 100.0, 100.0, 20.0, 20.0, 20.0]
   torque_rate: 1000.0        # Nm/s per joint (libfranka's limit; lower is gentler)
-  tcp:                       # the TCP in the flange frame: the Franka Hand's fingertips
+  tcp:                       # the Franka Hand's TCP: the only one the backend's model has
     position: [0.0, 0.0, 0.1034]
     quaternion: [1.0, 0.0, 0.0, 0.0]
   payload:                   # the F/T sensor and the camera mount, beyond the hand

@@ -25,6 +25,7 @@ from pydantic import Field, ValidationError
 
 from crux.problems import Problems, did_you_mean, validation_message
 from crux.yaml_source import compose_file, locate, to_python
+from fr3.robot import CollisionBehavior
 from skills import hardware as hw
 from skills.user_model import Quaternion, UserModel
 
@@ -51,14 +52,19 @@ Metres = Annotated[float, Field(ge=-1.0, le=1.0)]
 Vector = tuple[Metres, Metres, Metres]
 
 
+# The FR3 backend's defaults, the one definition (its tuples are of any length to mypy: the
+# ignores below; tests/crux/test_cell_file.py validates them against these fields)
+_BACKEND = CollisionBehavior()
+
+
 class Collision(UserModel):
     """libfranka's setCollisionBehavior: above `lower_*` a contact is reported, above
     `upper_*` the arm stops itself (a reflex). Nm per joint; N and Nm at the TCP."""
 
-    lower_torque: JointThresholds = (20.0, 20.0, 18.0, 18.0, 10.0, 10.0, 10.0)
-    upper_torque: JointThresholds = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
-    lower_force: WrenchThresholds = (20.0, 20.0, 20.0, 15.0, 15.0, 15.0)
-    upper_force: WrenchThresholds = (100.0, 100.0, 100.0, 20.0, 20.0, 20.0)
+    lower_torque: JointThresholds = _BACKEND.lower_torque  # type: ignore[assignment]
+    upper_torque: JointThresholds = _BACKEND.upper_torque  # type: ignore[assignment]
+    lower_force: WrenchThresholds = _BACKEND.lower_force  # type: ignore[assignment]
+    upper_force: WrenchThresholds = _BACKEND.upper_force  # type: ignore[assignment]
 
 
 class Frame(UserModel):
@@ -247,6 +253,26 @@ def _cross_check(cell: CellFile, root: yaml.Node, shown: str, problems: Problems
             locate(root, ("robot",), key=True),
             "'robot.host' is required for backend 'fr3'",
             hint="the FCI address of the arm (127.0.0.1 for the franka-sim server)",
+        )
+    robot = cell.robot
+    if cell.backend == "fr3" and robot.arm == "fr3" and robot.realtime == "ignore":
+        problems.at(
+            shown,
+            locate(root, ("robot", "realtime")),
+            "'robot.realtime': 'ignore' is for the franka-sim server or a bench, never a robot",
+            hint="run the robot's PC on a real-time kernel (docs/hardware.md) and keep 'enforce'",
+        )
+    hand = Frame(position=(0.0, 0.0, hw.TCP_OFFSET))
+    if not (
+        np.allclose(robot.tcp.position, hand.position, atol=1e-6)
+        and np.allclose(robot.tcp.quaternion, hand.quaternion, atol=1e-6)
+    ):
+        problems.at(
+            shown,
+            locate(root, ("robot", "tcp"), key=True),
+            f"'robot.tcp': the backend's model has the Franka Hand's TCP only, {hand.position} "
+            "from the flange (sim/assets/fr3.xml's tcp site)",
+            hint="remove 'robot.tcp'; another tool needs its own model of the hand",
         )
     if cell.backend == STANDIN:
         for key in ("host", "realtime", "arm"):

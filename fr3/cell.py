@@ -9,8 +9,6 @@ from collections.abc import Callable
 from dataclasses import replace
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
 from fr3.connection import DeviceUnavailable, WrenchSensor, WristCamera, require
 from fr3.robot import CollisionBehavior, FR3Robot, LoopConfig
 from skills.robot import Pose
@@ -20,22 +18,13 @@ if TYPE_CHECKING:
     from sim.sim_robot import SimRobot
     from skills.robot import Robot
 
-# The TCP the backend's model has: fr3.xml's `tcp` site, the Franka Hand's, on the flange's z.
-MODEL_TCP = (0.0, 0.0, 0.1034)
 WRIST = "wrist"  # the camera's name: the one trees and task specs use
 
 
 def loop_config(cell: CellFile, **overrides: Any) -> LoopConfig:
     """The cell's collision thresholds and torque rate in the loop's config (`overrides`:
     LoopConfig's other fields)."""
-    r = cell.robot
-    if not np.allclose(r.tcp.position, MODEL_TCP, atol=1e-6) or not np.allclose(
-        r.tcp.quaternion, (1.0, 0.0, 0.0, 0.0), atol=1e-6
-    ):
-        raise ValueError(
-            f"cell {cell.cell}: robot.tcp {r.tcp.position} differs from the Franka Hand's "
-            f"{MODEL_TCP}, the only TCP the backend's model (sim/assets/fr3.xml) has"
-        )
+    r = cell.robot  # its tcp is the Hand's: crux/cell_file.py refuses any other
     c = r.collision
     collision = CollisionBehavior(
         tuple(c.lower_torque), tuple(c.upper_torque), tuple(c.lower_force), tuple(c.upper_force)

@@ -74,14 +74,22 @@ MOVING, STILL, FORCE = range(3)
 @dataclass(frozen=True)
 class CollisionBehavior:
     """libfranka's setCollisionBehavior: external torque or force above `lower_*` is
-    reported, above `upper_*` the arm stops itself (a reflex). Defaults: lower as libfranka's
-    examples' default behaviour, upper as its force-control example (100): the examples' 20 Nm
-    tripped on joint 2 while the Lego brick was pressed home (21.9 Nm, stand-in seed 0)."""
+    reported, above `upper_*` the arm stops itself (a reflex). Defaults (a cell file's too,
+    crux/cell_file.py): upper at the hardware's torque limits (a reflex any higher would check
+    nothing) and 100 N at the TCP, as libfranka's force-control example (its default 20 Nm
+    tripped on joint 2 while the Lego brick was pressed home: 21.9 Nm, stand-in seed 0)."""
 
-    lower_torque: tuple[float, ...] = (20.0, 20.0, 18.0, 18.0, 16.0, 14.0, 12.0)  # Nm
-    upper_torque: tuple[float, ...] = (100.0,) * 7  # Nm
-    lower_force: tuple[float, ...] = (20.0, 20.0, 20.0, 25.0, 25.0, 25.0)  # N, Nm
-    upper_force: tuple[float, ...] = (100.0,) * 6  # N, Nm
+    lower_torque: tuple[float, ...] = (20.0, 20.0, 18.0, 18.0, 10.0, 10.0, 10.0)  # Nm
+    upper_torque: tuple[float, ...] = hw.TAU_MAX  # Nm
+    lower_force: tuple[float, ...] = (20.0, 20.0, 20.0, 15.0, 15.0, 15.0)  # N, Nm
+    upper_force: tuple[float, ...] = (
+        100.0,
+        100.0,
+        100.0,
+        hw.MAX_TORQUE,
+        hw.MAX_TORQUE,
+        hw.MAX_TORQUE,
+    )
 
 
 @dataclass(frozen=True)

@@ -7,6 +7,7 @@ from __future__ import annotations
 import subprocess
 import sys
 import textwrap
+from dataclasses import astuple
 from pathlib import Path
 
 import jsonschema
@@ -16,6 +17,7 @@ from project import ROOT
 
 from crux.cell_file import CellFile, Collision, cell_schema, load_cell
 from crux.problems import Problems
+from fr3.robot import CollisionBehavior
 from skills import hardware as hw
 
 CRUX = str(Path(sys.executable).parent / "crux")
@@ -46,7 +48,9 @@ def test_the_three_shipped_cells() -> None:
 
 def test_defaults_are_the_hardware_limits() -> None:
     c = Collision()
-    assert c.upper_torque == hw.TAU_MAX
+    assert c.upper_torque == hw.TAU_MAX and max(c.upper_force[3:]) == hw.MAX_TORQUE
+    assert Collision.model_validate(c.model_dump()) == c  # the backend's defaults fit the schema
+    assert astuple(CollisionBehavior()) == tuple(c.model_dump().values())  # and are its own
     assert CellFile(cell="c", backend="fr3_standin").robot.torque_rate == hw.TORQUE_RATE_MAX
 
 
@@ -120,6 +124,18 @@ def test_cross_field_problems(tmp_path: Path) -> None:
     assert found[0].startswith("cell.yaml:4:3: 'robot.host': the stand-in is no network robot")
     assert found[1].startswith("cell.yaml:6:20: 'robot.collision.lower_torque.0': 50 is above")
     assert found[2].startswith("cell.yaml:8:1: 'ft_sensor': the stand-in reads the simulated")
+
+
+def test_a_robot_runs_real_time_with_the_hands_tcp(tmp_path: Path) -> None:
+    """A cell file cannot take the robot off the real-time kernel, nor name a TCP the
+    backend's model does not have (it would fail at the first run instead)."""
+    fr3 = "cell: c\nbackend: fr3\nrobot:\n  host: 10.0.0.2\n"
+    (found,) = problems_of(tmp_path, fr3 + "  realtime: ignore\n")
+    assert found.startswith("cell.yaml:5:13: 'robot.realtime': 'ignore' is for the franka-sim")
+    assert problems_of(tmp_path, fr3 + "  arm: franka_sim\n  realtime: ignore\n") == []
+    (found,) = problems_of(tmp_path, fr3 + "  tcp: {position: [0, 0, 0.12]}\n")
+    assert found.startswith("cell.yaml:5:3: 'robot.tcp': the backend's model has the Franka")
+    assert problems_of(tmp_path, fr3 + "  tcp: {position: [0, 0, 0.1034]}\n") == []
 
 
 def test_unsafe_yaml_is_refused(tmp_path: Path) -> None:

@@ -28,14 +28,6 @@ def test_the_loop_takes_the_cells_collision_thresholds_and_torque_rate() -> None
     assert callable(standin_drive(standin))
 
 
-def test_a_tcp_the_model_does_not_have_is_refused() -> None:
-    standin = cell("fr3_standin")
-    tcp = standin.robot.tcp.model_copy(update={"position": (0.0, 0.0, 0.2)})
-    moved = standin.model_copy(update={"robot": standin.robot.model_copy(update={"tcp": tcp})})
-    with pytest.raises(ValueError, match=r"robot.tcp .* differs from the Franka Hand's"):
-        loop_config(moved)
-
-
 def test_the_example_cell_names_the_absent_sensor_before_touching_the_arm() -> None:
     with pytest.raises(DeviceUnavailable) as err:
         open_robot(cell("fr3_example"))
