@@ -25,7 +25,9 @@ exploration reached its goal, computed from the fixture poses (docs/hardware.md)
 
 from __future__ import annotations
 
+import signal
 import sys
+import threading
 import time
 import traceback
 from collections.abc import Callable, Iterator
@@ -86,6 +88,24 @@ class EpisodeResult:
 class CellStopped(RuntimeError):
     """The envelope or the arm stopped a robot mid-episode: the collection ends there (the
     operator looks at the cell; `--resume` continues)."""
+
+
+def wait_for_enter(message: str) -> bool:
+    """Say `message` on stderr and wait for the operator: Enter, True; Ctrl-C, False. The FR3
+    backend's SIGINT handler only stops the arm (which holds here anyway), so it is set aside
+    meanwhile: under it Ctrl-C would be swallowed and the prompt would wait on."""
+    print(message, file=sys.stderr, flush=True)
+    if threading.current_thread() is not threading.main_thread():  # no handler of ours here
+        sys.stdin.readline()
+        return True
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        sys.stdin.readline()
+        return True
+    except KeyboardInterrupt:
+        return False
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 class EpisodeRunner:
@@ -176,14 +196,12 @@ class EpisodeRunner:
             self._stopped = done.reason
         if self._stopped:  # the leaf fails with it, `run` ends the collection
             raise RuntimeError(f"the reset could not clear the part: {self._stopped}")
-        if self.prompt:
-            print(
-                f"episode seed {self._seed}: put {', '.join(self.objects)} at their fixture "
-                "poses (the cell file's fixture), clear the workspace, then press Enter",
-                file=sys.stderr,
-                flush=True,
-            )
-            sys.stdin.readline()
+        if self.prompt and not wait_for_enter(
+            f"episode seed {self._seed}: put {', '.join(self.objects)} at their fixture poses "
+            "(the cell file's fixture), clear the workspace, then press Enter (Ctrl-C: stop)"
+        ):
+            self._stopped = "Ctrl-C at the operator's prompt"
+            raise RuntimeError(self._stopped)
 
     def run(self, seed: int) -> EpisodeResult:
         settle_heap()  # the last episode's garbage collected, the survivors frozen

@@ -1,9 +1,14 @@
 """`crux collect --cell`: episodes through the FR3 backend's loop with the stand-in as the plant
 (cells/fr3_standin.yaml) make a dataset that loads like the simulated cell's, its metadata
-naming the cell; a robot's cell needs the objects' fixture poses, which a stand-in refuses."""
+naming the cell; a robot's cell needs the objects' fixture poses, which a stand-in refuses;
+the operator's prompt ends on Enter or Ctrl-C."""
 
 from __future__ import annotations
 
+import os
+import signal
+import sys
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -11,7 +16,7 @@ import pytest
 from project import ROOT
 
 from crux.cell_file import CellUnfit, load_cell
-from crux.collect import CollectSpec, EpisodeRunner, collect
+from crux.collect import CollectSpec, EpisodeRunner, collect, wait_for_enter
 from crux.problems import Problems
 from skills.learning.dataset import load, read_metadata
 
@@ -69,3 +74,33 @@ def test_the_standin_refuses_fixture_poses(tmp_path: Path) -> None:
     (problem,) = problems
     assert problem.line == text.count("\n") + 1
     assert "'fixture': the stand-in's objects are where its scene puts them" in problem.message
+
+
+@pytest.mark.parametrize("answer", ["enter", "ctrl-c"])
+def test_the_operators_prompt_ends_on_enter_or_ctrl_c(
+    answer: str, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The reset's prompt on a robot: Enter goes on, Ctrl-C stops the collection, even with
+    the FR3 backend's SIGINT handler (which only stops the arm) in place; it stays in place."""
+    read, write = os.pipe()
+    monkeypatch.setattr(sys, "stdin", os.fdopen(read))
+    swallowed: list[int] = []
+    backend = signal.signal(signal.SIGINT, lambda signum, frame: swallowed.append(signum))
+    act = (
+        (lambda: os.write(write, b"\n"))
+        if answer == "enter"
+        else (lambda: os.kill(os.getpid(), signal.SIGINT))
+    )
+    timer = threading.Timer(0.2, act)
+    timer.start()
+    try:
+        assert wait_for_enter("put the parts back, then press Enter") is (answer == "enter")
+        assert swallowed == [] and capsys.readouterr().err == (
+            "put the parts back, then press Enter\n"
+        )
+        os.kill(os.getpid(), signal.SIGINT)  # the backend's handler is back
+        assert swallowed == [signal.SIGINT]
+    finally:
+        timer.join()
+        signal.signal(signal.SIGINT, backend)
+        os.close(write)
