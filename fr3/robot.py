@@ -3,10 +3,12 @@
 The 15 Hz tree and the 1 kHz loop meet in two references, each swapped whole (a Python
 assignment is atomic): the tree's latest command (`_goal`) and the loop's latest snapshot
 (`_snap`). Every cycle the loop reads the arm (`readOnce`), computes the model terms
-(pinocchio, fr3/model.py) and the law (control/impedance.py: the function the simulated cell
-evaluates), limits the torque rate as libfranka's `limit_rate` does, and writes the torques
-(`writeOnce`). Gravity is left out: the FR3 compensates its own (so does the stand-in plant,
-through MuJoCo's gravcomp, as the simulated cell does).
+(pinocchio, fr3/model.py) and the law (control/impedance.py's `impedance_torques`; the
+simulated cell hands MuJoCo its linear form, `linearise`, re-taken every 2 mm / 0.02 rad, so
+the two agree to 1e-9 where it is taken and within 1 mm of tracking between), limits the
+torque rate as libfranka's `limit_rate` does, and writes the torques (`writeOnce`). Gravity
+is left out: the FR3 compensates its own (so does the stand-in plant, through MuJoCo's
+gravcomp, as the simulated cell does).
 
 Where the loop runs. On the robot, `start()` runs it in a thread: pylibfranka's readOnce
 waits for the robot's 1 kHz packet in C++ with the GIL released (against franka-sim a main
@@ -14,12 +16,13 @@ thread kept 48 % of its idle speed while the loop ran), so the loop is paced by 
 clock; the tree's thread holds the GIL at most `sys.setswitchinterval` (0.2 ms while the loop
 runs, 5 ms by default) at a time between bytecodes, and the loop's own work is ~0.35 ms
 (pinocchio terms 0.14 ms, the law the rest). Chosen over a separate process because the
-thread shares the tree's state without a shared-memory protocol and measured (bench/
-fr3_loop.py, franka-sim on this shared 2-core VM without a real-time kernel, 5 s each): period
-p50/p99/max 1.01/5.5/9.7 ms with the tree's thread idle, 1.20/5.3/12.0 ms with it busy
-(numpy, Python, a render at 15 Hz): the tail is the machine's, busy or not, not the GIL's. A
-process would still take a long C call that holds the GIL (an inference) off the loop; on a
-robot, run on a PREEMPT_RT kernel with the loop's core isolated. With the stand-in in
+thread shares the tree's state without a shared-memory protocol, and measured (bench/
+fr3_loop.py; the numbers in bench/RESULTS.md, "The real cell"): against franka-sim on a shared
+2-core VM without a real-time kernel the median period is 1.00 ms with the tree's thread idle
+or busy (numpy, Python, a render at 15 Hz), and the tail is as long either way: the machine's,
+not the GIL's. That VM's tail is over the 1.5 ms missed-cycle bound, so only a robot on a
+PREEMPT_RT kernel, the loop's core isolated, shows the thread holds there. A process would
+still take a long C call that holds the GIL (an inference) off the loop. With the stand-in in
 lock-step (`lockstep=True`), `step()` runs the period's cycles on the caller's thread, so a
 seed gives the same trial; the cycle, law, rate limit and checks are the same code.
 
