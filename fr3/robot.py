@@ -74,6 +74,23 @@ TRACKING = ("tracking_moving_mm", "tracking_still_mm", "tracking_force_mm")
 MOVING, STILL, FORCE = range(3)
 
 
+def limit_rate(
+    tau: NDArray, reported: NDArray, sent: NDArray | None, step: float, lost: bool
+) -> NDArray:
+    """libfranka's limitRate for torques, made safe against a late command: `tau` moved at
+    most `step` from the torque the robot reports it applied (`reported`, as limitRate does)
+    and from the last one written (`sent`), the midpoint where those two are further apart;
+    right after a lost cycle, `reported` itself. A command that answers its cycle late may
+    be applied without becoming the reference the robot checks the next one against, which
+    then lags both (franka-sim read 1980 Nm/s and raised controller_torque_discontinuity);
+    on a robot that keeps time the two are the same torque and this is limitRate."""
+    if lost:
+        return reported.copy()
+    own = reported if sent is None else sent
+    lo, hi = np.maximum(reported, own) - step, np.minimum(reported, own) + step
+    return np.where(lo <= hi, np.clip(tau, lo, np.maximum(lo, hi)), (reported + own) / 2)
+
+
 @dataclass(frozen=True)
 class CollisionBehavior:
     """libfranka's setCollisionBehavior: external torque or force above `lower_*` is
@@ -248,6 +265,7 @@ class FR3Robot:
         thread starts. SIGINT/SIGTERM handlers go in when `handle_signals` and this is the
         main thread."""
         self._ctl = self.arm.start_torque_control()
+        self._sent: NDArray | None = None  # the last torques written (`limit_rate`)
         self._running = True
         if self.config.handle_signals and threading.current_thread() is threading.main_thread():
             for sig in (signal.SIGINT, signal.SIGTERM):
@@ -427,13 +445,9 @@ class FR3Robot:
                     terms.jacobian, q, dq, error, sp, self._gains, terms.coriolis, TAU_MAX,
                     terms.jmj,
                 )  # fmt: skip
-            # libfranka's limitRate against the torque the robot reports it applied (a
-            # reference of our own drifts from the robot's when a cycle is lost). After a lost
-            # cycle the torque holds for one: the command that answered it late may be applied
-            # without being the robot's reference yet (franka-sim: a reflex on the next step)
-            ref = np.asarray(s.tau_J_d, dtype=float)
-            step = 0.0 if lost else cfg.torque_rate * RATE_MARGIN * CYCLE_S
-            tau = np.clip(tau, ref - step, ref + step)
+            step = cfg.torque_rate * RATE_MARGIN * CYCLE_S
+            tau = limit_rate(tau, np.asarray(s.tau_J_d, dtype=float), self._sent, step, lost)
+            self._sent = tau
             torques = self._make_torques(tau.tolist())
             self.stats.record(t_read, time.perf_counter_ns(), *self._tracking(error, sp))
             ctl.writeOnce(torques)
