@@ -5,6 +5,7 @@ stopped with nothing left running."""
 from __future__ import annotations
 
 import os
+import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -70,5 +71,8 @@ def test_serves_on_loopback_then_stops_leaving_nothing(tmp_path: Path) -> None:
         pid = server.pid
     with pytest.raises(ProcessLookupError):
         os.killpg(pid, 0)  # the whole group is gone
+    deadline = time.monotonic() + 5.0  # and its ports with it (the kernel closes them after
+    while {ROBOT_PORT, GRIPPER_PORT} & set(_listeners()) and time.monotonic() < deadline:
+        time.sleep(0.1)  # the group is gone: once seen 1337 still listed right after)
     assert not {ROBOT_PORT, GRIPPER_PORT} & set(_listeners())
     assert "Server ready" in server.log.read_text()
