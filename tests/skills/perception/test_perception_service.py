@@ -287,16 +287,20 @@ def test_connections_beyond_the_cap_get_503_and_threads_stay_bounded(
     finally:
         for sock in idle:
             sock.close()
-    client = PerceptionClient(strict.url, timeout=5, token=TOKEN)
-    for _ in range(30):  # the slots come back when the idle ones are cut (1 s)
+    # the slots come back when the idle ones are cut (1 s)
+    assert _health_when_free(PerceptionClient(strict.url, timeout=5, token=TOKEN)) == "ok"
+
+
+def _health_when_free(client: PerceptionClient) -> str:
+    """`health()` once one of the strict server's two slots is free again: a connection just
+    closed holds its slot until the server's handler has let it go (under load, a moment)."""
+    for _ in range(30):
         try:
-            assert client.health()["status"] == "ok"
-            break
+            return str(client.health()["status"])
         except PerceptionServiceError as e:
             assert e.status == 503
             time.sleep(0.1)
-    else:
-        raise AssertionError("the slots did not come back within 3 s")
+    raise AssertionError("the slots did not come back within 3 s")
 
 
 def test_the_token_is_required_when_set(
@@ -310,9 +314,9 @@ def test_the_token_is_required_when_set(
         assert resp.status == 401 and resp.getheader("WWW-Authenticate") == "Bearer"
         assert "Bearer" in json.loads(resp.read())["error"]
         conn.close()
-    assert PerceptionClient(strict.url, timeout=5, token=TOKEN).health()["status"] == "ok"
+    assert _health_when_free(PerceptionClient(strict.url, timeout=5, token=TOKEN)) == "ok"
     monkeypatch.setenv(wire.TOKEN_ENV, TOKEN)
-    assert PerceptionClient(strict.url, timeout=5).health()["status"] == "ok"
+    assert _health_when_free(PerceptionClient(strict.url, timeout=5)) == "ok"
 
 
 def test_serving_beyond_loopback_needs_a_long_token() -> None:
