@@ -69,7 +69,7 @@ demo: $(STAMP)
 		--trials 1 --seed 0 --video --trace
 
 test: $(STAMP) $(FS_STAMP)
-	# The live 1 kHz loops first, on their own (pyproject's live_loop marker); then the rest on
+	# The live 1 kHz loops first, on their own (the live_loop marker, tests/conftest.py); then the rest on
 	# two pytest-xdist workers, one per core (tests/conftest.py keeps each file on one worker).
 	MUJOCO_GL=egl $(PY) -m pytest -q -m live_loop
 	MUJOCO_GL=egl $(PY) -m pytest -q -n 2 --dist loadgroup -m "not live_loop"

@@ -74,6 +74,10 @@ class Frame(UserModel):
     quaternion: Quaternion = (1.0, 0.0, 0.0, 0.0)
 
 
+# The Franka Hand's TCP (sim/assets/fr3.xml's tcp site): the only one the backend's model has
+HAND_TCP = Frame(position=(0.0, 0.0, hw.TCP_OFFSET))
+
+
 class Payload(UserModel):
     """What the hand carries beyond itself (libfranka's setLoad)."""
 
@@ -105,7 +109,7 @@ class Robot(UserModel):
         hw.TORQUE_RATE_MAX, gt=0.0, le=hw.TORQUE_RATE_MAX, description="Nm/s per joint"
     )
     tcp: Frame = Field(
-        default_factory=lambda: Frame(position=(0.0, 0.0, hw.TCP_OFFSET)),
+        default_factory=lambda: HAND_TCP,
         description="the TCP in the flange frame",
     )
     payload: Payload = Field(default_factory=Payload)
@@ -262,15 +266,14 @@ def _cross_check(cell: CellFile, root: yaml.Node, shown: str, problems: Problems
             "'robot.realtime': 'ignore' is for the franka-sim server or a bench, never a robot",
             hint="run the robot's PC on a real-time kernel (docs/hardware.md) and keep 'enforce'",
         )
-    hand = Frame(position=(0.0, 0.0, hw.TCP_OFFSET))
     if not (
-        np.allclose(robot.tcp.position, hand.position, atol=1e-6)
-        and np.allclose(robot.tcp.quaternion, hand.quaternion, atol=1e-6)
+        np.allclose(robot.tcp.position, HAND_TCP.position, atol=1e-6)
+        and np.allclose(robot.tcp.quaternion, HAND_TCP.quaternion, atol=1e-6)
     ):
         problems.at(
             shown,
             locate(root, ("robot", "tcp"), key=True),
-            f"'robot.tcp': the backend's model has the Franka Hand's TCP only, {hand.position} "
+            f"'robot.tcp': the backend's model has the Franka Hand's TCP only, {HAND_TCP.position} "
             "from the flange (sim/assets/fr3.xml's tcp site)",
             hint="remove 'robot.tcp'; another tool needs its own model of the hand",
         )

@@ -88,7 +88,7 @@ def limit_rate(
         return reported.copy()
     own = reported if sent is None else sent
     lo, hi = np.maximum(reported, own) - step, np.minimum(reported, own) + step
-    return np.where(lo <= hi, np.clip(tau, lo, np.maximum(lo, hi)), (reported + own) / 2)
+    return np.where(lo <= hi, np.clip(tau, lo, hi), (reported + own) / 2)
 
 
 @dataclass(frozen=True)
@@ -102,14 +102,7 @@ class CollisionBehavior:
     lower_torque: tuple[float, ...] = (20.0, 20.0, 18.0, 18.0, 10.0, 10.0, 10.0)  # Nm
     upper_torque: tuple[float, ...] = hw.TAU_MAX  # Nm
     lower_force: tuple[float, ...] = (20.0, 20.0, 20.0, 15.0, 15.0, 15.0)  # N, Nm
-    upper_force: tuple[float, ...] = (
-        100.0,
-        100.0,
-        100.0,
-        hw.MAX_TORQUE,
-        hw.MAX_TORQUE,
-        hw.MAX_TORQUE,
-    )
+    upper_force: tuple[float, ...] = (100.0,) * 3 + (hw.MAX_TORQUE,) * 3  # N, Nm
 
 
 @dataclass(frozen=True)
@@ -422,8 +415,9 @@ class FR3Robot:
             s, dt = ctl.readOnce()
             t_read = time.perf_counter_ns()
             dt_s = float(dt.to_sec())
-            lost = round(dt_s / CYCLE_S) > 1  # cycles passed without a state of ours
-            self._cycles += max(1, round(dt_s / CYCLE_S))
+            cycles = round(dt_s / CYCLE_S)
+            lost = cycles > 1  # cycles passed without a state of ours
+            self._cycles += max(1, cycles)
             if dt_s > cfg.max_cycle_s and self.fault is None and self.stats.cycles > 0:
                 self._latch(
                     "missed_cycle", dt_s, cfg.max_cycle_s, f"{dt_s * 1e3:.1f} ms between states"

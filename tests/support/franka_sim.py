@@ -43,7 +43,7 @@ ROBOT_PORT, GRIPPER_PORT = 1337, 1338  # libfranka's, fixed
 STARTUP_S = 90.0  # a cold start on 2 busy cores: imports mujoco and builds the model
 STOP_GRACE_S = 20.0  # the server's own shutdown watchdog forces it out at 15 s
 FRANKA_SIM_GROUP = pytest.mark.xdist_group("franka_sim")
-LIVE_LOOP = pytest.mark.live_loop  # `make test` runs these on their own (pyproject's markers)
+LIVE_LOOP = pytest.mark.live_loop  # `make test` runs these on their own (tests/conftest.py)
 
 
 @dataclass(frozen=True)
