@@ -245,10 +245,11 @@ def eval_command(
     s = doc["summary"]
     typer.echo(
         f"{s['success']}/{s['trials']} success, {s['partial']} partial, "
-        f"{s['errors']} error(s) -> {run_dir}/report.md"
+        f"{s['silent_failure']} silent, {s['errors']} error(s) -> {run_dir}/report.md"
     )
     rate = 100.0 * (s["success_rate"] or 0.0)
-    silent = s["silent_failure_rate"] or 0.0
+    # the count, not the summary's rate rounded to 4 places (1 of 199 read 0.005, not above it)
+    silent = s["silent_failure"] / s["trials"] if s["trials"] else 0.0
     too_silent = max_silent is not None and silent > max_silent
     if too_silent:
         typer.echo(

@@ -35,6 +35,7 @@ def test_silent_failures_are_counted_and_gate_the_exit_code(tmp_path: Path) -> N
     gated = _eval(liar, tmp_path / "gated", "--max-silent", "0.5")
     assert gated.returncode == 1, gated.stderr
     assert "silent failures: 2/2 = 1 exceeds --max-silent 0.5" in gated.stderr
+    assert "0/2 success, 0 partial, 2 silent, 0 error(s)" in gated.stdout  # the console line
     run = tmp_path / "gated"  # the whole report is written before the exit
     summary = json.loads((run / "results.json").read_text())["summary"]
     assert (summary["silent_failure"], summary["silent_failure_rate"]) == (2, 1.0)
