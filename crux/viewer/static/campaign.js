@@ -77,8 +77,10 @@ async function campaignPage() {
   const data = await (await fetch("/api/campaign", { cache: "no-store" })).json();
   page.trials = data.trials;
   const ok = data.trials.filter((t) => t.result === "success").length;
+  // silent failures: the tree said SUCCESS, ground truth denies (as report.md counts them)
+  const silent = data.trials.filter((t) => t.outcome === "success" && t.result !== "success").length;
   $("title").textContent = `${data.tree || "evaluation"}${data.task ? " · " + data.task : ""}`;
-  $("summary").textContent = `${data.trials.length} trials · ${ok} success` +
+  $("summary").textContent = `${data.trials.length} trials · ${ok} success · ${silent} silent` +
     (data.traced ? "" : " · not traced (no replays: evaluate with --trace)");
   for (const th of $("trials").tHead.rows[0].cells) {
     th.addEventListener("click", () => {

@@ -243,6 +243,14 @@ def test_comparison_page_links_into_both_replays(runs: dict[str, Path], serve, p
     expect(page.locator("#detail-path")).to_have_text("job/stop")
 
 
+def test_campaign_page_counts_silent_failures(runs: dict[str, Path], serve, page: Page) -> None:
+    """Tree B says SUCCESS where ground truth denies it (nothing was moved): all 3 silent."""
+    page.goto(serve(runs["b"]).url)
+    expect(page.locator("#summary")).to_have_text("3 trials · 0 success · 3 silent")
+    page.goto(serve(runs["a"]).url)  # tree A fails: honest
+    expect(page.locator("#summary")).to_have_text("3 trials · 0 success · 0 silent")
+
+
 def test_campaign_page_pages_a_long_table(runs: dict[str, Path], serve, page: Page) -> None:
     """250 trials (run d's rows repeated): 100 rows at a time, a filter or sort back to the
     first page."""
