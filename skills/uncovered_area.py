@@ -21,6 +21,10 @@ from skills.robot import Pose, Robot
 from skills.skill import RUNNING, Result, Skill, failure, success
 
 CELL = 0.001  # m: the area is counted in 1 mm squares of the target's plane (~4 pixels each)
+# Share of the disc around the touch that the view must show at all: an empty frame (a dropped
+# or blanked camera frame has no valid depth) shows no uncovered top either, and would pass.
+# A full view shows 96-98 % of it (the rest: squares no pixel centre falls in).
+MIN_SEEN = 0.5
 
 
 def camera_over(camera: Pose, point: np.ndarray, height: float) -> Pose:
@@ -70,11 +74,19 @@ class UncoveredArea(Skill):
         shot = self.robot.capture(self.camera)
         points = masked_points(shot, np.ones(shot.depth.shape, bool), erode_px=0)
         points = points[np.hypot(*(points[:, :2] - self._centre[:2]).T) < self._radius]
+        disc = np.pi * self._radius**2
+        shown = _area(points)
+        if shown < MIN_SEEN * disc:
+            return failure(
+                f"the view shows depth on {shown * 1e6:.0f} of the {disc * 1e6:.0f} mm^2 within "
+                f"{self._radius * 1e3:.0f} mm of the part's top (a dropped or blank frame?): "
+                "cannot tell whether the part covers the target"
+            )
         T = self._frame.inv().matrix()
         z = points @ T[2, :3] + T[2, 3]  # height in the target's frame
         low, high = self._band
         layer = points[(z > low) & (z < high)]
-        area = len(np.unique(np.floor(layer[:, :2] / CELL).astype(int), axis=0)) * CELL**2
+        area = _area(layer)
         seen = (
             f"{area * 1e6:.0f} mm^2 at {low * 1e3:.1f}-{high * 1e3:.1f} mm in the target's "
             f"frame within {self._radius * 1e3:.0f} mm of the part's top"
@@ -85,3 +97,8 @@ class UncoveredArea(Skill):
                 "lies a stud pitch over, turned or beside its seat"
             )
         return success(f"covered: {seen}")
+
+
+def _area(points: np.ndarray) -> float:
+    """m^2 of the CELL squares of the xy plane that hold at least one of `points`."""
+    return len(np.unique(np.floor(points[:, :2] / CELL).astype(int), axis=0)) * CELL**2

@@ -46,4 +46,9 @@ root:
       # A brick a stud pitch over or turned a quarter lies at the seated height too (25 of the
       # 34 silent failures at 6 mm): seen from 10 cm straight above, a seated one leaves none of
       # the base's top (9.6 mm, its studs' tops 11.3 mm above base_brick's frame) in view.
-      - covered: {name: covers_base, target: base_brick, low: 0.0086, high: 0.0123}
+      # A dropped frame shows nothing, which `covered` refuses to read as cover: one more look.
+      - retry:
+          name: look
+          attempts: 2
+          child:
+            covered: {name: covers_base, target: base_brick, low: 0.0086, high: 0.0123}

@@ -16,6 +16,8 @@ from behaviours.context import RunContext
 from behaviours.manipulation import CONTACT_KEY
 from behaviours.skill_leaf import pose_key
 from crux.compiler import compile_tree
+from crux.evaluation.fault_injection import FaultInjector
+from crux.evaluation.fault_models import CameraDropout
 from crux.runner import Runner, RunResult, RunStatus
 from sim.scenes.lego_stack import HEIGHT, PITCH, STUD_H
 from skills.robot import Pose
@@ -24,9 +26,12 @@ from skills.robot import Pose
 TREE = "root:\n  covered: {name: covers_base, target: base_brick, low: 0.0086, high: 0.0123}\n"
 
 
-def _placed(tmp_path: Path, dx: float, dy: float, turn: float, touch: float) -> RunResult:
+def _placed(
+    tmp_path: Path, dx: float, dy: float, turn: float, touch: float, blank: bool = False
+) -> RunResult:
     """The brick released on the base at (dx, dy) m and `turn` rad from its seat, the probe's
-    touch `touch` m along the brick's length from its centre; the base's pose known."""
+    touch `touch` m along the brick's length from its centre; the base's pose known. `blank`:
+    every wrist frame arrives empty (the fault injector's camera dropout)."""
     cell = robot("lego_stack")
     scene = cell.scene
     assert scene is not None
@@ -39,7 +44,9 @@ def _placed(tmp_path: Path, dx: float, dy: float, turn: float, touch: float) -> 
     tree = tmp_path / "t.yaml"
     tree.write_text(TREE)
     data, _ = task("lego_stack")
-    compiled = compile_tree(tree, task=data, task_file="task.yaml", context=RunContext(robot=cell))
+    dropout = CameraDropout(type="camera_dropout", probability=1.0, count=100)
+    seen = FaultInjector(cell, [dropout], seed=0).below if blank else cell
+    compiled = compile_tree(tree, task=data, task_file="task.yaml", context=RunContext(robot=seen))
     runner = Runner(compiled, max_ticks=200)
     py_trees.blackboard.Blackboard.set(pose_key("base_brick"), base)
     py_trees.blackboard.Blackboard.set(CONTACT_KEY, contact)
@@ -78,3 +85,12 @@ def test_a_brick_off_its_seat_leaves_the_base_in_view(
     # 8 x 16 mm of the base's top uncovered at the least, the part of it next to the brick
     # hidden when the camera is over the brick's other end (the leaf allows 20 mm^2)
     assert area >= 80.0, result.failure.reason
+
+
+@pytest.mark.parametrize("dx", [0.0, PITCH], ids=["seated", "pitch_along"])
+def test_a_blank_view_is_no_proof_of_cover(tmp_path: Path, dx: float) -> None:
+    # an empty frame has no depth, so no uncovered top either: it must not pass a brick
+    result = _placed(tmp_path, dx, 0.0, 0.0, 0.012, blank=True)
+    assert result.outcome == RunStatus.FAILURE and result.failure is not None
+    assert result.failure.path == "covers_base"
+    assert "the view shows depth on 0 of the 6362 mm^2" in result.failure.reason
