@@ -1,4 +1,5 @@
-"""The `tare` leaf: the F/T tared in free space and checked for drift (skills/ft_drift.py)."""
+"""The F/T bias leaves (skills/ft_drift.py): `tare` tares in free space and checks for drift
+before contact work; `unloaded` checks, lifted clear of a touch, that the touch was contact."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ from pydantic import Field
 from behaviours.leaf import LeafConfig
 from behaviours.registry import leaf
 from behaviours.skill_leaf import MoveLeaf
-from skills.ft_drift import DriftCheck
+from skills.ft_drift import DriftCheck, UnloadedCheck
 
 
 class TareConfig(LeafConfig):
@@ -29,4 +30,28 @@ class Tare(MoveLeaf[TareConfig, DriftCheck]):
 
     def begin(self) -> str:
         self.skill.start(self.config.hold, self.config.max_drift)
+        return ""
+
+
+class UnloadedConfig(LeafConfig):
+    hold: float = Field(0.2, gt=0.0, le=5.0, description="s held still while reading")
+    max_force: float = Field(
+        1.5, gt=0.0, le=100.0, description="N the tared reading may show with nothing touching"
+    )
+
+
+@leaf("unloaded")
+class Unloaded(MoveLeaf[UnloadedConfig, UnloadedCheck]):
+    """Check, lifted clear of a touch: hold still `hold` s and FAIL when the tared F/T reads
+    more than `max_force` N (median), or NaN: the bias moved after the tare, so the touch may
+    have stopped in free space and a height read from it proves nothing. Place it between the
+    touch (`approach_until_contact`) and a lift of a few mm, before `seat_height`."""
+
+    Config = UnloadedConfig
+
+    def make(self) -> UnloadedCheck:
+        return UnloadedCheck(self.robot)
+
+    def begin(self) -> str:
+        self.skill.start(self.config.hold, self.config.max_force)
         return ""

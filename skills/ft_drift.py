@@ -47,3 +47,34 @@ class DriftCheck(Skill):
                 f"the tare took {self._offset:.1f} N off): check the sensor before contact work"
             )
         return success(f"tared {self._offset:.2f} N off, {rate:.2f} N/s drift")
+
+
+class UnloadedCheck(Skill):
+    """After a touch, lifted clear: the tared reading must be back near zero. A bias that
+    starts to move after the tare (too late for `DriftCheck`) can make `approach_until_contact`
+    stop in free space; if that happens near the seated height, `seat_height` passes a part
+    that is not there. With nothing touching the tool such a bias still reads what it added,
+    so a reading above `max_force` (median over the hold) fails the touch. At half the touch
+    threshold, at least half of the force the touch stopped at was real contact."""
+
+    def start(self, hold: float, max_force: float) -> None:
+        state = self.robot.state()
+        self._hold = CartesianCommand.hold(state)
+        self._left = max(1, math.ceil(hold / self.robot.period))
+        self._max_force = max_force
+        self._forces: list[float] = []
+
+    def tick(self) -> Result:
+        self._forces.append(float(np.linalg.norm(self.robot.state().wrench[:3])))
+        if self._left > 0:
+            self._left -= 1
+            self.robot.command(self._hold)
+            return RUNNING
+        force = float(np.median(self._forces))
+        if not force <= self._max_force:  # NaN readings fail too
+            return failure(
+                f"F/T reads {force:.2f} N with nothing touching the tool (> {self._max_force:g} N):"
+                " the bias moved since the tare, so the last touch may have stopped in free space"
+                " and its height proves nothing; check the sensor"
+            )
+        return success(f"unloaded: {force:.2f} N")

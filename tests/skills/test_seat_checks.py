@@ -65,6 +65,26 @@ def test_tare_lets_a_short_spike_in_the_hold_pass(tmp_path: Path) -> None:
     assert [e.kind for e in injector.events] == ["ft_spike"]
 
 
+UNLOADED = "root:\n  unloaded: {name: no_load}\n"
+
+
+def test_unloaded_passes_a_tared_sensor_and_fails_a_bias_that_moved_since(tmp_path: Path) -> None:
+    assert _run(tmp_path, UNLOADED, robot("lego_stack")).outcome == RunStatus.SUCCESS
+    sim = robot("lego_stack")
+    # 1 N/s, under the tare's 1.5 N/s: it passes the tare, and 2 s later adds 2 N, which a
+    # 3 N touch then stops at after only 1 N of real contact
+    drift = FTBiasDrift(type="ft_bias_drift", phase="start", delay=(0.0, 0.0), rate=1.0)
+    faulty = FaultInjector(sim, [drift], seed=0).below
+    assert _run(tmp_path, TARE, faulty).outcome == RunStatus.SUCCESS
+    for _ in range(30):  # 2 s at 15 Hz
+        faulty.step()
+    result = _run(tmp_path, UNLOADED, faulty)
+    assert result.outcome == RunStatus.FAILURE and result.failure is not None
+    assert result.failure.path == "no_load"
+    force = float(result.failure.reason.split("reads ")[1].split(" N")[0])
+    assert 1.8 < force < 3.0, result.failure.reason
+
+
 CHECK = "root:\n  seat_height: {name: check, target: base_brick, height: 0.0284, tolerance: 0.0003}"
 
 
