@@ -47,6 +47,14 @@ class PushDown(Skill):
             return success(f"held {pressed:.1f} N for {self._need * self.robot.period:.1f} s")
         self._left -= 1
         if self._left < 0:
+            need = self._fraction * self._force
+            if self.peak >= need:  # it built, but never for long enough in one go
+                return failure(
+                    f"reached {self.peak:.1f} N but never held {need:.1f} N "
+                    f"({self._fraction:.0%} of {self._force:.1f} N) for "
+                    f"{self._need * self.robot.period:.1f} s on end (the part still sinking, "
+                    "or bouncing?)"
+                )
             return failure(
                 f"pressed with at most {self.peak:.1f} N of {self._force:.1f} N "
                 "(nothing underneath, or the part slipped?)"

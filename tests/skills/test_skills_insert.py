@@ -60,6 +60,11 @@ def test_planned_insert_and_push_down_seat_the_brick() -> None:
     assert result.status == "success", result.reason
     assert push.peak >= 0.8 * spec.push_down.force
     assert cell.ground_truth.outcome().success
+    # the force builds on the seated brick, but a hold longer than the timeout cannot finish
+    push.start(spec.push_down.force, duration=2.0, timeout=1.0)
+    result, _ = run(push, cell, 40)
+    assert result.status == "failure"
+    assert "never held" in result.reason and "nothing underneath" not in result.reason
 
 
 def test_push_down_fails_with_nothing_underneath() -> None:
