@@ -35,13 +35,18 @@ def _run(
 TARE = "root:\n  tare: {name: tare_free}\n"
 
 
+def _drifting(rate: float, seconds: float) -> Robot:
+    """The Lego cell with its F/T bias drifting `rate` N/s from the start, run `seconds` s."""
+    drift = FTBiasDrift(type="ft_bias_drift", phase="start", delay=(0.0, 0.0), rate=rate)
+    faulty = FaultInjector(robot("lego_stack"), [drift], seed=0).below
+    for _ in range(round(seconds / faulty.period)):
+        faulty.step()
+    return faulty
+
+
 def test_tare_passes_a_still_sensor_and_fails_a_drifting_one(tmp_path: Path) -> None:
     assert _run(tmp_path, TARE, robot("lego_stack")).outcome == RunStatus.SUCCESS
-    sim = robot("lego_stack")
-    drift = FTBiasDrift(type="ft_bias_drift", phase="start", delay=(0.0, 0.0), rate=5.0)
-    faulty = FaultInjector(sim, [drift], seed=0).below
-    for _ in range(30):  # 2 s of drift (10 N) before the tare: the tare takes it off ...
-        faulty.step()
+    faulty = _drifting(5.0, 2.0)  # 2 s of drift (10 N) before the tare: the tare takes it off ...
     result = _run(tmp_path, TARE, faulty)
     # ... and the reading keeps moving while the tool is held still
     assert result.outcome == RunStatus.FAILURE and result.failure is not None
@@ -70,13 +75,11 @@ UNLOADED = "root:\n  unloaded: {name: no_load}\n"
 
 def test_unloaded_passes_a_tared_sensor_and_fails_a_bias_that_moved_since(tmp_path: Path) -> None:
     assert _run(tmp_path, UNLOADED, robot("lego_stack")).outcome == RunStatus.SUCCESS
-    sim = robot("lego_stack")
     # 1 N/s, under the tare's 1.5 N/s: it passes the tare, and 2 s later adds 2 N, which a
     # 3 N touch then stops at after only 1 N of real contact
-    drift = FTBiasDrift(type="ft_bias_drift", phase="start", delay=(0.0, 0.0), rate=1.0)
-    faulty = FaultInjector(sim, [drift], seed=0).below
+    faulty = _drifting(1.0, 0.0)
     assert _run(tmp_path, TARE, faulty).outcome == RunStatus.SUCCESS
-    for _ in range(30):  # 2 s at 15 Hz
+    for _ in range(round(2.0 / faulty.period)):
         faulty.step()
     result = _run(tmp_path, UNLOADED, faulty)
     assert result.outcome == RunStatus.FAILURE and result.failure is not None
