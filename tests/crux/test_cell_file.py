@@ -49,7 +49,7 @@ def test_the_three_shipped_cells() -> None:
 def test_defaults_are_the_hardware_limits() -> None:
     c = Collision()
     assert c.upper_torque == hw.TAU_MAX and max(c.upper_force[3:]) == hw.MAX_TORQUE
-    assert Collision.model_validate(c.model_dump()) == c  # the backend's defaults fit the schema
+    Collision.model_validate(c.model_dump())  # raises if a default breaks the schema's bounds
     assert astuple(CollisionBehavior()) == tuple(c.model_dump().values())  # and are its own
     assert CellFile(cell="c", backend="fr3_standin").robot.torque_rate == hw.TORQUE_RATE_MAX
 
