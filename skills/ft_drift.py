@@ -20,13 +20,28 @@ from skills.robot import CartesianCommand
 from skills.skill import RUNNING, Result, Skill, failure, success
 
 
-class DriftCheck(Skill):
+class HeldStill(Skill):
+    """Holds the pose where it started for `hold` s while the subclass reads the F/T each tick."""
+
+    def hold_for(self, hold: float) -> None:
+        self._hold = CartesianCommand.hold(self.robot.state())
+        self._left = max(1, math.ceil(hold / self.robot.period))
+
+    def holding(self) -> bool:
+        """Command the hold for one more tick; False once the hold is over."""
+        if self._left <= 0:
+            return False
+        self._left -= 1
+        self.robot.command(self._hold)
+        return True
+
+
+class DriftCheck(HeldStill):
     def start(self, hold: float, max_rate: float) -> None:
         state = self.robot.state()
         self._offset = float(np.linalg.norm(state.wrench[:3]))  # what the tare takes off
         self.robot.tare()
-        self._hold = CartesianCommand.hold(state)
-        self._left = max(1, math.ceil(hold / self.robot.period))
+        self.hold_for(hold)
         self._t0 = state.time
         self._max_rate = max_rate
         self._rates: list[float] = []
@@ -36,9 +51,7 @@ class DriftCheck(Skill):
         dt = state.time - self._t0
         if dt > 0.0:
             self._rates.append(float(np.linalg.norm(state.wrench[:3])) / dt)
-        if self._left > 0:
-            self._left -= 1
-            self.robot.command(self._hold)
+        if self.holding():
             return RUNNING
         rate = float(np.median(self._rates)) if self._rates else 0.0
         if not rate <= self._max_rate:  # NaN readings fail too
@@ -49,7 +62,7 @@ class DriftCheck(Skill):
         return success(f"tared {self._offset:.2f} N off, {rate:.2f} N/s drift")
 
 
-class UnloadedCheck(Skill):
+class UnloadedCheck(HeldStill):
     """After a touch, lifted clear: the tared reading must be back near zero. A bias that
     starts to move after the tare (too late for `DriftCheck`) can make `approach_until_contact`
     stop in free space; if that happens near the seated height, `seat_height` passes a part
@@ -58,17 +71,13 @@ class UnloadedCheck(Skill):
     threshold, at least half of the force the touch stopped at was real contact."""
 
     def start(self, hold: float, max_force: float) -> None:
-        state = self.robot.state()
-        self._hold = CartesianCommand.hold(state)
-        self._left = max(1, math.ceil(hold / self.robot.period))
+        self.hold_for(hold)
         self._max_force = max_force
         self._forces: list[float] = []
 
     def tick(self) -> Result:
         self._forces.append(float(np.linalg.norm(self.robot.state().wrench[:3])))
-        if self._left > 0:
-            self._left -= 1
-            self.robot.command(self._hold)
+        if self.holding():
             return RUNNING
         force = float(np.median(self._forces))
         if not force <= self._max_force:  # NaN readings fail too
