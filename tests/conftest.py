@@ -46,6 +46,16 @@ def page(browser: Browser) -> Iterator[Page]:
     context.close()
 
 
+def pytest_configure(config: pytest.Config) -> None:
+    # Registered here, not in pyproject.toml: a test marker is no dependency, and the lock
+    # follows pyproject.toml.
+    config.addinivalue_line(
+        "markers",
+        "live_loop: a 1 kHz loop against a live protocol server or the wall clock; `make test` "
+        "runs these first, on their own, so the other worker's load cannot make them miss cycles",
+    )
+
+
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     """Under xdist, keep each test file on one worker (its module-scoped fixtures, a rendered
     cell or a started server, are built once), unless the file names a group of its own:
