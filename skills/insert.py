@@ -80,10 +80,12 @@ def press_command(
     xy_stiffness: float | None = None,
     tilt_stiffness: float | None = None,
     sink_speed: float | None = None,
+    yaw_stiffness: float | None = None,
 ) -> CartesianCommand:
     """Impedance on x, y and rotations towards `target`; force mode pressing `force` along -z.
     `xy_stiffness` (N/m) for moves that must overcome friction, `tilt_stiffness` (Nm/rad about
-    x, y) to let walls straighten a part; either None: the controller's default. `sink_speed`
+    x, y) to let walls straighten a part, `yaw_stiffness` (Nm/rad about z) to let them turn it;
+    any None: the controller's default. `sink_speed`
     (m/s) damps the press (`sink_damping`)."""
     command = CartesianCommand(
         target=target,
@@ -91,13 +93,15 @@ def press_command(
         wrench=np.array([0.0, 0.0, -force, 0.0, 0.0, 0.0]),
         force_damping=sink_damping(force, sink_speed),
     )
-    if xy_stiffness is None and tilt_stiffness is None:
+    if xy_stiffness is None and tilt_stiffness is None and yaw_stiffness is None:
         return command
     stiffness = command.stiffness.copy()
     if xy_stiffness is not None:
         stiffness[:2] = xy_stiffness
     if tilt_stiffness is not None:
         stiffness[3:5] = tilt_stiffness
+    if yaw_stiffness is not None:
+        stiffness[5] = yaw_stiffness
     return replace(command, stiffness=stiffness)
 
 

@@ -16,8 +16,8 @@ centre): a square peg with 0.1 mm clearance enters only within ~0.6 deg of the h
 finer than a crop of the hole's rim resolves it, and a pressed peg feels no torque that says
 which way to turn. Once the part has dropped `SINK` into an opening the search stops moving
 and turning it (it would jam the part against the walls) and presses it home, with
-`SINK_FORCE` while it is slow, following it in x, y; FAILURE when it stops going deeper
-(`SINK_STALL`) or the last spiral passes `max_radius`.
+`SINK_FORCE` while it is slow, following it in x, y, compliant in rotation; FAILURE when it
+stops going deeper (`SINK_STALL`) or the last spiral passes `max_radius`.
 """
 
 from __future__ import annotations
@@ -35,7 +35,8 @@ SINK_FORCE = 8.0  # N pressed while the part slides home slower than STALL_SPEED
 # 2 N the walls' friction held pegs to ~0.1 mm/s; 8 N throughout let them hit bottom at > 100 N
 SINK_STALL = 2.0  # s without going SINK_PROGRESS deeper: the part stopped short
 SINK_PROGRESS = 0.0005  # m
-SINK_TILT_STIFFNESS = 3.0  # Nm/rad about x, y while sliding home (the controller's: 30)
+SINK_ROTATION_STIFFNESS = 3.0  # Nm/rad about x, y and z while sliding home (the controller's: 30):
+# held stiff in yaw, a peg that dropped in 0.6 deg off the hole's wedged 7 mm down
 
 
 class SpiralSearch(Skill):
@@ -118,7 +119,7 @@ class SpiralSearch(Skill):
 
     def _sink(self, state: RobotState, above: float) -> Result:
         """Press the part home, harder while it is slow, following it in x, y (the walls guide
-        it, not the xy where it dropped in), compliant in tilt."""
+        it, not the xy where it dropped in), compliant in tilt and yaw."""
         tcp = state.ee_pose
         if tcp.p[2] < self._deepest - SINK_PROGRESS:
             self._deepest, self._stalled_ticks = float(tcp.p[2]), 0
@@ -129,7 +130,14 @@ class SpiralSearch(Skill):
             )
         force = SINK_FORCE if abs(state.ee_twist[2]) < STALL_SPEED else self._force
         follow = Pose(np.r_[tcp.p[:2], self._goal_z], self._q)
-        self.robot.command(press_command(follow, force, tilt_stiffness=SINK_TILT_STIFFNESS))
+        self.robot.command(
+            press_command(
+                follow,
+                force,
+                tilt_stiffness=SINK_ROTATION_STIFFNESS,
+                yaw_stiffness=SINK_ROTATION_STIFFNESS,
+            )
+        )
         return RUNNING
 
 

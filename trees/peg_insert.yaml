@@ -65,14 +65,18 @@ root:
             # Last: the yaw search. A 20 mm square peg with 0.1 mm clearance enters only within
             # ~0.6 deg of the hole's yaw (the estimate is off by up to 2 deg); it spirals at
             # five yaws about the estimate, stiff enough in x, y to beat the press's friction.
+            # 1.4 mm about where the second insert left the peg (at 1 mm, 8 of the 16 misses in
+            # 1000 trials had the hole just past the edge), on rings 0.2 mm apart so that the
+            # five spirals end inside the 1800-tick budget (bench/RESULTS.md, "The peg's yaw
+            # search").
             - spiral_search:
                 name: yaw_search
                 target: hole
                 held: peg
                 waypoint: ${task.waypoints.insert}
                 force: 2.0
-                pitch: ${task.spiral.pitch}
-                max_radius: 0.001
+                pitch: 0.0002
+                max_radius: 0.0014
                 speed: 0.003
                 seat_travel: ${task.critical_segment.seat_travel}
                 centre: here

@@ -10,7 +10,7 @@ from skills_cell import checker, robot, run, task
 from sim.scripted import ScriptedInsertion
 from skills.detect import Detect
 from skills.grasp import Grasp
-from skills.insert import PlannedInsert
+from skills.insert import PlannedInsert, press_command
 from skills.motion import CartesianMove
 from skills.perception.registry import make_perception
 from skills.push_down import PushDown
@@ -100,3 +100,14 @@ def test_a_brick_resting_on_the_studs_is_not_taken_for_seated() -> None:
         outcomes[seat_travel] = (result.status.value, cell.ground_truth.outcome().success)
     assert outcomes[None] == ("success", False)  # fooled by the estimated height
     assert outcomes[cs.seat_travel] == ("failure", False)
+
+
+def test_press_command_softens_only_the_axes_it_is_given() -> None:
+    # the yaw search's sink lets the hole's walls turn the peg (yaw) and straighten it (tilt)
+    target = Pose.from_xyz_rpy(np.zeros(3), (0.0, 0.0, 0.0))
+    default = press_command(target, 2.0).stiffness
+    soft = press_command(target, 2.0, tilt_stiffness=3.0, yaw_stiffness=3.0).stiffness
+    assert np.allclose(soft[3:], 3.0) and np.allclose(soft[:3], default[:3])
+    only_yaw = press_command(target, 2.0, yaw_stiffness=3.0).stiffness
+    assert only_yaw[5] == 3.0 and np.allclose(only_yaw[:5], default[:5])
+    assert default[5] > 3.0  # the controller's own is stiffer
