@@ -61,13 +61,16 @@ root:
       - retreat: {name: away, height: 0.08}
       # The seat confirmed by a touch on the released box's top at the shelf's height plus the
       # box's: 99.52 mm above the shelf's frame with the box on the board (placed there in the
-      # cell), +- the evaluator's 2 mm; a box left on a neighbour reads 30 mm higher.
+      # cell), +- 1 mm; a box left on a neighbour reads 30 mm higher. Not the evaluator's 2 mm:
+      # seated boxes touch within -0.08 / +0.14 mm (899 trials), and a box tilted ~55 deg
+      # across the gap gave its edge at -1.7 and +1.6 mm (bench/RESULTS.md, "The peg's yaw
+      # search, the Lego on today's trees, the shelf's visual recipe").
       # Denied: the fingers, still on its top, press it at the push-down's force, lift and
       # touch again (subtrees/seat_probe.yaml).
       - fallback:
           name: confirm
           children:
-            - subtree: {name: probe, file: subtrees/seat_probe.yaml, params: &probe {target: shelf, height: 0.09952, tolerance: 0.002}}
+            - subtree: {name: probe, file: subtrees/seat_probe.yaml, params: &probe {target: shelf, height: 0.09952, tolerance: 0.001}}
             - sequence:
                 name: repress
                 children:
