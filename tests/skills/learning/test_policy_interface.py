@@ -31,7 +31,7 @@ from skills.learning.policy_files import PolicyFileError, read_sidecar
 TRAINED = {
     "lego_stack": "a663c09ca30fc795a7a27b00537b94b7412ead901427667b3bd5a48a17d16e8e",
     "peg_insert": "3c303989a7a9ba700fdf7859d87c34278018af262a6ebbc39f420c5ffbc83370",
-    "shelf_stock": "99357437c02cba48f1612fd93f9dc3ba0b5c5fc43c36ececcbe10cc8baa72858",
+    "shelf_stock": "d37bc118f075e701cfa0e8b634a294563eb89d4036a46fa8b71c9f7e995c5d94",
     "fan_cover": "8e0a5c25cb355b4e0fd4ed2462ee796d21eeb74c73495265e0beefe1489b0dfa",
 }
 TASKS = {"lego_stack": "lego_stack", "peg_insert": "peg_in_hole", "shelf_stock": "shelf_stock",
