@@ -56,7 +56,7 @@ root:
                   # view pose; the policy corrects the estimate from the wrist crop and F/T
                   - retreat: {name: back_off, height: 0.04}
                   - subtree: {name: second, file: subtrees/learned_insert.yaml, params: *insert}
-      - push_down: {force: "${task.push_down.force}", duration: "${task.push_down.duration}"}
+      - push_down: {force: "${task.push_down.force}", duration: "${task.push_down.duration}", speed: "${task.push_down.speed}"}
       - release: {name: let_go}
       - retreat: {name: away, height: 0.08}
       # The seat confirmed by a touch on the released box's top at the shelf's height plus the
@@ -74,6 +74,6 @@ root:
             - sequence:
                 name: repress
                 children:
-                  - push_down: {name: press_again, force: "${task.push_down.force}", duration: "${task.push_down.duration}"}
+                  - push_down: {name: press_again, force: "${task.push_down.force}", duration: "${task.push_down.duration}", speed: "${task.push_down.speed}"}
                   - retreat: {name: lift, height: 0.01}
                   - subtree: {name: reprobe, file: subtrees/seat_probe.yaml, params: *probe}

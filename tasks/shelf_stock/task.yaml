@@ -43,3 +43,6 @@ spiral: {force: 5.0, pitch: 0.001, max_radius: 0.005, speed: 0.005}  # 1.5 mm cl
 push_down:
   force: 10.0
   duration: 1.0
+  # The Q check fires with the box up to ~23 mm above the board: at the controller's damping it
+  # dropped the rest and hit at up to 146 N (the envelope's 150 N); at 2 cm/s 11-22 N, +0.7 s.
+  speed: 0.02
