@@ -85,8 +85,7 @@ def press_command(
     """Impedance on x, y and rotations towards `target`; force mode pressing `force` along -z.
     `xy_stiffness` (N/m) for moves that must overcome friction, `tilt_stiffness` (Nm/rad about
     x, y) to let walls straighten a part, `yaw_stiffness` (Nm/rad about z) to let them turn it;
-    any None: the controller's default. `sink_speed`
-    (m/s) damps the press (`sink_damping`)."""
+    any None: the controller's default. `sink_speed` (m/s) damps the press (`sink_damping`)."""
     command = CartesianCommand(
         target=target,
         force_axes=(2,),

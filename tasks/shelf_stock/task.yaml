@@ -44,5 +44,7 @@ push_down:
   force: 10.0
   duration: 1.0
   # The Q check fires with the box up to ~23 mm above the board: at the controller's damping it
-  # dropped the rest and hit at up to 146 N (the envelope's 150 N); at 2 cm/s 11-22 N, +0.7 s.
+  # dropped the rest and hit at up to 146 N (the envelope's 150 N); at 2 cm/s none of 200 trials
+  # over 100 N (27 before), the same successes, +0.6 s (bench/RESULTS.md, "The peg's yaw search,
+  # the Lego on today's trees, the shelf's visual recipe").
   speed: 0.02
