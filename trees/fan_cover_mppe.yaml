@@ -38,6 +38,6 @@ root:
             - sequence:
                 name: repress
                 children:
-                  - push_down: {name: press_again, force: "${task.push_down.force}", duration: "${task.push_down.duration}"}
+                  - push_down: {name: press_again, force: "${task.push_down.force}", duration: "${task.push_down.duration}", speed: "${task.push_down.speed}"}
                   - retreat: {name: lift, height: 0.01}
                   - subtree: {name: reprobe, file: subtrees/seat_probe.yaml, params: *probe}

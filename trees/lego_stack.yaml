@@ -87,7 +87,7 @@ root:
             - sequence:
                 name: repress
                 children:
-                  - push_down: {name: press_again, force: 40.0, duration: 1.0}
+                  - push_down: {name: press_again, force: 40.0, duration: 1.0, speed: "${task.push_down.speed}"}
                   - retreat: {name: lift, height: 0.01}
                   - subtree: {name: reprobe, file: subtrees/seat_probe.yaml, params: *probe}
       # A brick a stud pitch over or turned a quarter lies at the seated height too (25 of the

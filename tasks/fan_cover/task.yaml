@@ -43,3 +43,6 @@ spiral: {force: 5.0, pitch: 0.0004, max_radius: 0.003, speed: 0.003}  # 0.3 mm s
 push_down:
   force: 20.0  # above the ~16 N the hooks need
   duration: 1.0
+  # the repress (press_again) starts where the seat probe lifted, ~4 mm above the cover: at
+  # the controller's damping the fingers fell onto it at up to 133 N; damped to 2 cm/s
+  speed: 0.02

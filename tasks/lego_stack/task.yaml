@@ -45,6 +45,9 @@ push_down:
   # the brick slip in the fingers (the press never held 80 % for 1 s); a brick left on the
   # stud tops is caught by the learned tree's `seated` check instead
   duration: 1.0
+  # the repress (press_again) starts where the seat probe lifted, ~5 mm above the brick: at the
+  # controller's damping the fingers fell onto it at up to 104 N; damped to 2 cm/s
+  speed: 0.02
 safety:  # the envelope under every skill (skills/safety.py, docs/safety.md)
   # 100 seeds of lego_stack_mppe (oracle, 0 noise): |F| <= 27 N in 96, but the snap's
   # one-period transient read 81-147 N in 4 (all seated): 200 N lets them through

@@ -13,6 +13,8 @@ root:
     name: press
     children:
       - release: {name: shut, width: 0.002}
-      - approach_until_contact: {name: touch_top, force_threshold: 3.0, max_travel: "${params.travel}"}
+      # 1 cm/s: at the default 2 cm/s the shut fingers met the brick at up to 85 N in the one
+      # tick before contact read (7 of 50 trials over 50 N); at 1 cm/s at most 39 N, +0.5 s
+      - approach_until_contact: {name: touch_top, speed: 0.01, force_threshold: 3.0, max_travel: "${params.travel}"}
       - push_down: {name: press_top, force: "${params.force}", duration: 1.0}
       - retreat: {name: away, height: 0.08}
