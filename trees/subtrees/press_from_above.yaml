@@ -12,9 +12,13 @@ root:
   sequence:
     name: press
     children:
+      # `release` to a smaller width succeeds at once, with the fingers still closing: closing
+      # 3 mm above the brick, they caught on the studs' tops under the 3 N threshold while the
+      # approach's target ran on, then slipped off into the gap between them and hit the brick
+      # at up to 85 N (7 of 50 trials over 50 N). Shut first, then touch slowly: 27-30 N on
+      # those seeds (bench/RESULTS.md, "Gentler presses").
       - release: {name: shut, width: 0.002}
-      # 1 cm/s: at the default 2 cm/s the shut fingers met the brick at up to 85 N in the one
-      # tick before contact read (7 of 50 trials over 50 N); at 1 cm/s at most 39 N, +0.5 s
+      - wait: {name: let_them_shut, seconds: 0.5}  # 70 mm to shut: ~0.47 s
       - approach_until_contact: {name: touch_top, speed: 0.01, force_threshold: 3.0, max_travel: "${params.travel}"}
       - push_down: {name: press_top, force: "${params.force}", duration: 1.0}
       - retreat: {name: away, height: 0.08}
