@@ -62,7 +62,7 @@ root:
                           children:
                             - retreat: {name: back_off, height: 0.03}
                             - subtree: {name: second, file: subtrees/learned_insert.yaml, params: *insert}
-                - push_down: {force: "${task.push_down.force}", duration: "${task.push_down.duration}"}
+                - push_down: {force: "${task.push_down.force}", duration: "${task.push_down.duration}", speed: "${task.push_down.speed}"}
                 - seated: {name: check_seated, travel: "${task.critical_segment.seat_travel}"}
       - release: {name: let_go}
       - retreat: {name: away, height: 0.08}

@@ -43,6 +43,8 @@ spiral: {force: 5.0, pitch: 0.0004, max_radius: 0.003, speed: 0.003}  # 0.3 mm s
 push_down:
   force: 20.0  # above the ~16 N the hooks need
   duration: 1.0
-  # the repress (press_again) starts where the seat probe lifted, ~4 mm above the cover: at
-  # the controller's damping the fingers fell onto it at up to 133 N; damped to 2 cm/s
+  # Both presses start above the seat: the push-down where the Q check fired, up to ~5 mm
+  # above it, the repress (press_again) where the seat probe lifted, ~4 mm. At the
+  # controller's damping the cover hit the base at up to 149 N (the envelope's 150 N); damped
+  # to 2 cm/s, as the shelf's (bench/RESULTS.md, "Gentler presses")
   speed: 0.02
