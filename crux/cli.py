@@ -6,6 +6,7 @@ from crux.commands import data, demo, perception, robot, sim, trace
 from crux.commands.btcpp import export_app, import_app
 from crux.commands.collect import collect_command
 from crux.commands.diff import diff
+from crux.commands.distil import distil_command
 from crux.commands.eval import eval_command
 from crux.commands.leaves import leaves
 from crux.commands.run import run
@@ -34,6 +35,7 @@ app.add_typer(trace.app, name="trace")
 app.command(name="collect")(collect_command)
 app.add_typer(data.app, name="data")
 app.command(name="train")(train_command)
+app.command(name="distil")(distil_command)
 app.command(name="sweep")(sweep_command)
 app.add_typer(export_app, name="export")
 app.add_typer(import_app, name="import")
