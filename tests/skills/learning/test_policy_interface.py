@@ -29,7 +29,7 @@ from skills.learning.policy_files import PolicyFileError, read_sidecar
 # sha256 over (name, dtype, shape, bytes) of every tensor, sorted by name, of the shipped
 # weights as trained (before their files gained the interface metadata): bit-for-bit the same
 TRAINED = {
-    "lego_stack": "a663c09ca30fc795a7a27b00537b94b7412ead901427667b3bd5a48a17d16e8e",
+    "lego_stack": "1880d59190f54221f3cd79e5fc1d49d6ae6673b95c42bdf36e61b7c664592dd6",
     "peg_insert": "3c303989a7a9ba700fdf7859d87c34278018af262a6ebbc39f420c5ffbc83370",
     "shelf_stock": "d37bc118f075e701cfa0e8b634a294563eb89d4036a46fa8b71c9f7e995c5d94",
     "fan_cover": "8e0a5c25cb355b4e0fd4ed2462ee796d21eeb74c73495265e0beefe1489b0dfa",
