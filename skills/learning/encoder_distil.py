@@ -23,7 +23,7 @@ import torch
 from torch import Tensor
 
 from skills.learning.encoder import CNNEncoder, colour_augment, random_shift
-from skills.learning.encoder_pretrain import embed
+from skills.learning.encoder_pretrain import embed, fit, freeze
 from skills.learning.replay import Transitions, load_transitions, split_episodes
 
 
@@ -100,29 +100,19 @@ def distil_encoder(
     student = copy.deepcopy(teacher)
     for p in student.parameters():
         p.requires_grad_(True)
-    opt = torch.optim.Adam(student.parameters(), lr=lr)
-    n = len(plain)
+
+    def loss_of(idx: Tensor) -> Tensor:
+        pair = random_shift(torch.cat([plain[idx], varied[idx]], 1), shift_pad)  # one shift
+        seen, other = pair[:, :3], colour_augment(pair[:, 3:])
+        with torch.no_grad():
+            target = teacher(seen)
+        out = student(torch.cat([seen, other]))
+        return (out - torch.cat([target, target])).pow(2).mean()
+
     student.train()
-    for epoch in range(epochs):
-        order = torch.randperm(n, generator=generator)
-        total = 0.0
-        for start in range(0, n, batch_size):
-            idx = order[start : start + batch_size]
-            pair = random_shift(torch.cat([plain[idx], varied[idx]], 1), shift_pad)  # one shift
-            seen, other = pair[:, :3], colour_augment(pair[:, 3:])
-            with torch.no_grad():
-                target = teacher(seen)
-            out = student(torch.cat([seen, other]))
-            loss = (out - torch.cat([target, target])).pow(2).mean()
-            opt.zero_grad(set_to_none=True)
-            loss.backward()
-            opt.step()
-            total += loss.item() * len(idx)
-        if on_epoch:
-            on_epoch(epoch + 1, total / n)
-    student.eval()
-    for p in student.parameters():
-        p.requires_grad_(False)
+    fit(list(student.parameters()), loss_of, len(plain), epochs, batch_size, lr, generator,
+        on_epoch)  # fmt: skip
+    freeze(student)
     return student
 
 

@@ -47,6 +47,40 @@ class ProbeScore:
         }
 
 
+def fit(
+    params: list[nn.Parameter],
+    loss_of: Callable[[Tensor], Tensor],
+    n: int,
+    epochs: int,
+    batch_size: int,
+    lr: float,
+    generator: torch.Generator,
+    on_epoch: Callable[[int, float], None] | None,
+) -> None:
+    """Adam on `params` over `epochs` shuffled passes of `n` rows; `loss_of(rows)` is one
+    batch's loss, `on_epoch(epoch, mean loss)` reports each pass."""
+    opt = torch.optim.Adam(params, lr=lr)
+    for epoch in range(epochs):
+        order = torch.randperm(n, generator=generator)
+        total = 0.0
+        for start in range(0, n, batch_size):
+            idx = order[start : start + batch_size]
+            loss = loss_of(idx)
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+            total += loss.item() * len(idx)
+        if on_epoch:
+            on_epoch(epoch + 1, total / n)
+
+
+def freeze(encoder: CNNEncoder) -> None:
+    """Eval mode, no gradients: the features SAC trains on are fixed from here on."""
+    encoder.eval()
+    for p in encoder.parameters():
+        p.requires_grad_(False)
+
+
 def pretrain_encoder(
     encoder: CNNEncoder,
     images: Tensor,
@@ -65,26 +99,16 @@ def pretrain_encoder(
     mean, std = offsets.mean(0), offsets.std(0).clamp_min(1e-6)
     target = (offsets - mean) / std
     head = nn.Linear(encoder.out_dim, offsets.shape[1])
-    opt = torch.optim.Adam([*encoder.parameters(), *head.parameters()], lr=lr)
-    n = len(images)
+
+    def loss_of(idx: Tensor) -> Tensor:
+        batch = images[idx] if augment is None else augment(images[idx])
+        pred = head(encoder(random_shift(batch, shift_pad)))
+        return (pred - target[idx]).pow(2).mean()
+
     encoder.train()
-    for epoch in range(epochs):
-        order = torch.randperm(n, generator=generator)
-        total = 0.0
-        for start in range(0, n, batch_size):
-            idx = order[start : start + batch_size]
-            batch = images[idx] if augment is None else augment(images[idx])
-            pred = head(encoder(random_shift(batch, shift_pad)))
-            loss = (pred - target[idx]).pow(2).mean()
-            opt.zero_grad(set_to_none=True)
-            loss.backward()
-            opt.step()
-            total += loss.item() * len(idx)
-        if on_epoch:
-            on_epoch(epoch + 1, total / n)
-    encoder.eval()
-    for p in encoder.parameters():
-        p.requires_grad_(False)
+    fit([*encoder.parameters(), *head.parameters()], loss_of, len(images), epochs, batch_size,
+        lr, generator, on_epoch)  # fmt: skip
+    freeze(encoder)
     return Probe(head, mean, std)
 
 
