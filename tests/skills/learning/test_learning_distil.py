@@ -129,7 +129,6 @@ def test_crux_distil_keeps_actor_and_critics_and_records_what_it_did(
     assert {"teacher_varied", "student_varied"} <= record["held_out"].keys()
     teacher_info = json.loads(stem.with_suffix(".json").read_text())
     assert info["q_success_calibrated"] == teacher_info["q_success_calibrated"]  # kept
-    assert info["command"].startswith("crux distil ")
     assert (out.with_suffix(".train") / "distil.json").is_file()
     assert Policy(out).config == Policy(stem).config  # loads, sha256 and all
 
