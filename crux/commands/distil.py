@@ -19,8 +19,6 @@ from skills.learning.dataset import DatasetFileError, locate, wrist_crop
 from skills.learning.policy_files import PolicyFileError, paths
 
 EXIT_INVALID = 2
-# written by save_policy itself, from the agent and the weights
-OWN_KEYS = ("format", "config", "state_dim", "act_dim", "weights_sha256")
 
 
 def _fail(message: str) -> typer.Exit:
@@ -46,7 +44,7 @@ def distil_command(
     the same episodes, one plain and one with `-p visual_randomisation=...`."""
     import torch  # when distilling
 
-    from skills.learning.checkpoint import git_commit, load_policy, save_policy
+    from skills.learning.checkpoint import OWN_KEYS, git_commit, load_policy, save_policy
     from skills.learning.encoder_distil import (
         PairingError,
         distil_encoder,

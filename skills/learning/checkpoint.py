@@ -62,6 +62,10 @@ def load_tensors(path: Path) -> dict[str, torch.Tensor]:
         raise PolicyFileError(f"{path}: not a readable safetensors file ({err})") from None
 
 
+# the sidecar keys save_policy writes from the agent and the weights (a copied sidecar drops them)
+OWN_KEYS = ("format", "config", "state_dim", "act_dim", "weights_sha256")
+
+
 def save_policy(agent: Agent, stem: Path | str, sidecar: dict[str, Any]) -> tuple[Path, Path]:
     """Weights (the agent's state dict, with the sidecar's interface as metadata) and the
     sidecar, which records their sha256."""
